@@ -1,13 +1,16 @@
 //! `cargo xtask`: the one entry point for building, testing and running sasavan.
 //!
-//! `cargo xtask test` is what CI runs (`.ci/run`); `cargo xtask demo` runs the main job. See
-//! `cargo xtask --help`. Dependencies are std and anyhow only, so this compiles in seconds on a
-//! fresh machine; everything else (rustup components, the wasm32 target, wasm-bindgen-cli) is
-//! installed on demand by `tools`.
+//! `cargo xtask test` is what CI runs (`.ci/run`); `cargo xtask demo` builds and serves the
+//! browser viewer; `cargo xtask bench` measures it. See `cargo xtask --help`. Dependencies are
+//! std and anyhow only, so this compiles in seconds on a fresh machine; everything else (rustup
+//! components, the wasm32 target, wasm-bindgen-cli, Chromium, npm packages) is installed on
+//! demand by `tools`.
 
+mod serve;
 mod sh;
 mod steps;
 mod tools;
+mod web;
 
 use anyhow::{bail, Result};
 use sh::{bold, dim, fmt_duration, green, header, note, red, Cmd};
@@ -42,8 +45,8 @@ impl Ctx {
     }
 }
 
-/// `cargo xtask demo`: `cargo DEMO_CMD DEMO_DEFAULTS ARGS`, leaving out a default whose flag
-/// appears in ARGS (clap rejects a flag given twice).
+/// `cargo xtask demo --cli`: `cargo DEMO_CMD DEMO_DEFAULTS ARGS`, leaving out a default whose
+/// flag appears in ARGS (clap rejects a flag given twice).
 const DEMO_CMD: &[&str] = &["run", "--release", "-p", "sasavan-cli", "--", "eval"];
 const DEMO_DEFAULTS: &[(&str, &str)] = &[("--family", "apartment"), ("--split", "test"), ("--agent", "all")];
 
@@ -72,7 +75,8 @@ USAGE:
 
 COMMANDS:
     test    Run every check CI runs, cheapest first; stop at the first failure
-    demo    Run the main job: evaluate the built-in agents on the apartment test split
+    demo    Build the browser viewer and serve it on http://127.0.0.1:8477/
+    bench   Measure the viewer in headless Chromium; ends with one JSON line
     help    Print this help (also -h, --help)
 
 cargo xtask test [OPTIONS]
@@ -90,12 +94,26 @@ cargo xtask test [OPTIONS]
     CI=true gives plain output and sets CARGO_INCREMENTAL=0 unless it is set.
     `.ci/run` is `cargo xtask test`.
 
-cargo xtask demo [ARGS...]
-    Runs, with ARGS appended:
+cargo xtask demo [--port <PORT>] [--no-build]
+    Installs what is missing (the wasm32 target, wasm-bindgen-cli), builds crate/web for
+    wasm32 in release, writes the bundle to web/pkg/ (git-ignored) and serves web/, scenes/,
+    models/ (and the sound pack, $SASAVAN_SOUNDS or sounds/, when fetched) on 127.0.0.1 only:
+    static files, GET/HEAD, no directory listings, no path traversal. Ctrl-C stops it.
+    --port <PORT>     Port (default 8477; 0 picks a free one)
+    --no-build        Serve the existing web/pkg/ without rebuilding
+
+cargo xtask demo --cli [ARGS...]
+    The command-line evaluation instead of the viewer. Runs, with ARGS appended:
         cargo {demo}
-    An ARG flag replaces its default (`cargo xtask demo --split val --limit 100`). Put ARGS
-    after `--` when they look like xtask's own options: `cargo xtask demo -- --help` lists
-    the options of `sasavan eval`.
+    An ARG flag replaces its default (`cargo xtask demo --cli --split val --limit 100`);
+    `cargo xtask demo --cli --help` lists the options of `sasavan eval`.
+
+cargo xtask bench [--models <INDEX>] [--steps <N>]
+    Builds the bundle, serves it on a free port and opens it in headless Debian Chromium
+    (installed when missing): cold start to first frame, wasm instantiate time, total transfer,
+    then per policy the median policy step and env step over N steps (default 200). Prints the
+    figures, then one JSON line. --models defaults to models/index.json (the committed test
+    fixtures when that has no models).
 ",
         demo = demo_args(&[]).join(" ")
     )
@@ -124,15 +142,32 @@ fn main() {
         },
         Some("demo") => {
             let rest = &args[1..];
-            let passthrough = match rest.first().map(String::as_str) {
-                Some("--") => &rest[1..],
-                _ if rest.iter().any(|a| a == "-h" || a == "--help") => {
-                    print!("{}", help());
-                    std::process::exit(0);
-                }
-                _ => rest,
+            let result = if rest.first().map(String::as_str) == Some("--cli") {
+                let passthrough = match rest.get(1).map(String::as_str) {
+                    Some("--") => &rest[2..],
+                    _ => &rest[1..],
+                };
+                Ctx::new().cargo().args(demo_args(passthrough)).run()
+            } else if rest.iter().any(|a| a == "-h" || a == "--help") {
+                print!("{}", help());
+                std::process::exit(0);
+            } else {
+                parse_demo_args(rest).and_then(|o| run_demo(&o))
             };
-            match Ctx::new().cargo().args(demo_args(passthrough)).run() {
+            match result {
+                Ok(()) => 0,
+                Err(e) => {
+                    eprintln!("{} {e:#}", red("error:"));
+                    1
+                }
+            }
+        }
+        Some("bench") => {
+            if args[1..].iter().any(|a| a == "-h" || a == "--help") {
+                print!("{}", help());
+                std::process::exit(0);
+            }
+            match parse_bench_args(&args[1..]).and_then(|o| run_bench(&o)) {
                 Ok(()) => 0,
                 Err(e) => {
                     eprintln!("{} {e:#}", red("error:"));
@@ -143,6 +178,95 @@ fn main() {
         Some(other) => usage_error(&anyhow::anyhow!("unknown command `{other}`")),
     };
     std::process::exit(code);
+}
+
+#[derive(Debug, PartialEq)]
+struct DemoOptions {
+    port: u16,
+    build: bool,
+}
+
+/// The port `cargo xtask demo` serves on by default.
+const DEMO_PORT: u16 = 8477;
+
+fn parse_demo_args(args: &[String]) -> Result<DemoOptions> {
+    let mut o = DemoOptions { port: DEMO_PORT, build: true };
+    let mut it = args.iter();
+    while let Some(arg) = it.next() {
+        let (flag, inline) = match arg.split_once('=') {
+            Some((f, v)) if f.starts_with("--") => (f, Some(v.to_string())),
+            _ => (arg.as_str(), None),
+        };
+        match flag {
+            "--no-build" => o.build = false,
+            "--port" => {
+                let Some(v) = inline.or_else(|| it.next().cloned()) else { bail!("`--port` needs a number") };
+                o.port = v.parse().map_err(|_| anyhow::anyhow!("`--port {v}`: not a port number (0-65535)"))?;
+            }
+            _ => {
+                bail!("unknown option `{arg}` for `cargo xtask demo` (the CLI evaluation is `cargo xtask demo --cli`)")
+            }
+        }
+    }
+    Ok(o)
+}
+
+fn run_demo(o: &DemoOptions) -> Result<()> {
+    let mut ctx = Ctx::new();
+    if o.build {
+        header("building the viewer (crate/web → web/pkg)");
+        web::build_bundle(&mut ctx)?;
+    } else if !ctx.root.join("web/pkg/sasavan_web.js").is_file() {
+        bail!("web/pkg/ has no bundle yet; run `cargo xtask demo` without --no-build once");
+    }
+    let server = serve::Server::bind(o.port, web::mounts(&ctx))?;
+    header(&format!("sasavan viewer: {}", server.url()));
+    println!("    serving web/, scenes/ and models/ on 127.0.0.1 only; Ctrl-C stops it");
+    server.serve_forever();
+    Ok(())
+}
+
+#[derive(Debug, PartialEq)]
+struct BenchOptions {
+    models: Option<String>,
+    steps: u32,
+}
+
+fn parse_bench_args(args: &[String]) -> Result<BenchOptions> {
+    let mut o = BenchOptions { models: None, steps: 200 };
+    let mut it = args.iter();
+    while let Some(arg) = it.next() {
+        let (flag, inline) = match arg.split_once('=') {
+            Some((f, v)) if f.starts_with("--") => (f, Some(v.to_string())),
+            _ => (arg.as_str(), None),
+        };
+        let mut value =
+            || inline.clone().or_else(|| it.next().cloned()).ok_or_else(|| anyhow::anyhow!("`{flag}` needs a value"));
+        match flag {
+            "--models" => o.models = Some(value()?),
+            "--steps" => {
+                let v = value()?;
+                o.steps = v.parse().map_err(|_| anyhow::anyhow!("`--steps {v}`: not a number"))?;
+            }
+            _ => bail!("unknown option `{arg}` for `cargo xtask bench`"),
+        }
+    }
+    Ok(o)
+}
+
+fn run_bench(o: &BenchOptions) -> Result<()> {
+    let mut ctx = Ctx::new();
+    tools::check_node()?;
+    tools::ensure_chromium(&mut ctx)?;
+    let e2e = tools::ensure_e2e_packages(&mut ctx)?;
+    web::build_bundle(&mut ctx)?;
+    let url = serve::Server::bind(0, steps::e2e_mounts(&ctx))?.spawn();
+    let models = o.models.clone().unwrap_or_else(|| steps::default_models_index(&ctx));
+    sh::Cmd::new("node")
+        .arg(e2e.join("bench.mjs"))
+        .arg(&url)
+        .args(["--models", &models, "--steps", &o.steps.to_string()])
+        .run()
 }
 
 fn usage_error(e: &anyhow::Error) -> i32 {
@@ -323,6 +447,20 @@ mod tests {
         assert_eq!(args.iter().filter(|a| a.starts_with("--split")).count(), 1);
         assert!(line.ends_with("--split val --limit=5"));
         assert!(demo_args(&strings(&["--agent=random"])).iter().all(|a| a != "all"));
+    }
+
+    #[test]
+    fn demo_options_parse() {
+        assert_eq!(parse_demo_args(&[]).unwrap(), DemoOptions { port: DEMO_PORT, build: true });
+        assert_eq!(
+            parse_demo_args(&strings(&["--port", "0", "--no-build"])).unwrap(),
+            DemoOptions { port: 0, build: false }
+        );
+        assert_eq!(parse_demo_args(&strings(&["--port=9000"])).unwrap().port, 9000);
+        assert!(parse_demo_args(&strings(&["--port", "http"])).is_err());
+        assert!(parse_demo_args(&strings(&["--split", "val"])).is_err(), "eval options need --cli");
+        assert_eq!(parse_bench_args(&strings(&["--steps=50"])).unwrap().steps, 50);
+        assert!(parse_bench_args(&strings(&["--steps"])).is_err());
     }
 
     #[test]

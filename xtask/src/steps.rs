@@ -40,6 +40,15 @@ pub const STEPS: &[Step] = &[
         hint: "fix the lints above (warnings are errors); re-run with `cargo xtask test --only clippy`",
     },
     Step {
+        name: "sound-pack",
+        about: "sasavan sounds fetch (real recorded sounds + measured HRTF into .cache/sound-pack; skips without apt)",
+        wasm: false,
+        preflight: None,
+        run: sound_pack,
+        hint: "re-run with `cargo run --release -p sasavan-cli -- sounds fetch`; tests that need the pack skip \
+               (with a message) when it is absent",
+    },
+    Step {
         name: "test",
         about: "cargo test --release (tested packages: native unit, integration and doc tests)",
         wasm: false,
@@ -57,11 +66,29 @@ pub const STEPS: &[Step] = &[
         hint: "re-run with `cargo xtask test --only wasm-node`; a golden-digest mismatch that the native \
                twin (tests/determinism_native.rs) does not show is a native/wasm32 divergence",
     },
+    Step {
+        name: "web-wasm",
+        about: "crate/web: fmt, clippy for wasm32, native policy fixture, wasm tests in headless Chromium",
+        wasm: true,
+        preflight: Some(|_| tools::check_node().map(drop)),
+        run: web_wasm,
+        hint: "re-run with `cargo xtask test --only web-wasm`; a policy mismatch in Chromium but not natively \
+               (tests/policy_native.rs) is a tract native/wasm32 difference beyond the tolerance",
+    },
+    Step {
+        name: "e2e",
+        about: "viewer end to end: bundle, server, Playwright in Debian Chromium (screenshots in target/e2e-artifacts)",
+        wasm: true,
+        preflight: Some(|_| tools::check_node().map(drop)),
+        run: e2e,
+        hint: "re-run with `cargo xtask test --only e2e` and look at target/e2e-artifacts/*.png; \
+               `cargo xtask demo` serves the same page for a look by hand",
+    },
 ];
 
 /// The packages the suite checks. `crate/policy` and `crate/trainer` are workspace members under
 /// construction (the trainer issue) and join this list when they build and pass here.
-pub const TESTED_PACKAGES: [&str; 4] = ["sasavan-sim", "sasavan-vec-env", "sasavan-cli", "xtask"];
+pub const TESTED_PACKAGES: [&str; 5] = ["sasavan-sim", "sasavan-vec-env", "sasavan-sound-pack", "sasavan-cli", "xtask"];
 
 fn package_args() -> Vec<&'static str> {
     TESTED_PACKAGES.iter().flat_map(|p| ["-p", *p]).collect()
@@ -96,6 +123,13 @@ fn test(ctx: &mut Ctx) -> Result<()> {
     ctx.cargo().args(["test", "--release"]).args(package_args()).run()
 }
 
+/// Fetches the real sound pack before the tests, so the tests that need it run (they skip
+/// without it). Idempotent: about 25 s cold (288 MB of .debs), a few ms when the cache is up to
+/// date; on a machine without apt it prints why and succeeds.
+fn sound_pack(ctx: &mut Ctx) -> Result<()> {
+    ctx.cargo().args(["run", "--release", "-p", "sasavan-cli", "--", "sounds", "fetch"]).run()
+}
+
 fn wasm_node(ctx: &mut Ctx) -> Result<()> {
     tools::ensure_wasm_target(ctx)?;
     let node = tools::check_node()?;
@@ -103,5 +137,73 @@ fn wasm_node(ctx: &mut Ctx) -> Result<()> {
     tools::ensure_wasm_bindgen(ctx)?;
     ctx.cargo()
         .args(["test", "--release", "-p", "sasavan-sim", "--target", tools::WASM_TARGET, "--test", "wasm_node"])
+        .run()
+}
+
+/// The browser tests of crate/web. Its native tests and lints are here too while it is not in
+/// [`TESTED_PACKAGES`] (then they repeat cached work only); clippy runs for wasm32 because
+/// that is the target the crate exists for.
+fn web_wasm(ctx: &mut Ctx) -> Result<()> {
+    tools::ensure_wasm_target(ctx)?;
+    tools::ensure_wasm_bindgen(ctx)?;
+    tools::ensure_chromium(ctx)?;
+    let web = crate::web::WEB_PACKAGE;
+    let mut fmt = ctx.cargo().args(["fmt", "-p", web, "--check"]);
+    if !crate::sh::color() {
+        fmt = fmt.args(["--", "--color", "never"]);
+    }
+    fmt.run()?;
+    ctx.cargo()
+        .args([
+            "clippy",
+            "--release",
+            "-p",
+            web,
+            "--all-targets",
+            "--target",
+            tools::WASM_TARGET,
+            "--",
+            "-D",
+            "warnings",
+        ])
+        .run()?;
+    ctx.cargo().args(["test", "--release", "-p", web]).run()?;
+    let webdriver = ctx.root.join("crate/web/webdriver.json");
+    ctx.cargo()
+        .args(["test", "--release", "-p", web, "--target", tools::WASM_TARGET, "--test", "browser"])
+        .env("CHROMEDRIVER", "/usr/bin/chromedriver")
+        .env("WASM_BINDGEN_TEST_WEBDRIVER_JSON", &webdriver)
+        .env("WASM_BINDGEN_TEST_TIMEOUT", "300")
+        .run()
+}
+
+/// What the tests serve: the demo's mounts plus the viewer's test fixtures at `/fixtures/`.
+pub fn e2e_mounts(ctx: &Ctx) -> Vec<crate::serve::Mount> {
+    let mut m = crate::web::mounts(ctx);
+    m.push(crate::serve::Mount::new("fixtures", ctx.root.join("crate/web/tests/fixtures")));
+    m
+}
+
+/// `models/index.json` when it lists a model, else the committed fixtures' index.
+pub fn default_models_index(ctx: &Ctx) -> String {
+    let real = std::fs::read_to_string(ctx.root.join("models/index.json")).unwrap_or_default();
+    if real.contains("\"onnx\"") {
+        "models/index.json".into()
+    } else {
+        "fixtures/index.json".into()
+    }
+}
+
+fn e2e(ctx: &mut Ctx) -> Result<()> {
+    tools::check_node()?;
+    tools::ensure_chromium(ctx)?;
+    let dir = tools::ensure_e2e_packages(ctx)?;
+    crate::web::build_bundle(ctx)?;
+    let url = crate::serve::Server::bind(0, e2e_mounts(ctx))?.spawn();
+    crate::sh::note(&format!("serving the viewer for the test at {url}"));
+    crate::sh::Cmd::new("node")
+        .arg(dir.join("viewer.test.mjs"))
+        .arg(&url)
+        .env("E2E_ARTIFACTS", ctx.root.join("target/e2e-artifacts"))
         .run()
 }

@@ -174,3 +174,58 @@ impl Ctx {
         out
     }
 }
+
+/// Debian's Chromium and ChromeDriver, for the browser tests (`/usr/bin/chromium`,
+/// `/usr/bin/chromedriver`). Installed with `apt-get` when missing; that needs root, which CI
+/// has (about 20 s and 520 MB). Never a browser downloaded by a test tool.
+pub fn ensure_chromium(ctx: &mut Ctx) -> Result<PathBuf> {
+    let chromium = PathBuf::from("/usr/bin/chromium");
+    let driver = PathBuf::from("/usr/bin/chromedriver");
+    if chromium.is_file() && driver.is_file() {
+        return Ok(chromium);
+    }
+    let root = Cmd::new("id").arg("-u").probe().as_deref() == Some("0");
+    if !root || Cmd::new("apt-get").arg("--version").probe().is_none() {
+        bail!(
+            "Chromium and ChromeDriver are missing and xtask cannot install them here (needs root and apt-get). \
+             Install Debian's `chromium` and `chromium-driver` (`sudo apt-get install chromium chromium-driver`), \
+             or skip the browser steps with `cargo xtask test --skip-wasm`"
+        );
+    }
+    note("Chromium is missing; installing Debian's chromium and chromium-driver with apt-get");
+    ctx.timed_setup(|| {
+        Cmd::new("apt-get").arg("update").run()?;
+        Cmd::new("apt-get")
+            .args(["install", "-y", "chromium", "chromium-driver"])
+            .env("DEBIAN_FRONTEND", "noninteractive")
+            .run()
+    })
+    .context("could not install chromium and chromium-driver with apt-get")?;
+    Ok(chromium)
+}
+
+/// The npm packages of `tests/e2e` (playwright-core, exactly as locked), via `npm ci` when
+/// `node_modules` is missing or older than the lock file.
+pub fn ensure_e2e_packages(ctx: &mut Ctx) -> Result<PathBuf> {
+    let dir = ctx.root.join("tests/e2e");
+    let installed = dir.join("node_modules/playwright-core/package.json");
+    let lock = dir.join("package-lock.json");
+    let fresh = match (std::fs::metadata(&installed), std::fs::metadata(&lock)) {
+        (Ok(i), Ok(l)) => i.modified().ok() >= l.modified().ok(),
+        _ => false,
+    };
+    if !fresh {
+        if Cmd::new("npm").arg("--version").probe().is_none() {
+            bail!("`npm` was not found on PATH; it comes with Node.js (Debian: `apt-get install npm`)");
+        }
+        note("installing the e2e test's npm packages (playwright-core; no browser download)");
+        ctx.timed_setup(|| {
+            Cmd::new("npm")
+                .args(["ci", "--no-audit", "--no-fund"])
+                .env("PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD", "1")
+                .dir(&dir)
+                .run()
+        })?;
+    }
+    Ok(dir)
+}

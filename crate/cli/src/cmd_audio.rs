@@ -37,9 +37,13 @@ pub struct PoseArgs {
     /// Highest image-source order (default: the renderer's default).
     #[arg(long)]
     order: Option<u32>,
-    /// Acoustic configuration JSON (AcousticConfig); --sample-rate and --order override it.
+    /// Acoustic configuration JSON (AcousticConfig); --sample-rate, --order and --hrtf override it.
     #[arg(long)]
     config: Option<PathBuf>,
+    /// Head model: `spherical` (Brown–Duda, the default), `omni`, or `measured` (MIT KEMAR from
+    /// the sound-pack cache; run `sasavan sounds fetch` first).
+    #[arg(long)]
+    hrtf: Option<String>,
 }
 
 #[derive(clap::Args)]
@@ -59,8 +63,9 @@ pub struct RirArgs {
 pub struct ListenArgs {
     #[command(flatten)]
     pose: PoseArgs,
-    /// A sound-bank category name (e.g. `siren_wail`) or an audio file (WAV/OGG/FLAC); the
-    /// first second is used, resampled to the RIR rate.
+    /// A sound-bank category name (e.g. `siren_wail`), a real-pack category (`real/cow`, after
+    /// `sasavan sounds fetch`) or an audio file (WAV/OGG/FLAC); a file's most energetic second
+    /// is used, resampled to the RIR rate.
     #[arg(long)]
     sound: String,
     /// Which variant of a bank category.
@@ -98,6 +103,19 @@ fn render(pose: &PoseArgs) -> Result<Rendered> {
     if let Some(order) = pose.order {
         config.max_reflection_order = order;
     }
+    match pose.hrtf.as_deref() {
+        None => {}
+        Some("spherical") => config.hrtf = sasavan_sim::acoustics::Hrtf::default(),
+        Some("omni") => config.hrtf = sasavan_sim::acoustics::Hrtf::Omni,
+        Some("measured") => {
+            config.hrtf = sasavan_sim::acoustics::Hrtf::Measured(sasavan_sim::acoustics::MeasuredHrtf {
+                name: sasavan_sound_pack::MEASURED_HRTF_NAME.into(),
+                data: None,
+            })
+        }
+        Some(other) => bail!("--hrtf {other}: expected spherical, omni or measured"),
+    }
+    sasavan_sound_pack::attach_hrtf(&mut config, &sasavan_sound_pack::cache_dir(None))?;
     let renderer = AcousticRenderer::new(&scene, config)?;
     let receiver = match (pose.node, pose.at) {
         (Some(n), _) => renderer.receiver_position(NodeId(n)).with_context(|| {
@@ -229,7 +247,12 @@ pub fn listen(args: ListenArgs) -> Result<()> {
 
 /// One second of `sound` at `fs`: a bank category, else a file.
 fn load_sound(sound: &str, variant: u32, fs: u32) -> Result<Vec<f32>> {
-    let library = SoundLibrary::embedded();
+    let library = if sound.starts_with(sasavan_sim::audio::library::REAL_PREFIX) {
+        let cache = sasavan_sound_pack::cache_dir(None);
+        sasavan_sound_pack::library(sasavan_sim::audio::library::SoundSelection::Both, &cache, fs)?
+    } else {
+        SoundLibrary::embedded()
+    };
     if let Some(id) = library.find(sound) {
         let clip = library.clip(id, variant, fs).with_context(|| format!("rendering sound {sound}"))?;
         return Ok(clip.to_vec());

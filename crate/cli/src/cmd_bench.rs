@@ -332,6 +332,9 @@ struct AudioBenchArgs {
     /// Seed of poses and actions.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Head model: `spherical` (the default) or `measured` (MIT KEMAR; needs `sasavan sounds fetch`).
+    #[arg(long, default_value = "spherical")]
+    hrtf: String,
 }
 
 const GOAL_COLD_RIR_MS: f64 = 2.0;
@@ -367,7 +370,19 @@ fn bench_audio(args: AudioBenchArgs) -> Result<()> {
         args.repeats,
         scenes.len()
     );
-    let acoustic = AcousticConfig { sample_rate_hz: args.sample_rate, ..AcousticConfig::default() };
+    let mut acoustic = AcousticConfig { sample_rate_hz: args.sample_rate, ..AcousticConfig::default() };
+    match args.hrtf.as_str() {
+        "spherical" => {}
+        "measured" => {
+            acoustic.hrtf = sasavan_sim::acoustics::Hrtf::Measured(sasavan_sim::acoustics::MeasuredHrtf {
+                name: sasavan_sound_pack::MEASURED_HRTF_NAME.into(),
+                data: None,
+            });
+            sasavan_sound_pack::attach_hrtf(&mut acoustic, &sasavan_sound_pack::cache_dir(None))?;
+        }
+        other => bail!("--hrtf {other}: expected spherical or measured"),
+    }
+    println!("head model: {}", args.hrtf);
     let base = AcousticRenderer::new(&scenes[0], acoustic.clone())?;
     let renderers: Vec<AcousticRenderer> = scenes.iter().map(|s| base.for_scene(s)).collect();
     let mut rng = Pcg32::new(args.seed, 0xa0d);

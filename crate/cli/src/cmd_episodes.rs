@@ -4,7 +4,7 @@ use crate::data::{self, FAMILIES, SPLITS};
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
 use sasavan_sim::audio::bank::SoundSplit;
-use sasavan_sim::audio::library::SoundLibrary;
+use sasavan_sim::audio::library::{SoundLibrary, SoundSelection};
 use sasavan_sim::digest::Fnv1a;
 use sasavan_sim::episode::{assign_sounds, generate_episodes, EpisodeDataset};
 use std::path::PathBuf;
@@ -44,6 +44,13 @@ enum EpisodesCommand {
         /// Compare with the committed files instead of writing; fail if they differ.
         #[arg(long)]
         check: bool,
+        /// With --scene: give the episodes sounds from this library (embedded, real or both;
+        /// real needs `sasavan sounds fetch`). Without it, --scene episodes have no sound.
+        #[arg(long)]
+        sounds: Option<SoundSelection>,
+        /// With --sounds: which split's categories to draw from (train, val or test).
+        #[arg(long, default_value = "train")]
+        sound_split: String,
     },
     /// Print statistics of a dataset (episode count, geodesic and num_action ranges).
     Stats {
@@ -116,7 +123,16 @@ pub fn generate_split(family: &str, split: &str) -> Result<EpisodeDataset> {
 
 pub fn run(args: EpisodesArgs) -> Result<()> {
     match args.command {
-        EpisodesCommand::Generate { family, scene: Some(scene_path), count, seed, out, check: _ } => {
+        EpisodesCommand::Generate {
+            family,
+            scene: Some(scene_path),
+            count,
+            seed,
+            out,
+            check: _,
+            sounds,
+            sound_split,
+        } => {
             let out = out.context("--scene needs --out FILE (.json or .json.gz)")?;
             let scene = data::load_scene(&scene_path)?;
             let episodes = generate_episodes(&scene, count, seed, 0);
@@ -127,7 +143,21 @@ pub fn run(args: EpisodesArgs) -> Result<()> {
                 );
             }
             let _ = family;
-            let ds = EpisodeDataset { episodes };
+            let mut ds = EpisodeDataset { episodes };
+            if let Some(selection) = sounds {
+                let split = match sound_split.as_str() {
+                    "train" => SoundSplit::Train,
+                    "val" => SoundSplit::Val,
+                    "test" => SoundSplit::Test,
+                    other => bail!("--sound-split {other}: expected train, val or test"),
+                };
+                let library = sasavan_sound_pack::library(selection, &sasavan_sound_pack::cache_dir(None), 16_000)?;
+                let ids = library.in_split(split);
+                if ids.is_empty() {
+                    bail!("the {selection:?} library has no {sound_split} sounds");
+                }
+                assign_sounds(&mut ds.episodes, &library, &ids, seed);
+            }
             let bytes =
                 if out.to_string_lossy().ends_with(".gz") { ds.to_json_gz() } else { ds.to_json().into_bytes() };
             data::write_atomic(&out, &bytes)?;

@@ -5,6 +5,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use sasavan_sim::agents::{builtin_agent, run_episode, EpisodeRecord, BUILTIN_AGENTS};
+use sasavan_sim::audio::library::{SoundSelection, REAL_PREFIX};
 use sasavan_sim::env::{AudioGoalEnv, EnvConfig};
 use sasavan_sim::metrics::{EpisodeMetrics, MetricsSummary};
 use sasavan_sim::Scene;
@@ -51,6 +52,10 @@ pub struct EvalArgs {
     /// Write the per-agent summaries and every episode's trajectory to this JSON file.
     #[arg(long, short)]
     out: Option<PathBuf>,
+    /// Sound library: embedded, real (the fetched pack, `real/<name>`) or both. Default: both
+    /// if an episode names a `real/` sound, else embedded.
+    #[arg(long)]
+    library: Option<SoundSelection>,
 }
 
 #[derive(Serialize)]
@@ -102,8 +107,13 @@ pub fn run(args: EvalArgs) -> Result<()> {
     // The built-in agents act on privileged info only, so hearing would be wasted work.
     config.audio.enabled = args.render_audio;
     let count = args.limit.map_or(episodes.len() as u32, |l| l.min(episodes.len() as u32));
+    let uses_real = episodes.iter().any(|e| e.info.sound.as_deref().is_some_and(|s| s.starts_with(REAL_PREFIX)));
+    let selection = args.library.unwrap_or(if uses_real { SoundSelection::Both } else { SoundSelection::Embedded });
+    let cache = sasavan_sound_pack::cache_dir(None);
+    let library = Arc::new(sasavan_sound_pack::library(selection, &cache, config.audio.acoustics.sample_rate_hz)?);
+    sasavan_sound_pack::attach_hrtf(&mut config.audio.acoustics, &cache)?;
     // Validate once up front so errors name the file before any work starts.
-    AudioGoalEnv::new(scenes.clone(), &episodes, config.clone(), &source)?;
+    AudioGoalEnv::with_library(scenes.clone(), library.clone(), &episodes, config.clone(), &source)?;
 
     println!(
         "Evaluating on {source}: {count} episodes, {} scenes, success distance {} m",
@@ -125,9 +135,10 @@ pub fn run(args: EvalArgs) -> Result<()> {
             let handles: Vec<_> = (0..threads)
                 .map(|t| {
                     let (scenes, episodes, config, bar) = (scenes.clone(), &episodes, config.clone(), bar.clone());
+                    let library = library.clone();
                     let (name, seed, source) = (agent_name.clone(), args.seed, source.clone());
                     s.spawn(move || -> Result<Vec<(u32, EpisodeRecord)>> {
-                        let mut env = AudioGoalEnv::new(scenes, episodes, config.clone(), &source)?;
+                        let mut env = AudioGoalEnv::with_library(scenes, library, episodes, config.clone(), &source)?;
                         let mut out = Vec::new();
                         for i in (t..count).step_by(threads as usize) {
                             // One agent per episode, seeded by its index: results don't depend on threads.

@@ -6,6 +6,7 @@ mod cmd_episodes;
 mod cmd_eval;
 mod cmd_scenes;
 mod cmd_sounds;
+mod cmd_train;
 mod data;
 mod floorplan;
 
@@ -27,21 +28,37 @@ struct Cli {
 enum Command {
     /// Generate, validate, inspect and draw scenes.
     Scenes(cmd_scenes::ScenesArgs),
-    /// List the sound library (embedded bank, user folders).
+    /// Fetch the real recorded sound pack; list the sound library (embedded bank, real pack, user folders).
     Sounds(cmd_sounds::SoundsArgs),
     /// Generate episode datasets.
     Episodes(cmd_episodes::EpisodesArgs),
-    /// Evaluate the built-in agents on a split and print SR / SPL / SNA / SoftSPL / DTG.
+    /// Evaluate the built-in agents, or a trained policy with --model, on a split and print
+    /// SR / SPL / SNA / SoftSPL / DTG.
+    #[command(after_help = "With --model FILE (.onnx or .ckpt) a trained policy is evaluated instead: \
+        `sasavan eval --model models/apartment/sa2_av_nav.onnx --split test --sounds unheard`, or \
+        `--episodes FILE --sounds DIR`. Runs `sasavan-train eval` (see `sasavan eval --model x --help`).")]
     Eval(cmd_eval::EvalArgs),
+    /// Train (or resume) an AV-Nav / SA² policy with PPO: `sasavan train --config configs/sa2_av_nav_cpu.toml`.
+    #[command(after_help = cmd_train::DELEGATION_NOTE)]
+    Train(cmd_train::TrainArgs),
     /// Write what the agent hears at a pose to a WAV file.
     Listen(cmd_audio::ListenArgs),
     /// Plot a binaural room impulse response and its spectrogram to PNG.
     Rir(cmd_audio::RirArgs),
-    /// Benchmarks that print figures and end with one JSON line.
+    /// Benchmarks that print figures and end with one JSON line (`sasavan bench train`: PPO
+    /// training speed, run by `sasavan-train bench`).
     Bench(cmd_bench::BenchArgs),
 }
 
 fn main() -> anyhow::Result<()> {
+    // Learned-policy commands run the trainer's binary (see cmd_train for why and how).
+    let argv: Vec<std::ffi::OsString> = std::env::args_os().collect();
+    if let Some(args) = cmd_train::model_eval_args(&argv) {
+        return cmd_train::delegate("eval", args);
+    }
+    if let Some(args) = cmd_train::bench_train_args(&argv) {
+        return cmd_train::delegate("bench", args);
+    }
     let cli = Cli::parse();
     match cli.command {
         Command::Scenes(args) => cmd_scenes::run(args),
@@ -51,5 +68,6 @@ fn main() -> anyhow::Result<()> {
         Command::Listen(args) => cmd_audio::listen(args),
         Command::Rir(args) => cmd_audio::rir(args),
         Command::Bench(args) => cmd_bench::run(args),
+        Command::Train(args) => cmd_train::train(args),
     }
 }

@@ -24,6 +24,10 @@ pub struct ModelCard {
     pub parameters: u64,
     /// Named metric groups, e.g. `"val_unheard" -> {"spl": 0.41, ...}`.
     pub metrics: BTreeMap<String, BTreeMap<String, f64>>,
+    /// Free text a reader should see first, e.g. "preliminary: short CPU run". Absent in cards
+    /// written before it existed.
+    #[serde(default)]
+    pub notes: String,
 }
 
 /// Which sounds the policy heard in training and which were held out.

@@ -10,6 +10,7 @@ pub mod acoustics;
 pub mod agent;
 pub mod agents;
 pub mod audio;
+pub mod consistency;
 pub mod depth;
 pub mod digest;
 pub mod env;

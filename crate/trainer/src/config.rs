@@ -90,8 +90,11 @@ pub struct DataConfig {
     pub source: DataSource,
     /// `apartment` (Replica-scale) or `house` (MP3D-scale).
     pub family: String,
+    /// Episode dataset to train on: `scenes/episodes/{family}/{train_split}.json.gz` on the
+    /// scenes of `scenes/{family}/train/` (the part of the name before `_` names the scene split).
     pub train_split: String,
-    /// The split used for validation and checkpoint selection (unheard sounds).
+    /// The dataset for validation and checkpoint selection: `val_unheard` (the reference selects
+    /// on validation SPL with unheard sounds).
     pub val_split: String,
     /// Generated data: scenes per split (0: the family's full count).
     pub generated_scenes: u32,
@@ -103,6 +106,9 @@ pub struct DataConfig {
     pub fixed_goal_per_scene: bool,
     pub min_start_distance_m: f32,
     pub max_start_distance_m: f32,
+    /// Generated data: give every episode a sound as the committed datasets do (training sounds,
+    /// or the split's held-out ones). Off: silent episodes (depth-only learning).
+    pub generated_sounds: bool,
 }
 
 impl Default for DataConfig {
@@ -111,12 +117,13 @@ impl Default for DataConfig {
             source: DataSource::Files,
             family: "apartment".into(),
             train_split: "train".into(),
-            val_split: "val".into(),
+            val_split: "val_unheard".into(),
             generated_scenes: 0,
             generated_episodes_per_scene: 200,
             fixed_goal_per_scene: false,
             min_start_distance_m: 0.0,
             max_start_distance_m: 3.0,
+            generated_sounds: true,
         }
     }
 }
@@ -140,7 +147,10 @@ pub struct ModelConfig {
     /// Width of each encoder's output and the GRU hidden size (paper: 512).
     pub hidden_size: usize,
     pub encoder_style: EncoderStyle,
-    /// Sound categories the classifier head distinguishes (SA²: the 73 training sounds).
+    /// Sound categories the classifier head distinguishes: the sound library's training
+    /// categories (SA²: 73). Leave it out (0): the trainer fills in the library's count when a
+    /// run starts and stores it with the run, so checkpoints keep their shape if the library
+    /// grows. A non-zero value must equal that count.
     pub num_classes: usize,
 }
 
@@ -152,7 +162,7 @@ impl ModelConfig {
             audio_channels: [32, 64, 64],
             hidden_size: 512,
             encoder_style: EncoderStyle::AvNav,
-            num_classes: 73,
+            num_classes: 0,
         }
     }
 
@@ -230,6 +240,10 @@ pub struct Sa2Config {
     pub classifier_loss_weight: f32,
     /// b of the GRL schedule λ(p) = 2b/(1+e^(−10p)) − b.
     pub grl_bound: f32,
+    /// Spectral normalisation of the classifier's layers, as the reference's SN-Linear (spec
+    /// §6.1). Off by default only so that configs written before it existed keep their meaning;
+    /// the shipped SA² configs switch it on.
+    pub classifier_spectral_norm: bool,
     pub compat: Sa2Compat,
 }
 
@@ -242,6 +256,7 @@ impl Default for Sa2Config {
             lambda_reg: 1.0,
             classifier_loss_weight: 1.0,
             grl_bound: 0.4,
+            classifier_spectral_norm: false,
             compat: Sa2Compat::default(),
         }
     }
@@ -343,9 +358,6 @@ impl TrainConfig {
         }
         if m.hidden_size == 0 || m.depth_channels.contains(&0) || m.audio_channels.contains(&0) {
             return bad("model", "hidden_size and every channel count must be at least 1".into());
-        }
-        if m.num_classes == 0 {
-            return bad("model.num_classes", "must be at least 1".into());
         }
         if let Err(e) = self.env.depth.validate() {
             return bad("env.depth", e.to_string());

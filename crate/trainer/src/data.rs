@@ -3,7 +3,9 @@
 
 use crate::config::{DataConfig, DataSource};
 use sasavan_sim::agent::Rotation;
-use sasavan_sim::episode::{generate_episodes, min_actions, Episode, EpisodeDataset, EpisodeInfo, Goal};
+use sasavan_sim::audio::bank::SoundSplit;
+use sasavan_sim::audio::library::{SoundLibrary, UserSound, USER_PREFIX};
+use sasavan_sim::episode::{assign_sounds, generate_episodes, min_actions, Episode, EpisodeDataset, EpisodeInfo, Goal};
 use sasavan_sim::nav::{NodeId, UNREACHABLE};
 use sasavan_sim::rng::Pcg32;
 use sasavan_sim::scene_gen::{generate_scene, Family, Split};
@@ -21,13 +23,59 @@ pub enum DataError {
     Invalid(String),
 }
 
-/// Scenes and the episodes on them.
+/// Scenes, the episodes on them and the sound library their sounds come from.
 #[derive(Clone)]
 pub struct Dataset {
     pub scenes: Vec<Arc<Scene>>,
     pub episodes: Vec<Episode>,
     /// Where it came from, for error messages and the model card.
     pub source: String,
+    pub library: Arc<SoundLibrary>,
+}
+
+/// The sound library training draws from: the embedded bank. Its training categories are the
+/// SA² classifier's classes ([`SoundLibrary::train_class_count`], 73).
+pub fn sound_library() -> Arc<SoundLibrary> {
+    Arc::new(SoundLibrary::embedded())
+}
+
+/// A dataset name (`train`, `val_heard`, `val_unheard`, `test_heard`, `test_unheard`): the scene
+/// split is the part before `_`, the suffix says which sounds the episodes carry.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SplitName {
+    pub scenes: Split,
+    /// `true` for the held-out (unheard) sounds of the scene split.
+    pub unheard: bool,
+}
+
+impl SplitName {
+    pub const ALL: [&'static str; 5] = ["train", "val_heard", "val_unheard", "test_heard", "test_unheard"];
+
+    pub fn parse(name: &str) -> Result<SplitName, DataError> {
+        let (scenes, unheard) = match name {
+            "train" => (Split::Train, false),
+            "val_heard" => (Split::Val, false),
+            "val_unheard" => (Split::Val, true),
+            "test_heard" => (Split::Test, false),
+            "test_unheard" => (Split::Test, true),
+            other => {
+                return Err(DataError::Config {
+                    field: "split",
+                    reason: format!("\"{other}\" is not a dataset; expected one of {}", SplitName::ALL.join(", ")),
+                })
+            }
+        };
+        Ok(SplitName { scenes, unheard })
+    }
+
+    /// The sound split its episodes draw from.
+    pub fn sound_split(self) -> SoundSplit {
+        match (self.unheard, self.scenes) {
+            (false, _) | (true, Split::Train) => SoundSplit::Train,
+            (true, Split::Val) => SoundSplit::Val,
+            (true, Split::Test) => SoundSplit::Test,
+        }
+    }
 }
 
 impl Dataset {
@@ -62,17 +110,14 @@ pub fn load_split(config: &DataConfig, split_name: &str, seed: u64) -> Result<Da
     let family: Family = config.family.parse().map_err(|e: sasavan_sim::scene_gen::ParseNameError| {
         DataError::Config { field: "family", reason: e.to_string() }
     })?;
-    let split: Split = split_name.parse().map_err(|e: sasavan_sim::scene_gen::ParseNameError| DataError::Config {
-        field: "split",
-        reason: e.to_string(),
-    })?;
+    let split = SplitName::parse(split_name)?;
     match config.source {
         DataSource::Generated => generated(config, family, split, seed),
-        DataSource::Files => from_files(family, split),
+        DataSource::Files => from_files(family, split_name, split.scenes),
     }
 }
 
-fn from_files(family: Family, split: Split) -> Result<Dataset, DataError> {
+fn from_files(family: Family, dataset_name: &str, split: Split) -> Result<Dataset, DataError> {
     let root = scenes_root();
     let dir = root.join(family.name()).join(split.name());
     let mut paths: Vec<PathBuf> = std::fs::read_dir(&dir)
@@ -89,14 +134,15 @@ fn from_files(family: Family, split: Split) -> Result<Dataset, DataError> {
         let name = p.display().to_string();
         scenes.push(Arc::new(Scene::from_json(&read(p)?, &name).map_err(|e| DataError::Invalid(e.to_string()))?));
     }
-    let ep_path = root.join("episodes").join(family.name()).join(format!("{}.json.gz", split.name()));
+    let ep_path = root.join("episodes").join(family.name()).join(format!("{dataset_name}.json.gz"));
     let name = ep_path.display().to_string();
     let episodes =
         EpisodeDataset::from_bytes(&read(&ep_path)?, &name).map_err(|e| DataError::Invalid(e.to_string()))?.episodes;
-    Ok(Dataset { scenes, episodes, source: name })
+    Ok(Dataset { scenes, episodes, source: name, library: sound_library() })
 }
 
-fn generated(config: &DataConfig, family: Family, split: Split, seed: u64) -> Result<Dataset, DataError> {
+fn generated(config: &DataConfig, family: Family, name: SplitName, seed: u64) -> Result<Dataset, DataError> {
+    let split = name.scenes;
     let count = if config.generated_scenes == 0 { family.scene_count(split) } else { config.generated_scenes };
     let mut scenes = Vec::new();
     let mut episodes = Vec::new();
@@ -118,6 +164,10 @@ fn generated(config: &DataConfig, family: Family, split: Split, seed: u64) -> Re
     if episodes.is_empty() {
         return Err(DataError::Invalid(format!("no episodes could be generated for {family} {split}")));
     }
+    // Sounds as the committed datasets get them: training sounds, or the split's held-out ones.
+    let library = sound_library();
+    let sound_ids = if config.generated_sounds { library.in_split(name.sound_split()) } else { Vec::new() };
+    assign_sounds(&mut episodes, &library, &sound_ids, seed ^ 0x50_0a_d5);
     let source = format!(
         "generated {family}/{split}: {count} scenes × {} episodes{}",
         config.generated_episodes_per_scene,
@@ -130,7 +180,7 @@ fn generated(config: &DataConfig, family: Family, split: Split, seed: u64) -> Re
             String::new()
         }
     );
-    Ok(Dataset { scenes, episodes, source })
+    Ok(Dataset { scenes, episodes, source, library })
 }
 
 /// Episodes that all lead to one goal node of `scene` (the node with the most candidate starts),
@@ -189,4 +239,203 @@ pub fn fixed_goal_episodes(
             })
         })
         .collect()
+}
+
+/// Every scene file under the scenes folder (`{family}/{split}/*.json`, `examples/*.json`), by
+/// scene name, so an episode file can name scenes from any split.
+fn all_scene_files(root: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut dirs = vec![root.join("examples")];
+    for family in ["apartment", "house"] {
+        for split in Split::ALL {
+            dirs.push(root.join(family).join(split.name()));
+        }
+    }
+    for dir in dirs {
+        if let Ok(entries) = std::fs::read_dir(&dir) {
+            out.extend(
+                entries.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "json")),
+            );
+        }
+    }
+    out.sort();
+    out
+}
+
+/// Any episode file (Habitat JSON, `.json` or `.json.gz`) with the scenes it names, found in
+/// `scenes_dir` (if given) or among the repository's scenes; `library` resolves its sounds.
+/// A sound name the library only has as a user sound (`user/<name>`) is mapped to it, so an
+/// episode file written for a folder of recordings works with `--sounds DIR`.
+pub fn load_episode_file(
+    path: &Path,
+    scenes_dir: Option<&Path>,
+    library: Arc<SoundLibrary>,
+) -> Result<Dataset, DataError> {
+    let name = path.display().to_string();
+    let mut episodes =
+        EpisodeDataset::from_bytes(&read(path)?, &name).map_err(|e| DataError::Invalid(e.to_string()))?.episodes;
+    if episodes.is_empty() {
+        return Err(DataError::Invalid(format!("{name}: episodes: the file holds no episodes")));
+    }
+    for e in &mut episodes {
+        if let Some(sound) = &e.info.sound {
+            let user = format!("{USER_PREFIX}{sound}");
+            if library.find(sound).is_none() && library.find(&user).is_some() {
+                e.info.sound = Some(user);
+            }
+        }
+    }
+    let wanted: std::collections::BTreeSet<&str> = episodes.iter().map(|e| e.scene_id.as_str()).collect();
+    let candidates = match scenes_dir {
+        Some(dir) => {
+            let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+                .map_err(|e| DataError::Read { file: dir.display().to_string(), reason: e.to_string() })?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|x| x == "json"))
+                .collect();
+            v.sort();
+            v
+        }
+        None => all_scene_files(&scenes_root()),
+    };
+    let mut scenes = Vec::new();
+    for p in candidates {
+        let stem = p.file_stem().and_then(|s| s.to_str()).unwrap_or_default();
+        if !wanted.contains(stem) {
+            continue;
+        }
+        let file = p.display().to_string();
+        let scene = Scene::from_json(&read(&p)?, &file).map_err(|e| DataError::Invalid(e.to_string()))?;
+        if wanted.contains(scene.name()) && scenes.iter().all(|s: &Arc<Scene>| s.name() != scene.name()) {
+            scenes.push(Arc::new(scene));
+        }
+    }
+    for w in &wanted {
+        if scenes.iter().all(|s| s.name() != *w) {
+            return Err(DataError::Invalid(format!(
+                "{name}: scene_id \"{w}\": no scene file {w}.json found{}",
+                scenes_dir.map(|d| format!(" in {}", d.display())).unwrap_or_else(|| " under scenes/".into())
+            )));
+        }
+    }
+    Ok(Dataset { scenes, episodes, source: name, library })
+}
+
+/// The embedded library plus the recordings in `dir` (WAV, OGG, FLAC; one category per
+/// subfolder, or per file at the top or in a SoundSpaces `1s_all` folder), added as unheard
+/// `user/<category>` sounds. Returns the library and the files that could not be decoded.
+pub fn library_with_sound_folder(dir: &Path, sample_rate_hz: u32) -> Result<(SoundLibrary, Vec<String>), DataError> {
+    use sasavan_sim::audio::decode::{category_from_path, decode_clip};
+    let list = |d: &Path| -> Result<Vec<PathBuf>, DataError> {
+        Ok(std::fs::read_dir(d)
+            .map_err(|e| DataError::Read { file: d.display().to_string(), reason: e.to_string() })?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .collect())
+    };
+    let mut files = Vec::new();
+    for p in list(dir)? {
+        if p.is_dir() {
+            files.extend(list(&p)?);
+        } else {
+            files.push(p);
+        }
+    }
+    files.sort();
+    let mut by_category: std::collections::BTreeMap<String, Vec<Arc<[f32]>>> = Default::default();
+    let mut problems = Vec::new();
+    for path in files {
+        let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+        if !matches!(ext.as_deref(), Some("wav" | "ogg" | "oga" | "flac")) {
+            continue;
+        }
+        let relative = path.strip_prefix(dir).unwrap_or(&path).to_string_lossy().replace('\\', "/");
+        match std::fs::read(&path) {
+            Ok(bytes) => match decode_clip(&bytes, &path.display().to_string(), sample_rate_hz) {
+                Ok(clip) => by_category.entry(category_from_path(&relative)).or_default().push(clip.into()),
+                Err(e) => problems.push(e.to_string()),
+            },
+            Err(e) => problems.push(format!("{}: {e}", path.display())),
+        }
+    }
+    if by_category.is_empty() {
+        return Err(DataError::Invalid(format!(
+            "{}: no decodable sound files (WAV, OGG, FLAC){}",
+            dir.display(),
+            if problems.is_empty() { String::new() } else { format!("; {}", problems.join("; ")) }
+        )));
+    }
+    let sounds = by_category
+        .into_iter()
+        .map(|(name, variants)| UserSound { name, split: SoundSplit::Test, sample_rate_hz, variants })
+        .collect();
+    Ok((SoundLibrary::embedded().with_user_sounds(sounds), problems))
+}
+
+/// What `sasavan-train eval --sounds` asks for.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum SoundChoice {
+    /// The training categories (SoundSpaces' `test_multiple`).
+    Heard,
+    /// The split's held-out categories (`test_multiple_unheard`).
+    Unheard,
+    /// A folder of recordings: the episodes get these sounds instead.
+    Folder(PathBuf),
+}
+
+impl SoundChoice {
+    /// `heard`, `unheard`, or else a folder path.
+    pub fn parse(text: &str) -> SoundChoice {
+        match text {
+            "heard" => SoundChoice::Heard,
+            "unheard" => SoundChoice::Unheard,
+            dir => SoundChoice::Folder(PathBuf::from(dir)),
+        }
+    }
+}
+
+/// The episodes an evaluation runs on: the committed (or generated) dataset `split` with
+/// `sounds`, or an episode file; with a sound folder, every episode gets one of the folder's
+/// sounds (deterministically from `seed`) unless the file already names folder sounds.
+pub fn load_eval_data(
+    config: &DataConfig,
+    split: &str,
+    sounds: &SoundChoice,
+    episodes_file: Option<&Path>,
+    scenes_dir: Option<&Path>,
+    sample_rate_hz: u32,
+    seed: u64,
+) -> Result<(Dataset, Vec<String>), DataError> {
+    let (library, problems) = match sounds {
+        SoundChoice::Folder(dir) => {
+            let (lib, problems) = library_with_sound_folder(dir, sample_rate_hz)?;
+            (Arc::new(lib), problems)
+        }
+        _ => (sound_library(), Vec::new()),
+    };
+    let mut data = match episodes_file {
+        Some(file) => load_episode_file(file, scenes_dir, library.clone())?,
+        None => {
+            let name = match (split, sounds) {
+                ("train", _) => "train".to_string(),
+                (s, _) if s.contains('_') => s.to_string(),
+                (s, SoundChoice::Unheard) => format!("{s}_unheard"),
+                (s, _) => format!("{s}_heard"),
+            };
+            let mut d = load_split(config, &name, seed)?;
+            d.library = library.clone();
+            d
+        }
+    };
+    if let SoundChoice::Folder(dir) = sounds {
+        let folder_ids: Vec<u32> = (0..library.entries().len() as u32)
+            .filter(|&i| library.entry(i).is_some_and(|e| e.name.starts_with(USER_PREFIX)))
+            .collect();
+        let names_folder_sounds =
+            data.episodes.iter().all(|e| e.info.sound.as_deref().is_some_and(|s| s.starts_with(USER_PREFIX)));
+        if !names_folder_sounds {
+            assign_sounds(&mut data.episodes, &library, &folder_ids, seed ^ 0x50_f0_1d);
+            data.source = format!("{} with the sounds of {}", data.source, dir.display());
+        }
+    }
+    Ok((data, problems))
 }

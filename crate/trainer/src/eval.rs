@@ -6,6 +6,7 @@
 //! greedily with `deterministic`. Each episode draws from its own RNG stream (seed, episode
 //! index), so results do not depend on how many episodes run side by side.
 
+use crate::data::Dataset;
 use crate::model::{tensor2, tensor4, to_vec, AvNavNet};
 use crate::ppo::{log_softmax_row, sample_categorical};
 use burn::module::Module;
@@ -15,10 +16,8 @@ use sasavan_sim::agent::Action;
 use sasavan_sim::env::{AudioGoalEnv, EnvConfig, EpisodeOrder, Observation, StepInfo};
 use sasavan_sim::metrics::{EpisodeMetrics, MetricsSummary};
 use sasavan_sim::rng::Pcg32;
-use sasavan_sim::Scene;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-use std::sync::Arc;
 
 /// What a batched policy returns for one step.
 pub struct BatchOutput {
@@ -123,6 +122,9 @@ pub struct EvalEpisode {
     pub metrics: EpisodeMetrics,
     pub steps: Vec<EvalStep>,
     pub final_position: [f32; 2],
+    /// The goal (sound source) on the floor, `[x, z]`.
+    #[serde(default)]
+    pub goal_position: [f32; 2],
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -134,13 +136,53 @@ pub struct CategoryMetrics {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EvalReport {
     pub policy: String,
+    /// The episode file (or generated-data description) the episodes came from.
     pub source: String,
+    /// Which sounds: `heard`, `unheard` or a folder (set by the caller; empty when not said).
+    #[serde(default)]
+    pub sounds: String,
     pub deterministic: bool,
     pub episodes: u32,
+    /// Means over all episodes (SR = `success`, SPL, SoftSPL, SNA, DTG = `distance_to_goal`).
     pub mean: EpisodeMetrics,
     /// Per sound category (`"(none)"` for episodes without a sound).
     pub by_sound: BTreeMap<String, CategoryMetrics>,
+    /// Built-in agents on the same episodes, when asked for.
+    #[serde(default)]
+    pub baselines: BTreeMap<String, EpisodeMetrics>,
     pub records: Vec<EvalEpisode>,
+}
+
+/// The report as a table: overall, baselines, then one row per sound category.
+pub fn format_report(report: &EvalReport) -> String {
+    use std::fmt::Write;
+    let mut t = String::new();
+    let _ = writeln!(
+        t,
+        "{} on {} ({} episodes, {} sounds, {})",
+        report.policy,
+        report.source,
+        report.episodes,
+        if report.sounds.is_empty() { "the file's" } else { report.sounds.as_str() },
+        if report.deterministic { "greedy" } else { "sampled" }
+    );
+    let _ =
+        writeln!(t, "{:<28} {:>8} {:>7} {:>7} {:>7} {:>8} {:>7}", "", "episodes", "SR", "SPL", "SNA", "SoftSPL", "DTG");
+    let mut row = |name: &str, n: u32, m: &EpisodeMetrics| {
+        let _ = writeln!(
+            t,
+            "{:<28} {:>8} {:>7.3} {:>7.3} {:>7.3} {:>8.3} {:>7.2}",
+            name, n, m.success, m.spl, m.sna, m.softspl, m.distance_to_goal
+        );
+    };
+    row("(all)", report.episodes, &report.mean);
+    for (agent, m) in &report.baselines {
+        row(&format!("[{agent}]"), report.episodes, m);
+    }
+    for (sound, c) in &report.by_sound {
+        row(sound, c.episodes, &c.mean);
+    }
+    t
 }
 
 #[derive(Clone, Debug)]
@@ -151,6 +193,8 @@ pub struct EvalOptions {
     pub parallel: usize,
     /// Keep per-step trajectories in the report.
     pub keep_trajectories: bool,
+    /// Draw a progress bar on stderr (hidden when stderr is not a terminal).
+    pub progress_bar: bool,
 }
 
 struct Slot {
@@ -175,21 +219,32 @@ fn position(env: &AudioGoalEnv, info: &StepInfo) -> [f32; 2] {
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate(
     policy: &mut dyn BatchPolicy,
-    scenes: &[Arc<Scene>],
-    episodes: &[sasavan_sim::episode::Episode],
+    data: &Dataset,
     env_config: &EnvConfig,
-    source: &str,
     indices: &[u32],
     options: &EvalOptions,
 ) -> Result<EvalReport, String> {
+    let (scenes, episodes, source) = (&data.scenes, &data.episodes, data.source.as_str());
     let config = EnvConfig { episode_order: EpisodeOrder::Sequential, ..env_config.clone() };
     let parallel = options.parallel.clamp(1, indices.len().max(1));
     let mut slots = Vec::with_capacity(parallel);
     for _ in 0..parallel {
-        let env = AudioGoalEnv::new(scenes.to_vec(), episodes, config.clone(), source).map_err(|e| e.to_string())?;
+        let env = AudioGoalEnv::with_library(scenes.clone(), data.library.clone(), episodes, config.clone(), source)
+            .map_err(|e| e.to_string())?;
         slots.push(Slot { env, active: None });
     }
     let hidden = policy.hidden_size();
+    let bar = if options.progress_bar {
+        indicatif::ProgressBar::new(indices.len() as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("eval [{bar:30}] {pos}/{len} episodes {msg} ETA {eta}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    let mut running = MetricsSummary::default();
     let mut states = vec![0.0f32; parallel * hidden];
     let mut queue = indices.iter().copied();
     let mut finished: Vec<EvalEpisode> = Vec::with_capacity(indices.len());
@@ -252,6 +307,10 @@ pub fn evaluate(
                 });
             }
             if let Some(metrics) = result.info.episode_metrics {
+                running.add(&metrics);
+                bar.inc(1);
+                let m = running.mean();
+                bar.set_message(format!("SR {:.3} SPL {:.3}", m.success, m.spl));
                 let ep = &episodes[r.index as usize % episodes.len()];
                 finished.push(EvalEpisode {
                     episode_index: r.index,
@@ -261,6 +320,7 @@ pub fn evaluate(
                     metrics,
                     steps: std::mem::take(&mut r.steps),
                     final_position: position(&slot.env, &result.info),
+                    goal_position: ep.goals.first().map_or([0.0; 2], |g| [g.position[0], g.position[2]]),
                 });
                 slot.active = None;
                 if let Some(i) = queue.next() {
@@ -272,6 +332,7 @@ pub fn evaluate(
             }
         }
     }
+    bar.finish_and_clear();
     finished.sort_by_key(|e| e.episode_index);
     let mut summary = MetricsSummary::default();
     let mut by: BTreeMap<String, MetricsSummary> = BTreeMap::new();
@@ -282,6 +343,8 @@ pub fn evaluate(
     Ok(EvalReport {
         policy: policy.name(),
         source: source.to_string(),
+        sounds: String::new(),
+        baselines: BTreeMap::new(),
         deterministic: options.deterministic,
         episodes: summary.episodes,
         mean: summary.mean(),
@@ -293,15 +356,19 @@ pub fn evaluate(
 /// A built-in baseline agent (`sasavan_sim::agents`) on the same episodes, for comparison.
 pub fn evaluate_builtin(
     agent_name: &str,
-    scenes: &[Arc<Scene>],
-    episodes: &[sasavan_sim::episode::Episode],
+    data: &Dataset,
     env_config: &EnvConfig,
-    source: &str,
     indices: &[u32],
     seed: u64,
 ) -> Result<EpisodeMetrics, String> {
-    let mut env =
-        AudioGoalEnv::new(scenes.to_vec(), episodes, env_config.clone(), source).map_err(|e| e.to_string())?;
+    let mut env = AudioGoalEnv::with_library(
+        data.scenes.clone(),
+        data.library.clone(),
+        &data.episodes,
+        env_config.clone(),
+        &data.source,
+    )
+    .map_err(|e| e.to_string())?;
     let mut summary = MetricsSummary::default();
     for &i in indices {
         let mut agent =

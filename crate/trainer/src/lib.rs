@@ -20,6 +20,7 @@ pub mod onnx_export;
 pub mod optim;
 pub mod plot;
 pub mod ppo;
+pub mod publish;
 pub mod sa2;
 pub mod train;
 

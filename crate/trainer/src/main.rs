@@ -1,14 +1,13 @@
 //! `sasavan-train`: train, evaluate, export and benchmark the AV-Nav / SA² policy.
 
 use anyhow::{bail, Context, Result};
-use burn::module::Module;
 use burn::tensor::Device;
 use clap::{Parser, Subcommand};
 use sasavan_policy::{ModelCard, PolicyRunner, MODEL_CARD_METADATA_KEY};
 use sasavan_trainer::checkpoint::{apply_parameters, write_atomic, Checkpoint};
 use sasavan_trainer::eval::{self, BatchPolicy, BurnPolicy, EvalOptions, OnnxPolicy};
 use sasavan_trainer::train::{build_model, run_training, TrainOptions};
-use sasavan_trainer::{bench, data, onnx_export, TrainConfig};
+use sasavan_trainer::{bench, data, publish, TrainConfig};
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -37,21 +36,44 @@ enum Command {
         /// Override run.num_updates.
         #[arg(long)]
         updates: Option<u64>,
-    },
-    /// Evaluate a checkpoint (burn) or an exported policy (ONNX via tract) on a split.
-    Eval {
-        /// A .ckpt file.
-        #[arg(long, conflicts_with = "onnx")]
-        checkpoint: Option<PathBuf>,
-        /// An exported .onnx policy.
+        /// Override run.env_threads (threads stepping the envs; results do not depend on it).
+        /// The network's threads are set by RAYON_NUM_THREADS.
         #[arg(long)]
-        onnx: Option<PathBuf>,
+        env_threads: Option<u32>,
+    },
+    /// Evaluate a trained policy: SR / SPL / SNA / SoftSPL / DTG overall and per sound category.
+    ///
+    /// Runs on a committed split (`--split test --sounds unheard` = the SoundSpaces
+    /// `test_multiple_unheard` set) or on any episode file and sound folder (`--episodes FILE
+    /// --sounds DIR`). Actions are sampled from the policy as the AV-Nav reference evaluates;
+    /// `--deterministic` takes the greedy action. `--out` writes a JSON report with every
+    /// episode's trajectory (positions, headings, actions, rewards, the location predictor's
+    /// output and its target per step) for the viewer and for plots.
+    #[command(verbatim_doc_comment)]
+    Eval {
+        /// The policy: an exported .onnx file (run by tract, like the viewer) or a training
+        /// checkpoint (.ckpt, run by burn).
+        #[arg(long, visible_alias = "checkpoint", visible_alias = "onnx")]
+        model: PathBuf,
         /// Config for the data and env (default: the checkpoint's, or the ONNX model card's).
         #[arg(long)]
         config: Option<PathBuf>,
-        /// Split to evaluate on (default: the config's val split).
+        /// Scene family (default: the config's): apartment or house.
         #[arg(long)]
-        split: Option<String>,
+        family: Option<String>,
+        /// Split: train, val or test (or a dataset name such as val_unheard).
+        #[arg(long, default_value = "test")]
+        split: String,
+        /// heard (training categories), unheard (the split's held-out categories), or a folder
+        /// of WAV/OGG/FLAC recordings whose sounds replace the episodes' sounds.
+        #[arg(long, default_value = "heard")]
+        sounds: String,
+        /// An episode file (Habitat JSON, .json or .json.gz) instead of a committed split.
+        #[arg(long)]
+        episodes: Option<PathBuf>,
+        /// Folder with the scene files an --episodes file names (default: every scene under scenes/).
+        #[arg(long)]
+        scenes: Option<PathBuf>,
         /// Evaluate only the first N episodes.
         #[arg(long)]
         limit: Option<u32>,
@@ -63,16 +85,28 @@ enum Command {
         /// Episodes run side by side.
         #[arg(long, default_value_t = 8)]
         parallel: usize,
-        /// Write the report with per-episode trajectories here.
+        /// Also evaluate the random and random-with-oracle-stop agents on the same episodes.
+        #[arg(long)]
+        baselines: bool,
+        /// Write the report with per-episode trajectories here (JSON).
         #[arg(long, short)]
         out: Option<PathBuf>,
     },
-    /// Export a checkpoint as an ONNX policy (plus model_card.json next to it).
+    /// Export a checkpoint as an ONNX policy, with its model card next to it
+    /// (`<out stem>.model_card.json`) and inside it; optionally listed in a models index.
     Export {
+        /// The checkpoint, e.g. runs/av_nav_cpu/best.ckpt (the best validation-unheard SPL).
         #[arg(long)]
         checkpoint: PathBuf,
+        /// The ONNX file to write, e.g. models/apartment/av_nav.onnx.
         #[arg(long, short)]
         out: PathBuf,
+        /// Add or replace the model's entry in this index (e.g. models/index.json).
+        #[arg(long)]
+        index: Option<PathBuf>,
+        /// Text for the card's `notes`, e.g. "preliminary: short CPU run".
+        #[arg(long, default_value = "")]
+        notes: String,
     },
     /// Env steps/s of full PPO training for the cpu and paper presets, GFLOP/s, 512³ matmul.
     Bench {
@@ -90,7 +124,7 @@ enum Command {
 
 fn main() -> Result<()> {
     match Cli::parse().command {
-        Command::Train { config, out, resume, stop_after, updates } => {
+        Command::Train { config, out, resume, stop_after, updates, env_threads } => {
             let mut cfg = match &config {
                 Some(p) => Some(TrainConfig::from_file(p)?),
                 None if resume => None,
@@ -98,6 +132,9 @@ fn main() -> Result<()> {
             };
             if let (Some(c), Some(u)) = (cfg.as_mut(), updates) {
                 c.run.num_updates = u;
+            }
+            if let (Some(c), Some(t)) = (cfg.as_mut(), env_threads) {
+                c.run.env_threads = t;
             }
             let out_dir = match (&out, &cfg) {
                 (Some(o), _) => o.clone(),
@@ -117,98 +154,90 @@ fn main() -> Result<()> {
             let summary = run_training(cfg, &options)?;
             println!("{}", serde_json::to_string(&summary)?);
         }
-        Command::Eval { checkpoint, onnx, config, split, limit, deterministic, seed, parallel, out } => {
-            let (mut policy, card_config): (Box<dyn BatchPolicy>, Option<TrainConfig>) = match (&checkpoint, &onnx) {
-                (Some(path), None) => {
-                    let ckpt = Checkpoint::load(path)?;
-                    let cfg = ckpt.header.config.clone();
-                    let model = apply_parameters(
-                        build_model(&cfg, &Device::flex())?,
-                        &ckpt.parameters,
-                        &path.display().to_string(),
-                    )?;
-                    (Box::new(BurnPolicy::new(&model)), Some(cfg))
-                }
-                (None, Some(path)) => {
-                    let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
-                    let runner = PolicyRunner::from_bytes(&bytes, &path.display().to_string())?;
-                    let cfg = runner
-                        .metadata(MODEL_CARD_METADATA_KEY)
-                        .and_then(|text| ModelCard::from_json(text, &path.display().to_string()).ok())
-                        .and_then(|card| serde_json::from_value::<TrainConfig>(card.config).ok());
-                    (Box::new(OnnxPolicy { runner }), cfg)
-                }
-                _ => bail!("give --checkpoint or --onnx"),
+        Command::Eval {
+            model,
+            config,
+            family,
+            split,
+            sounds,
+            episodes,
+            scenes,
+            limit,
+            deterministic,
+            seed,
+            parallel,
+            baselines,
+            out,
+        } => {
+            let file = model.display().to_string();
+            let is_onnx = model.extension().is_some_and(|e| e.eq_ignore_ascii_case("onnx"));
+            let (mut policy, card_config): (Box<dyn BatchPolicy>, Option<TrainConfig>) = if is_onnx {
+                let bytes = std::fs::read(&model).with_context(|| format!("reading {file}"))?;
+                let runner = PolicyRunner::from_bytes(&bytes, &file)?;
+                let cfg = runner
+                    .metadata(MODEL_CARD_METADATA_KEY)
+                    .and_then(|text| ModelCard::from_json(text, &file).ok())
+                    .and_then(|card| serde_json::from_value::<TrainConfig>(card.config).ok());
+                (Box::new(OnnxPolicy { runner }), cfg)
+            } else {
+                let ckpt = Checkpoint::load(&model)?;
+                let cfg = ckpt.header.config.clone();
+                let net = apply_parameters(build_model(&cfg, &Device::flex())?, &ckpt.parameters, &file)?;
+                (Box::new(BurnPolicy::new(&net)), Some(cfg))
             };
-            let cfg = match &config {
+            let mut cfg = match &config {
                 Some(p) => TrainConfig::from_file(p)?,
-                None => card_config.context("no --config given and the policy carries none")?,
+                None => card_config.with_context(|| format!("{file} carries no training config; give --config"))?,
             };
-            let split = split.unwrap_or_else(|| cfg.data.val_split.clone());
-            let dataset = data::load_split(&cfg.data, &split, cfg.run.seed.wrapping_add(1))?;
+            if let Some(f) = family {
+                cfg.data.family = f;
+            }
+            let choice = data::SoundChoice::parse(&sounds);
+            let (dataset, problems) = data::load_eval_data(
+                &cfg.data,
+                &split,
+                &choice,
+                episodes.as_deref(),
+                scenes.as_deref(),
+                cfg.env.audio.acoustics.sample_rate_hz,
+                cfg.run.seed.wrapping_add(1),
+            )?;
+            for p in &problems {
+                eprintln!("skipped: {p}");
+            }
             let count = limit.map_or(dataset.episodes.len() as u32, |l| l.min(dataset.episodes.len() as u32));
             let indices: Vec<u32> = (0..count).collect();
-            let options = EvalOptions { deterministic, seed, parallel, keep_trajectories: out.is_some() };
-            let report = eval::evaluate(
-                policy.as_mut(),
-                &dataset.scenes,
-                &dataset.episodes,
-                &cfg.env,
-                &dataset.source,
-                &indices,
-                &options,
-            )
-            .map_err(anyhow::Error::msg)?;
-            let m = &report.mean;
-            println!(
-                "{} on {} ({} episodes, {})",
-                report.policy,
-                report.source,
-                report.episodes,
-                if deterministic { "greedy" } else { "sampled" }
-            );
-            println!(
-                "{:<24} {:>8} {:>7} {:>7} {:>7} {:>8} {:>7}",
-                "sound", "episodes", "SR", "SPL", "SNA", "SoftSPL", "DTG"
-            );
-            println!(
-                "{:<24} {:>8} {:>7.3} {:>7.3} {:>7.3} {:>8.3} {:>7.2}",
-                "(all)", report.episodes, m.success, m.spl, m.sna, m.softspl, m.distance_to_goal
-            );
-            for (sound, c) in &report.by_sound {
-                let m = &c.mean;
-                println!(
-                    "{:<24} {:>8} {:>7.3} {:>7.3} {:>7.3} {:>8.3} {:>7.2}",
-                    sound, c.episodes, m.success, m.spl, m.sna, m.softspl, m.distance_to_goal
-                );
+            let options =
+                EvalOptions { deterministic, seed, parallel, keep_trajectories: out.is_some(), progress_bar: true };
+            let mut report =
+                eval::evaluate(policy.as_mut(), &dataset, &cfg.env, &indices, &options).map_err(anyhow::Error::msg)?;
+            if baselines {
+                for agent in ["random", "random-oracle-stop"] {
+                    let m = eval::evaluate_builtin(agent, &dataset, &cfg.env, &indices, seed)
+                        .map_err(anyhow::Error::msg)?;
+                    report.baselines.insert(agent.to_string(), m);
+                }
             }
+            report.sounds = sounds.clone();
+            print!("{}", eval::format_report(&report));
             if let Some(out) = &out {
                 write_atomic(out, &serde_json::to_vec_pretty(&report)?)?;
-                println!("wrote the report and trajectories to {}", out.display());
+                println!("wrote the report and {} trajectories to {}", report.records.len(), out.display());
             }
         }
-        Command::Export { checkpoint, out } => {
-            let ckpt = Checkpoint::load(&checkpoint)?;
-            let cfg = ckpt.header.config.clone();
-            let model = apply_parameters(
-                build_model(&cfg, &Device::flex())?,
-                &ckpt.parameters,
-                &checkpoint.display().to_string(),
-            )?;
-            let card = ModelCard {
-                model: if cfg.sa2.classifier || cfg.sa2.location_predictor { "sa2_av_nav" } else { "av_nav" }.into(),
-                config: serde_json::to_value(&cfg)?,
-                seed: cfg.run.seed,
-                env_steps: ckpt.header.progress.env_steps,
-                updates: ckpt.header.progress.updates,
-                wall_clock_s: ckpt.header.progress.wall_clock_s,
-                git_commit: ckpt.header.git_commit.clone(),
-                parameters: model.num_params() as u64,
-                ..ModelCard::default()
-            };
-            write_atomic(&out, &onnx_export::export_policy_bytes(&model, cfg.model.num_classes, Some(&card)))?;
-            write_atomic(&out.with_extension("model_card.json"), card.to_json().as_bytes())?;
-            println!("wrote {} ({} parameters)", out.display(), model.num_params());
+        Command::Export { checkpoint, out, index, notes } => {
+            let (card, bytes) = publish::export_checkpoint(&checkpoint, &out, &notes)?;
+            println!(
+                "wrote {} ({} parameters, {:.1} MB) and {}",
+                out.display(),
+                card.parameters,
+                bytes as f64 / 1e6,
+                publish::card_path(&out).display()
+            );
+            if let Some(index) = &index {
+                let idx = publish::add_to_index(index, &out, &card, bytes)?;
+                println!("{} lists {} models", index.display(), idx.models.len());
+            }
         }
         Command::Bench { updates, preset, config } => {
             let threads = std::env::var("RAYON_NUM_THREADS")

@@ -261,11 +261,11 @@ pub struct AvNavNet {
 
 /// Cannot build a network for these inputs.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("the {what} input {h}×{w} is too small for its CNN")]
-pub struct ShapeError {
-    pub what: &'static str,
-    pub h: usize,
-    pub w: usize,
+pub enum ShapeError {
+    #[error("the {what} input {h}×{w} is too small for its CNN")]
+    InputTooSmall { what: &'static str, h: usize, w: usize },
+    #[error("model.num_classes is 0: the classifier needs the number of training sound categories")]
+    NoClasses,
 }
 
 impl AvNavNet {
@@ -278,6 +278,9 @@ impl AvNavNet {
         seed: u64,
         device: &Device,
     ) -> Result<AvNavNet, ShapeError> {
+        if with_classifier && config.num_classes == 0 {
+            return Err(ShapeError::NoClasses);
+        }
         let mut rng = Pcg32::new(seed, 0x1417);
         let h = config.hidden_size;
         let (dh, dw) = (shapes.depth_height, shapes.depth_width);
@@ -292,7 +295,7 @@ impl AvNavNet {
             config.encoder_style,
             device,
         )
-        .ok_or(ShapeError { what: "depth", h: dh, w: dw })?;
+        .ok_or(ShapeError::InputTooSmall { what: "depth", h: dh, w: dw })?;
         let audio_encoder = ConvEncoder::new(
             &mut rng,
             2,
@@ -303,7 +306,7 @@ impl AvNavNet {
             config.encoder_style,
             device,
         )
-        .ok_or(ShapeError { what: "spectrogram", h: sf, w: st })?;
+        .ok_or(ShapeError::InputTooSmall { what: "spectrogram", h: sf, w: st })?;
         let gru = FusedGru::new(&mut rng, 2 * h, h, device);
         let actor = new_linear(&mut rng, h, 4, LinearInit::Orthogonal(0.01), device);
         let critic = new_linear(&mut rng, h, 1, LinearInit::Orthogonal(1.0), device);
@@ -436,7 +439,8 @@ mod tests {
     #[test]
     fn paper_preset_has_the_reference_parameter_counts() {
         let device = Device::flex();
-        let replica = AvNavNet::new(&ModelConfig::paper(), shapes(128, 65, 69), true, true, 0, &device).unwrap();
+        let paper = ModelConfig { num_classes: 73, ..ModelConfig::paper() };
+        let replica = AvNavNet::new(&paper, shapes(128, 65, 69), true, true, 0, &device).unwrap();
         assert_eq!(replica.av_nav_param_count(), 4_346_693);
         // SA² heads (spec §6.1): AC 436,297 and LP 2,101,251; total 6,884,241.
         assert_eq!(replica.classifier.as_ref().map(|c| c.num_params()), Some(436_297));
@@ -459,7 +463,8 @@ mod tests {
     #[test]
     fn initialisation_is_deterministic_in_the_seed() {
         let device = Device::flex();
-        let net = |seed| AvNavNet::new(&ModelConfig::cpu(), shapes(64, 65, 26), true, true, seed, &device).unwrap();
+        let cpu = ModelConfig { num_classes: 73, ..ModelConfig::cpu() };
+        let net = |seed| AvNavNet::new(&cpu, shapes(64, 65, 26), true, true, seed, &device).unwrap();
         let w = |n: &AvNavNet| to_vec(n.gru.input.weight.val());
         assert_eq!(w(&net(3)), w(&net(3)));
         assert_ne!(w(&net(3)), w(&net(4)));

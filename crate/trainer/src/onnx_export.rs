@@ -209,7 +209,7 @@ pub fn export_policy(model: &AvNavNet, num_classes: usize, card: Option<&ModelCa
         Some(c) => {
             let mut x = audio.clone();
             let last = c.layers.len() - 1;
-            for (i, layer) in c.layers.iter().enumerate() {
+            for (i, layer) in c.effective_layers().iter().enumerate() {
                 let out = (i == last).then_some(contract::OUTPUT_CLASS_LOGITS);
                 x = g.linear(&format!("classifier.{i}"), &x, layer, out);
                 if i < last {

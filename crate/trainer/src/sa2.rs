@@ -11,8 +11,14 @@
 //!
 //! Intended method vs the published code (spec §6.2/§6.4), switchable in
 //! [`crate::config::Sa2Compat`]: cross-entropy on logits (the code applies it to softmax
-//! outputs) and a GRL coefficient λ_cls·λ(p) (the code scales by λ_cls twice). Spectral
-//! normalisation of the classifier layers is not implemented.
+//! outputs) and a GRL coefficient λ_cls·λ(p) (the code scales by λ_cls twice).
+//!
+//! Spectral normalisation (the reference's `SN-Linear` classifier layers, spec §6.1), switched by
+//! `sa2.classifier_spectral_norm`: each layer uses W/σ(W), σ the largest singular value. PyTorch
+//! keeps a power-iteration vector between steps and does one iteration per training forward; here
+//! σ's singular vectors are found afresh by power iteration to convergence on every forward (in
+//! plain f64 Rust, deterministic and stateless, so checkpoints need no extra state), and the
+//! gradient flows through σ = uᵀWv with u, v held constant, as in PyTorch.
 
 use crate::config::Sa2Config;
 use crate::model::{new_linear, LinearInit};
@@ -58,9 +64,59 @@ pub fn classifier_widths(d_in: usize, num_classes: usize) -> Vec<usize> {
     widths
 }
 
+/// The top singular vectors `(u, v)` of the row-major `rows × cols` matrix `w` (`u` of length
+/// `rows`, `v` of `cols`) and its largest singular value, by power iteration from a fixed start.
+pub fn top_singular_vectors(w: &[f32], rows: usize, cols: usize) -> (Vec<f64>, Vec<f64>, f64) {
+    let mut rng = Pcg32::new(0x5bec, 0x7241);
+    let mut v: Vec<f64> = (0..cols).map(|_| f64::from(rng.next_f32()) + 0.5).collect();
+    let normalize = |x: &mut Vec<f64>| {
+        let n = x.iter().map(|a| a * a).sum::<f64>().sqrt().max(1e-12);
+        x.iter_mut().for_each(|a| *a /= n);
+        n
+    };
+    normalize(&mut v);
+    let mut u = vec![0.0f64; rows];
+    let mut sigma = 0.0f64;
+    for _ in 0..200 {
+        for (r, ur) in u.iter_mut().enumerate() {
+            *ur = w[r * cols..(r + 1) * cols].iter().zip(&v).map(|(&a, b)| f64::from(a) * b).sum();
+        }
+        normalize(&mut u);
+        v.iter_mut().for_each(|x| *x = 0.0);
+        for (r, ur) in u.iter().enumerate() {
+            for (vc, &a) in v.iter_mut().zip(&w[r * cols..(r + 1) * cols]) {
+                *vc += f64::from(a) * ur;
+            }
+        }
+        let next = normalize(&mut v);
+        let converged = (next - sigma).abs() <= 1e-9 * next.max(1e-12);
+        sigma = next;
+        if converged {
+            break;
+        }
+    }
+    (u, v, sigma)
+}
+
+/// `weight` `[in, out]` (burn's layout) divided by its spectral norm; the gradient flows
+/// through σ = uᵀWv with the singular vectors held constant.
+pub fn spectral_normalized(weight: Tensor<2>) -> Tensor<2> {
+    let [d_in, d_out] = weight.dims();
+    let device = weight.device();
+    let data = crate::model::to_vec(weight.clone().detach());
+    let (u, v, _) = top_singular_vectors(&data, d_in, d_out);
+    let u = crate::model::tensor2(u.iter().map(|&x| x as f32).collect(), [1, d_in], &device);
+    let v = crate::model::tensor2(v.iter().map(|&x| x as f32).collect(), [d_out, 1], &device);
+    let sigma = u.matmul(weight.clone()).matmul(v);
+    weight / sigma
+}
+
 #[derive(Module, Debug)]
 pub struct AudioClassifier {
     pub layers: Vec<Linear>,
+    /// Use each layer's weight divided by its spectral norm (see the module docs).
+    #[module(skip)]
+    pub spectral_norm: bool,
 }
 
 impl AudioClassifier {
@@ -68,7 +124,25 @@ impl AudioClassifier {
         let widths = classifier_widths(d_in, num_classes);
         let layers =
             widths.windows(2).map(|w| new_linear(rng, w[0], w[1], LinearInit::PytorchDefault, device)).collect();
-        AudioClassifier { layers }
+        AudioClassifier { layers, spectral_norm: false }
+    }
+
+    /// The layers as the forward pass applies them (spectrally normalised weights when on), for
+    /// export.
+    pub fn effective_layers(&self) -> Vec<Linear> {
+        self.layers
+            .iter()
+            .map(|l| {
+                if self.spectral_norm {
+                    Linear {
+                        weight: burn::module::Param::from_tensor(spectral_normalized(l.weight.val())),
+                        bias: l.bias.clone(),
+                    }
+                } else {
+                    l.clone()
+                }
+            })
+            .collect()
     }
 
     pub fn num_classes(&self) -> usize {
@@ -80,7 +154,15 @@ impl AudioClassifier {
         let last = self.layers.len() - 1;
         let mut x = x;
         for (i, layer) in self.layers.iter().enumerate() {
-            x = layer.forward(x);
+            x = if self.spectral_norm {
+                let y = x.matmul(spectral_normalized(layer.weight.val()));
+                match &layer.bias {
+                    Some(b) => y + b.val().unsqueeze::<2>(),
+                    None => y,
+                }
+            } else {
+                layer.forward(x)
+            };
             if i < last {
                 x = leaky_relu(x, 0.2);
             }
@@ -174,6 +256,23 @@ mod tests {
         for (got, want) in g.iter().zip([-0.3, -0.6, -0.9]) {
             assert!((got - want).abs() < 1e-6, "{g:?}");
         }
+    }
+
+    #[test]
+    fn spectral_normalisation_gives_unit_largest_singular_value() {
+        let device = Device::flex();
+        let mut rng = Pcg32::new(1, 2);
+        let w: Vec<f32> = (0..12 * 7).map(|_| rng.next_f32() - 0.5).collect();
+        let (_, _, sigma) = top_singular_vectors(&w, 12, 7);
+        // σ² is the largest eigenvalue of WᵀW: check ‖WᵀW v‖ = σ² for the found v.
+        let (_, v, _) = top_singular_vectors(&w, 12, 7);
+        let wv: Vec<f64> = (0..12).map(|r| (0..7).map(|c| f64::from(w[r * 7 + c]) * v[c]).sum()).collect();
+        let wtwv: Vec<f64> = (0..7).map(|c| (0..12).map(|r| f64::from(w[r * 7 + c]) * wv[r]).sum()).collect();
+        let norm = wtwv.iter().map(|x| x * x).sum::<f64>().sqrt();
+        assert!((norm - sigma * sigma).abs() < 1e-6 * norm, "{norm} vs {}", sigma * sigma);
+        let normalized = to_vec(spectral_normalized(tensor2(w, [12, 7], &device)));
+        let (_, _, s1) = top_singular_vectors(&normalized, 12, 7);
+        assert!((s1 - 1.0).abs() < 1e-5, "{s1}");
     }
 
     #[test]

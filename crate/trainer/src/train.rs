@@ -20,7 +20,6 @@ use crate::ppo::{ppo_update, sample_categorical, RolloutStorage, UpdateStats, Up
 use burn::module::Module;
 use burn::tensor::Device;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use sasavan_policy::{ModelCard, SoundSplit};
 use sasavan_sim::agent::Action;
 use sasavan_sim::audio::spectrogram::SpectrogramShape;
 use sasavan_sim::env::{AudioGoalEnv, EnvConfig, EpisodeOrder, Observation, StepInfo};
@@ -69,9 +68,10 @@ pub fn input_shapes(config: &TrainConfig) -> InputShapes {
     }
 }
 
-/// A fresh network for `config`, on `device`.
+/// A fresh network for `config`, on `device`. `model.num_classes` must be resolved
+/// ([`resolve_num_classes`]) when the classifier is on.
 pub fn build_model(config: &TrainConfig, device: &Device) -> Result<AvNavNet, TrainError> {
-    AvNavNet::new(
+    let mut model = AvNavNet::new(
         &config.model,
         input_shapes(config),
         config.sa2.classifier,
@@ -80,8 +80,37 @@ pub fn build_model(config: &TrainConfig, device: &Device) -> Result<AvNavNet, Tr
         device,
     )
     .map_err(|e| {
-        TrainError::Config(ConfigError::Invalid { file: "(config)".into(), field: "env.depth", reason: e.to_string() })
-    })
+        let field = match e {
+            crate::model::ShapeError::NoClasses => "model.num_classes",
+            crate::model::ShapeError::InputTooSmall { .. } => "env.depth",
+        };
+        TrainError::Config(ConfigError::Invalid { file: "(config)".into(), field, reason: e.to_string() })
+    })?;
+    if let Some(c) = model.classifier.as_mut() {
+        c.spectral_norm = config.sa2.classifier_spectral_norm;
+    }
+    Ok(model)
+}
+
+/// Fills in `model.num_classes` from the sound library's training categories (the SA²
+/// classifier's classes), or checks a value the config gives against it.
+pub fn resolve_num_classes(config: &mut TrainConfig, file: &str) -> Result<(), TrainError> {
+    let library_classes = data::sound_library().train_class_count() as usize;
+    match config.model.num_classes {
+        0 => config.model.num_classes = library_classes,
+        n if n == library_classes => {}
+        n => {
+            return Err(TrainError::Config(ConfigError::Invalid {
+                file: file.into(),
+                field: "model.num_classes",
+                reason: format!(
+                    "{n}, but the sound library has {library_classes} training categories (leave the field out to \
+                     use the library's count)"
+                ),
+            }))
+        }
+    }
+    Ok(())
 }
 
 /// Seconds spent in each phase of an update.
@@ -121,7 +150,7 @@ pub struct TrainOptions {
     pub stop_after_updates: Option<u64>,
     /// Draw the progress bar (hidden anyway when stderr is not a terminal).
     pub progress_bar: bool,
-    /// Export `policy.onnx` + `model_card.json` of the selected checkpoint at the end.
+    /// Export `policy.onnx` + `policy.model_card.json` of the selected checkpoint at the end.
     pub export_at_end: bool,
 }
 
@@ -150,8 +179,14 @@ fn make_envs(config: &TrainConfig, data: &Dataset) -> Result<Vec<AudioGoalEnv>, 
     let env_config = EnvConfig { episode_order: EpisodeOrder::Shuffled, ..config.env.clone() };
     (0..config.run.num_envs)
         .map(|_| {
-            AudioGoalEnv::new(data.scenes.clone(), &data.episodes, env_config.clone(), &data.source)
-                .map_err(|e| TrainError::Env(e.to_string()))
+            AudioGoalEnv::with_library(
+                data.scenes.clone(),
+                data.library.clone(),
+                &data.episodes,
+                env_config.clone(),
+                &data.source,
+            )
+            .map_err(|e| TrainError::Env(e.to_string()))
         })
         .collect()
 }
@@ -182,8 +217,9 @@ fn check_observation(shapes: &InputShapes, obs: &Observation) -> Result<(), Trai
 
 impl Trainer {
     /// A new run from `config`.
-    pub fn new(config: TrainConfig) -> Result<Trainer, TrainError> {
+    pub fn new(mut config: TrainConfig) -> Result<Trainer, TrainError> {
         config.validate("(config)")?;
+        resolve_num_classes(&mut config, "(config)")?;
         let device = Device::flex().autodiff();
         let model = build_model(&config, &device)?;
         let train_data = data::load_split(&config.data, &config.data.train_split, config.run.seed)?;
@@ -445,47 +481,9 @@ impl Trainer {
             seed: self.config.run.seed ^ 0x0e7a_1000 ^ self.progress.updates,
             parallel: self.config.run.num_envs as usize,
             keep_trajectories: false,
+            progress_bar: false,
         };
-        eval::evaluate(&mut policy, &val.scenes, &val.episodes, &self.config.env, &val.source, &indices, &options)
-            .map(Some)
-            .map_err(TrainError::Eval)
-    }
-
-    /// The model card of the current state.
-    pub fn model_card(&self, metrics: &[(&str, EpisodeMetrics)]) -> ModelCard {
-        let mut card = ModelCard {
-            model: if self.config.sa2.classifier || self.config.sa2.location_predictor {
-                "sa2_av_nav"
-            } else {
-                "av_nav"
-            }
-            .into(),
-            config: serde_json::to_value(&self.config).unwrap_or_default(),
-            seed: self.config.run.seed,
-            env_steps: self.progress.env_steps,
-            updates: self.progress.updates,
-            wall_clock_s: self.progress.wall_clock_s,
-            git_commit: self.git_commit.clone(),
-            sound_split: SoundSplit {
-                train: self.train_data.sound_categories(),
-                val: self.val_data.as_ref().map(|d| d.sound_categories()).unwrap_or_default(),
-                episode_sources: std::iter::once(self.train_data.source.clone())
-                    .chain(self.val_data.as_ref().map(|d| d.source.clone()))
-                    .collect(),
-            },
-            parameters: self.model.num_params() as u64,
-            metrics: Default::default(),
-        };
-        for (name, m) in metrics {
-            let v = serde_json::to_value(m).unwrap_or_default();
-            if let Some(obj) = v.as_object() {
-                card.metrics.insert(
-                    name.to_string(),
-                    obj.iter().filter_map(|(k, v)| v.as_f64().map(|x| (k.clone(), x))).collect(),
-                );
-            }
-        }
-        card
+        eval::evaluate(&mut policy, val, &self.config.env, &indices, &options).map(Some).map_err(TrainError::Eval)
     }
 }
 
@@ -545,7 +543,7 @@ fn prune_checkpoints(dir: &Path, keep: u32) {
 
 /// Runs (or resumes) training into `options.out_dir`: `metrics.jsonl`, `learning_curve.png`,
 /// `checkpoints/`, `latest.ckpt`, `best.ckpt` (best validation SPL) and, at the end,
-/// `policy.onnx` + `model_card.json` of the best checkpoint (or the latest without validation).
+/// `policy.onnx` + `policy.model_card.json` of the best checkpoint (or the latest without validation).
 pub fn run_training(config: Option<TrainConfig>, options: &TrainOptions) -> Result<TrainSummary, TrainError> {
     let out = &options.out_dir;
     std::fs::create_dir_all(out).map_err(|e| io_err(out, e))?;
@@ -637,25 +635,8 @@ pub fn run_training(config: Option<TrainConfig>, options: &TrainOptions) -> Resu
     }
     bar.finish_and_clear();
     if options.export_at_end && trainer.progress.updates == total_updates {
-        let (source, file) = if best.exists() {
-            (Checkpoint::load(&best)?, best.clone())
-        } else {
-            (trainer.checkpoint(), latest.clone())
-        };
-        let model =
-            apply_parameters(build_model(&cfg, &Device::flex())?, &source.parameters, &file.display().to_string())?;
-        let (train, _) = trainer.window_metrics();
-        let mut metrics = vec![("train_window", train)];
-        let best_update = source.header.progress.updates;
-        if let Some(v) = read_metrics(&metrics_path).iter().find(|r| r.update == best_update).and_then(|r| r.val) {
-            metrics.push(("val", v));
-        }
-        let mut card = trainer.model_card(&metrics);
-        card.env_steps = source.header.progress.env_steps;
-        card.updates = source.header.progress.updates;
-        let bytes = crate::onnx_export::export_policy_bytes(&model, cfg.model.num_classes, Some(&card));
-        crate::checkpoint::write_atomic(&out.join("policy.onnx"), &bytes)?;
-        crate::checkpoint::write_atomic(&out.join("model_card.json"), card.to_json().as_bytes())?;
+        let source = if best.exists() { &best } else { &latest };
+        crate::publish::export_checkpoint(source, &out.join("policy.onnx"), "")?;
     }
     let (final_train, _) = trainer.window_metrics();
     Ok(TrainSummary {
@@ -667,4 +648,60 @@ pub fn run_training(config: Option<TrainConfig>, options: &TrainOptions) -> Resu
         best_update: trainer.progress.best_update,
         out_dir: out.clone(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A smoke-sized config on generated data (which, like the committed datasets, carries sounds).
+    fn small_config() -> TrainConfig {
+        let text = include_str!("../../../configs/smoke.toml");
+        let mut config = TrainConfig::from_toml_str(text, "configs/smoke.toml").unwrap();
+        config.run.validation_interval = 0;
+        config
+    }
+
+    #[test]
+    fn rollouts_carry_binaural_spectrograms_and_sound_class_targets() {
+        let mut trainer = Trainer::new(small_config()).unwrap();
+        assert_eq!(
+            trainer.config.model.num_classes,
+            data::sound_library().train_class_count() as usize,
+            "num_classes comes from the sound library's training categories"
+        );
+        assert_eq!(trainer.model.classifier.as_ref().map(|c| c.num_classes()), Some(73));
+        trainer.collect_rollout().unwrap();
+        let s = &trainer.storage;
+        let sl = s.shapes.spectrogram_len();
+        let energy: f64 = s.spectrogram.iter().map(|&x| f64::from(x.abs())).sum();
+        assert!(energy > 0.0, "the training spectrograms are silent");
+        // Channels are last (F × T × 2): left and right differ somewhere (binaural, not mono).
+        let binaural = (0..s.steps * s.envs).any(|i| {
+            let obs = &s.spectrogram[i * sl..(i + 1) * sl];
+            obs.chunks_exact(2).any(|lr| (lr[0] - lr[1]).abs() > 1e-3)
+        });
+        assert!(binaural, "left and right spectrogram channels are identical everywhere");
+        assert!(s.class_ids.iter().all(|&c| (0..73).contains(&c)), "every training episode has a class target");
+        assert!(s.location_targets.iter().any(|&x| x != 0.0));
+    }
+
+    #[test]
+    fn an_update_trains_the_audio_encoder_on_the_spectrograms() {
+        let mut trainer = Trainer::new(small_config()).unwrap();
+        let weights = |t: &Trainer| crate::model::to_vec(t.model.audio_encoder.convs[0].weight.val());
+        let before = weights(&trainer);
+        trainer.train_one_update().unwrap();
+        // With silent spectrograms the first audio conv's weights get no gradient and stay put.
+        let moved = before.iter().zip(weights(&trainer)).filter(|(a, b)| *a != b).count();
+        assert!(moved * 2 > before.len(), "only {moved} of {} audio conv weights moved", before.len());
+    }
+
+    #[test]
+    fn a_num_classes_that_disagrees_with_the_library_is_rejected() {
+        let mut config = small_config();
+        config.model.num_classes = 5;
+        let e = Trainer::new(config).err().map(|e| e.to_string()).unwrap_or_default();
+        assert!(e.contains("model.num_classes") && e.contains("73"), "{e}");
+    }
 }

@@ -1,8 +1,10 @@
 //! PPO learns: on one small generated apartment where every episode leads to the same goal
 //! (starts 2–3.5 m away, success = STOP within 1 m as SoundSpaces upstream), about 50 k env
 //! steps (~1.5 CPU-minutes in release on 2 cores) give a policy that clearly beats both random
-//! baselines on the same episodes. The generated episodes carry no sound, so this is depth-only
-//! learning: the policy has to recognise where the goal is from what it sees and call STOP there.
+//! baselines on the same episodes. The generated episodes carry no sound here
+//! (`generated_sounds = false` in the config), so this is depth-only learning: the policy has to
+//! recognise where the goal is from what it sees and call STOP there. That training uses the
+//! binaural audio is pinned by the trainer's unit tests (`train::tests`).
 
 use sasavan_trainer::eval::{evaluate, evaluate_builtin, BurnPolicy, EvalOptions};
 use sasavan_trainer::train::{run_training, TrainOptions, Trainer};
@@ -23,16 +25,12 @@ fn ppo_beats_the_random_agent_on_a_small_apartment() {
     let trainer = Trainer::resume(ckpt, "latest.ckpt").unwrap();
     let data = &trainer.train_data;
     let indices: Vec<u32> = (0..100.min(data.episodes.len() as u32)).collect();
-    let options = EvalOptions { deterministic: false, seed: 11, parallel: 8, keep_trajectories: false };
+    let options =
+        EvalOptions { deterministic: false, seed: 11, parallel: 8, keep_trajectories: false, progress_bar: false };
     let mut policy = BurnPolicy::new(&trainer.model);
-    let trained = evaluate(&mut policy, &data.scenes, &data.episodes, &config.env, &data.source, &indices, &options)
-        .unwrap()
-        .mean;
-    let random =
-        evaluate_builtin("random", &data.scenes, &data.episodes, &config.env, &data.source, &indices, 11).unwrap();
-    let oracle_stop =
-        evaluate_builtin("random-oracle-stop", &data.scenes, &data.episodes, &config.env, &data.source, &indices, 11)
-            .unwrap();
+    let trained = evaluate(&mut policy, data, &config.env, &indices, &options).unwrap().mean;
+    let random = evaluate_builtin("random", data, &config.env, &indices, 11).unwrap();
+    let oracle_stop = evaluate_builtin("random-oracle-stop", data, &config.env, &indices, 11).unwrap();
     println!(
         "after {} env steps ({trained_for:.0} s): trained SR {:.2} SPL {:.2} SoftSPL {:.2} DTG {:.2} | random SR {:.2} \
          SoftSPL {:.2} DTG {:.2} | random-oracle-stop SR {:.2} SPL {:.2}",

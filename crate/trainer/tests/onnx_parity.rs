@@ -111,8 +111,15 @@ fn check_parity(model: AvNavNet, num_classes: usize, batch: usize) -> f32 {
 #[test]
 fn exported_sa2_policy_matches_burn_on_random_inputs_and_a_20_step_rollout() {
     let device = Device::flex();
-    let model = AvNavNet::new(&ModelConfig::cpu(), shapes(64), true, true, 3, &device).unwrap();
-    let worst = check_parity(perturbed(model, 1), 73, 3);
+    let model =
+        AvNavNet::new(&ModelConfig { num_classes: 73, ..ModelConfig::cpu() }, shapes(64), true, true, 3, &device)
+            .unwrap();
+    let mut model = perturbed(model, 1);
+    // The classifier's spectrally normalised weights are baked into the export.
+    if let Some(c) = model.classifier.as_mut() {
+        c.spectral_norm = true;
+    }
+    let worst = check_parity(model, 73, 3);
     println!("sa2 cpu preset: max abs diff {worst:e}");
 }
 
@@ -134,7 +141,9 @@ fn exported_plain_av_nav_exports_zero_heads_and_matches() {
 #[test]
 fn burn_policy_wrapper_and_model_card_metadata_survive_export() {
     let device = Device::flex();
-    let model = AvNavNet::new(&ModelConfig::cpu(), shapes(64), false, true, 9, &device).unwrap();
+    let model =
+        AvNavNet::new(&ModelConfig { num_classes: 73, ..ModelConfig::cpu() }, shapes(64), false, true, 9, &device)
+            .unwrap();
     let card = sasavan_policy::ModelCard { model: "test".into(), seed: 9, ..Default::default() };
     let bytes = export_policy_bytes(&model, 73, Some(&card));
     let runner = PolicyRunner::from_bytes(&bytes, "card.onnx").unwrap();

@@ -80,7 +80,7 @@ fn a_stopped_and_resumed_run_equals_the_uninterrupted_one_bit_for_bit() {
     assert_eq!(ma.len(), 4);
     assert_eq!(comparable(&ma), comparable(&mb));
     // Every artefact of a finished run is there.
-    for f in ["best.ckpt", "policy.onnx", "model_card.json", "learning_curve.png", "config.toml"] {
+    for f in ["best.ckpt", "policy.onnx", "policy.model_card.json", "learning_curve.png", "config.toml"] {
         assert!(split.join(f).exists(), "{f} missing");
     }
     let _ = std::fs::remove_dir_all(&straight);

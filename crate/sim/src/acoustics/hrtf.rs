@@ -11,9 +11,11 @@
 //!
 //! Every response this module produces has the form `delay + (P + α·Q)` (with `P`, `Q` the two
 //! parts of the head-shadow filter), which lets the renderer accumulate arrivals cheaply. A
-//! measured HRTF (e.g. MIT KEMAR, see `sound-pool.md` §5) will become another [`Hrtf`] variant that
-//! supplies a per-direction spectrum instead; the renderer's per-arrival loop is where it plugs in.
+//! measured HRTF ([`Hrtf::Measured`], MIT KEMAR via openal-soft, see [`super::hrtf_measured`])
+//! supplies a per-direction delay and magnitude spectrum instead; the renderer applies it per
+//! arrival and ear.
 
+use super::hrtf_measured::MeasuredHrtf;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
@@ -38,7 +40,7 @@ impl Ear {
 }
 
 /// The head model used for every arrival.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "model", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Hrtf {
     /// Brown–Duda spherical head (plus the rear pinna shadow described in the module docs).
@@ -49,6 +51,10 @@ pub enum Hrtf {
     /// Two coincident omnidirectional microphones at the head centre: no ITD, no ILD. Handy for
     /// comparing against mono room-acoustics references.
     Omni,
+    /// A measured HRTF (`{"model": "measured", "name": "kemar-openal-44100"}` in a config). Config
+    /// files hold only the name; the host attaches the data (`sasavan sounds fetch` converts it
+    /// into the sound cache), and a renderer refuses a measured HRTF without data.
+    Measured(MeasuredHrtf),
 }
 
 impl Default for Hrtf {
@@ -81,6 +87,12 @@ impl Hrtf {
     pub fn ear_response(&self, direction_in_head: Vec3, ear: Ear) -> EarResponse {
         match *self {
             Hrtf::Omni => EarResponse { delay_s: 0.0, shadow_alpha: 1.0 },
+            // The spectrum is applied by the renderer (see `super::hrtf_measured`); α = 1 makes
+            // the shelf flat.
+            Hrtf::Measured(ref m) => EarResponse {
+                delay_s: m.data.as_ref().map_or(0.0, |d| d.delay_s(direction_in_head, ear)),
+                shadow_alpha: 1.0,
+            },
             Hrtf::SphericalHead { head_radius_m } => {
                 let cos_theta = direction_in_head.dot(ear.axis_in_head()).clamp(-1.0, 1.0);
                 let theta = libm::acosf(cos_theta);
@@ -103,7 +115,7 @@ impl Hrtf {
     /// The head-shadow corner `ω₀ = c/a` in rad/s (irrelevant for [`Hrtf::Omni`], whose α is 1).
     pub fn shadow_corner_rad_s(&self) -> f32 {
         match *self {
-            Hrtf::Omni => SPEED_OF_SOUND_FOR_HEAD_M_S / DEFAULT_HEAD_RADIUS_M,
+            Hrtf::Omni | Hrtf::Measured(_) => SPEED_OF_SOUND_FOR_HEAD_M_S / DEFAULT_HEAD_RADIUS_M,
             Hrtf::SphericalHead { head_radius_m } => SPEED_OF_SOUND_FOR_HEAD_M_S / head_radius_m,
         }
     }
@@ -111,6 +123,14 @@ impl Hrtf {
     pub(crate) fn validate(&self) -> Result<(), String> {
         match *self {
             Hrtf::Omni => Ok(()),
+            Hrtf::Measured(ref m) => match m.data {
+                Some(_) => Ok(()),
+                None => Err(format!(
+                    "measured HRTF \"{}\" has no data attached: the host loads it (run `sasavan sounds \
+                     fetch` to convert it into the sound cache)",
+                    m.name
+                )),
+            },
             Hrtf::SphericalHead { head_radius_m } => {
                 if head_radius_m.is_finite() && (0.03..=0.2).contains(&head_radius_m) {
                     Ok(())

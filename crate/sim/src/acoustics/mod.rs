@@ -29,6 +29,7 @@ mod cache;
 pub mod fft;
 mod geometry;
 pub mod hrtf;
+pub mod hrtf_measured;
 pub mod paths;
 pub mod render;
 pub mod reverb;
@@ -37,6 +38,7 @@ pub use cache::{RirCache, RirKey};
 /// Re-exported so callers (the CLI, the web app) need not depend on glam themselves.
 pub use glam::{Vec2, Vec3};
 pub use hrtf::{Ear, EarResponse, Hrtf};
+pub use hrtf_measured::{MeasuredHrtf, MeasuredHrtfData};
 pub use paths::{Arrival, ArrivalKind};
 pub use render::{head_from_world, AcousticRenderer};
 pub use reverb::{ReverbFormula, RoomAcoustics};

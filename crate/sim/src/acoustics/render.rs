@@ -95,6 +95,7 @@ impl AcousticRenderer {
         }
         let head_radius = match config.hrtf {
             Hrtf::SphericalHead { head_radius_m } => Some(head_radius_m),
+            Hrtf::Measured(_) => Some(super::hrtf::DEFAULT_HEAD_RADIUS_M),
             Hrtf::Omni => None,
         };
         let noise = config.late_reverb.then(|| {
@@ -243,18 +244,36 @@ impl AcousticRenderer {
         // u (Σ G·z) and v (Σ α·G·z) per (heading, ear), re and im.
         let mut acc = vec![0.0f32; combos * 4 * bins];
         let mut gains = vec![0.0f32; bins];
+        let measured = match &self.config.hrtf {
+            Hrtf::Measured(m) => m.data.as_deref(),
+            _ => None,
+        };
+        // Measured HRTF: the arrival's gains times the ear's magnitude response, α = 1.
+        let mut ear_gains = vec![0.0f32; if measured.is_some() { bins } else { 0 }];
+        let mut magnitudes = vec![0.0f32; measured.map_or(0, |m| m.bins() as usize)];
+        let bin_ratio = fs as f32 / window as f32 / measured.map_or(1.0, |m| m.bin_hz());
         for arrival in arrivals {
             table.band_spectrum(&arrival.band_gains, &mut gains);
             for (h, rotation) in headings.iter().enumerate() {
                 let dir = head_from_world(arrival.direction, *rotation);
                 for (e, ear) in Ear::BOTH.iter().enumerate() {
-                    let response = self.config.hrtf.ear_response(dir, *ear);
-                    let delay = f64::from(arrival.delay_s + response.delay_s) * f64::from(fs) + f64::from(margin);
+                    let (delay_s, alpha, spectrum) = match measured {
+                        Some(m) => {
+                            let delay_s = m.response_into(dir, *ear, &mut magnitudes);
+                            apply_magnitudes(&gains, &magnitudes, bin_ratio, &mut ear_gains);
+                            (delay_s, 1.0, &ear_gains)
+                        }
+                        None => {
+                            let response = self.config.hrtf.ear_response(dir, *ear);
+                            (response.delay_s, response.shadow_alpha, &gains)
+                        }
+                    };
+                    let delay = f64::from(arrival.delay_s + delay_s) * f64::from(fs) + f64::from(margin);
                     let base = (h * 2 + e) * 4 * bins;
                     let (u_re, rest) = acc[base..base + 4 * bins].split_at_mut(bins);
                     let (u_im, rest) = rest.split_at_mut(bins);
                     let (v_re, v_im) = rest.split_at_mut(bins);
-                    accumulate(u_re, u_im, v_re, v_im, &gains, delay, window, response.shadow_alpha);
+                    accumulate(u_re, u_im, v_re, v_im, spectrum, delay, window, alpha);
                 }
             }
         }
@@ -533,6 +552,23 @@ fn accumulate(
             vi[r] += alpha * ti;
         }
         (z_re, z_im) = (z_re * block_re - z_im * block_im, z_re * block_im + z_im * block_re);
+    }
+}
+
+/// `out[k] = gains[k] · |H|(k·bin_ratio)`: a measured magnitude response (bins of its own spacing,
+/// linear between them) resampled onto the synthesis window's bins.
+fn apply_magnitudes(gains: &[f32], magnitudes: &[f32], bin_ratio: f32, out: &mut [f32]) {
+    let last = magnitudes.len().saturating_sub(1);
+    for (k, (o, &g)) in out.iter_mut().zip(gains).enumerate() {
+        let pos = k as f32 * bin_ratio;
+        let j = pos as usize;
+        let m = if j >= last {
+            magnitudes[last]
+        } else {
+            let w = pos - j as f32;
+            magnitudes[j] + w * (magnitudes[j + 1] - magnitudes[j])
+        };
+        *o = g * m;
     }
 }
 

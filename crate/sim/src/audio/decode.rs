@@ -105,8 +105,9 @@ pub fn decode_clip(bytes: &[u8], file_name: &str, target_hz: u32) -> Result<Vec<
     Ok(one_second(&mono, from_hz, target_hz))
 }
 
-/// Decodes to mono at the file's own rate.
-fn decode_mono(bytes: &[u8], file_name: &str) -> Result<(Vec<f32>, u32), DecodeFailure> {
+/// Decodes to mono (channels averaged) at the file's own rate, returned with it. Used by the
+/// real pack's fetch step, which joins short files before cutting.
+pub fn decode_mono(bytes: &[u8], file_name: &str) -> Result<(Vec<f32>, u32), DecodeFailure> {
     if bytes.is_empty() {
         return Err(DecodeFailure::Empty);
     }
@@ -174,8 +175,9 @@ fn decode_mono(bytes: &[u8], file_name: &str) -> Result<(Vec<f32>, u32), DecodeF
     Ok((mono, rate))
 }
 
-/// Exactly one second at `to_hz` from `mono` at `from_hz` (rates already validated).
-fn one_second(mono: &[f32], from_hz: u32, to_hz: u32) -> Vec<f32> {
+/// Exactly one second at `to_hz` from `mono` at `from_hz` (rates already validated), by the
+/// rules in the module docs.
+pub fn one_second(mono: &[f32], from_hz: u32, to_hz: u32) -> Vec<f32> {
     let window = from_hz as usize;
     let out_len = to_hz as usize;
     if mono.len() >= window {

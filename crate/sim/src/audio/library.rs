@@ -1,6 +1,8 @@
 //! The sound library an env draws from: the embedded procedural bank plus sounds a user loaded
 //! (decoded elsewhere: the library never touches the filesystem). Names are namespaced so they
-//! never collide: embedded categories keep their bare names, user sounds are `user/<name>`.
+//! never collide: embedded categories keep their bare names, user sounds are `user/<name>`, and
+//! the real recorded pack (`sasavan sounds fetch`, read by the `sasavan-sound-pack` crate) is
+//! `real/<name>`. [`SoundSelection`] picks the embedded bank, the real pack or both.
 //!
 //! Training-class ids (the SA² classifier's targets) are dense over the library's
 //! [`SoundSplit::Train`] entries, in library order.
@@ -12,14 +14,59 @@ use std::sync::{Arc, Mutex};
 
 /// Prefix of user-loaded sound names.
 pub const USER_PREFIX: &str = "user/";
+/// Prefix of the real recorded pack's sound names.
+pub const REAL_PREFIX: &str = "real/";
+
+/// Which sounds a library offers episodes and the trainer.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SoundSelection {
+    /// The embedded procedural bank only (no files needed; the default).
+    #[default]
+    Embedded,
+    /// The real recorded pack only (`real/<name>`).
+    Real,
+    /// Both, embedded first.
+    Both,
+}
+
+impl SoundSelection {
+    pub fn includes_embedded(self) -> bool {
+        matches!(self, SoundSelection::Embedded | SoundSelection::Both)
+    }
+    pub fn includes_real(self) -> bool {
+        matches!(self, SoundSelection::Real | SoundSelection::Both)
+    }
+}
+
+impl core::str::FromStr for SoundSelection {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "embedded" => Ok(SoundSelection::Embedded),
+            "real" => Ok(SoundSelection::Real),
+            "both" => Ok(SoundSelection::Both),
+            other => Err(format!("unknown sound selection \"{other}\" (known: embedded, real, both)")),
+        }
+    }
+}
 
 /// Where a library entry's audio comes from.
 #[derive(Clone, Debug, PartialEq)]
 pub enum SoundOrigin {
     /// An embedded bank category, synthesised on demand.
     Embedded { category_index: u32 },
-    /// Decoded one-second clips (one per variant) at `sample_rate_hz`.
+    /// Decoded one-second clips (one per variant) at `sample_rate_hz`, from a user folder.
     Clips { sample_rate_hz: u32, variants: Vec<Arc<[f32]>> },
+    /// One-second clips of the real recorded pack, with where they come from.
+    Recorded {
+        sample_rate_hz: u32,
+        variants: Vec<Arc<[f32]>>,
+        /// The Debian packages the clips were cut from.
+        source: String,
+        /// The clips' licences (SPDX-like, `; `-separated when they differ).
+        licence: String,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -39,6 +86,18 @@ pub struct UserSound {
     pub split: SoundSplit,
     pub sample_rate_hz: u32,
     pub variants: Vec<Arc<[f32]>>,
+}
+
+/// A category of the real pack to add: name (without prefix), family (the manifest's group),
+/// split, one clip per variant, provenance.
+pub struct RecordedSound {
+    pub name: String,
+    pub family: String,
+    pub split: SoundSplit,
+    pub sample_rate_hz: u32,
+    pub variants: Vec<Arc<[f32]>>,
+    pub source: String,
+    pub licence: String,
 }
 
 /// Categories by name with lazily rendered, cached clips. Shared between envs (`Arc`).
@@ -82,6 +141,35 @@ impl SoundLibrary {
             })
             .collect();
         SoundLibrary { bank, entries, by_name, train_ids, clips: Mutex::new(BTreeMap::new()) }
+    }
+
+    /// The library of `selection`: the embedded bank and/or `recorded` (the real pack) as
+    /// `real/<name>`. `recorded` is ignored for [`SoundSelection::Embedded`].
+    pub fn select(selection: SoundSelection, recorded: Vec<RecordedSound>) -> SoundLibrary {
+        let mut library = SoundLibrary::embedded();
+        if !selection.includes_embedded() {
+            library.entries.clear();
+        }
+        if selection.includes_real() {
+            library = library.with_recorded_sounds(recorded);
+        }
+        SoundLibrary::from_entries(library.bank, library.entries)
+    }
+
+    /// Adds real-pack categories as `real/<name>` (replacing entries of the same name).
+    pub fn with_recorded_sounds(self, sounds: Vec<RecordedSound>) -> SoundLibrary {
+        let mut entries = self.entries;
+        for RecordedSound { name, family, split, sample_rate_hz, variants, source, licence } in sounds {
+            let name = format!("{REAL_PREFIX}{name}");
+            entries.retain(|e| e.name != name);
+            entries.push(SoundEntry {
+                name,
+                family,
+                split,
+                origin: SoundOrigin::Recorded { sample_rate_hz, variants, source, licence },
+            });
+        }
+        SoundLibrary::from_entries(self.bank, entries)
     }
 
     /// Adds user clips as `user/<name>` (replacing an entry of the same name).
@@ -132,7 +220,9 @@ impl SoundLibrary {
     pub fn variant_count(&self, id: u32) -> u32 {
         match self.entries.get(id as usize).map(|e| &e.origin) {
             Some(SoundOrigin::Embedded { .. }) => self.bank.variants_per_category(),
-            Some(SoundOrigin::Clips { variants, .. }) => variants.len().max(1) as u32,
+            Some(SoundOrigin::Clips { variants, .. } | SoundOrigin::Recorded { variants, .. }) => {
+                variants.len().max(1) as u32
+            }
             None => 0,
         }
     }
@@ -150,7 +240,8 @@ impl SoundLibrary {
         }
         let clip: Arc<[f32]> = match &entry.origin {
             SoundOrigin::Embedded { category_index } => self.bank.clip(*category_index, variant, sample_rate_hz).into(),
-            SoundOrigin::Clips { sample_rate_hz: rate, variants } => {
+            SoundOrigin::Clips { sample_rate_hz: rate, variants }
+            | SoundOrigin::Recorded { sample_rate_hz: rate, variants, .. } => {
                 let v = variants.get(variant as usize)?;
                 if *rate == sample_rate_hz {
                     v.clone()
@@ -189,5 +280,41 @@ mod tests {
         assert_eq!(lib.clip(id, 5, 16_000).unwrap().len(), 16_000, "resampled to the requested rate");
         let ids: Vec<u32> = lib.in_split(SoundSplit::Train).iter().filter_map(|&i| lib.train_class_id(i)).collect();
         assert_eq!(ids, (0..n_train + 1).collect::<Vec<_>>());
+    }
+
+    fn recorded(name: &str, split: SoundSplit) -> RecordedSound {
+        RecordedSound {
+            name: name.into(),
+            family: "animals".into(),
+            split,
+            sample_rate_hz: 16_000,
+            variants: vec![vec![0.25; 16_000].into(), vec![-0.25; 16_000].into()],
+            source: "tuxpaint-stamps-default".into(),
+            licence: "GPL-2".into(),
+        }
+    }
+
+    #[test]
+    fn selection_merges_real_pack_under_its_own_prefix() {
+        let embedded = SoundLibrary::embedded();
+        let bank_name = embedded.entries()[0].name.clone();
+        let pack = || vec![recorded(&bank_name, SoundSplit::Train), recorded("cow", SoundSplit::Test)];
+        let both = SoundLibrary::select(SoundSelection::Both, pack());
+        assert_eq!(both.entries().len(), embedded.entries().len() + 2);
+        // Same bare name in the bank and the pack: two entries, no collision.
+        assert!(both.find(&bank_name).is_some());
+        let real = both.find(&format!("real/{bank_name}")).unwrap();
+        assert_eq!(both.train_class_id(real), Some(embedded.train_class_count()));
+        assert_eq!(both.variant_count(real), 2);
+        assert_eq!(both.clip(real, 3, 16_000).unwrap()[0], -0.25, "variant taken modulo the count");
+
+        let only = SoundLibrary::select(SoundSelection::Real, pack());
+        assert_eq!(only.entries().len(), 2);
+        assert_eq!(only.train_class_count(), 1);
+        assert!(only.find(&bank_name).is_none() && only.find("real/cow").is_some());
+        let plain = SoundLibrary::select(SoundSelection::Embedded, pack());
+        assert_eq!(plain.entries(), embedded.entries());
+        assert_eq!("both".parse::<SoundSelection>(), Ok(SoundSelection::Both));
+        assert!("all".parse::<SoundSelection>().is_err());
     }
 }

@@ -1,0 +1,205 @@
+//! Publishing a trained policy into `models/`: the ONNX file, its model card (JSON, also embedded
+//! in the ONNX metadata) and `models/index.json`, the list the browser viewer reads.
+//!
+//! `index.json` (format 1; paths relative to the index's folder):
+//!
+//! ```json
+//! { "format": 1,
+//!   "models": [ { "id": "apartment/av_nav", "name": "AV-Nav (apartment)", "family": "apartment",
+//!                 "method": "av_nav", "onnx": "apartment/av_nav.onnx",
+//!                 "card": "apartment/av_nav.model_card.json", "bytes": 1234567,
+//!                 "env_steps": 480000, "notes": "preliminary: short CPU run",
+//!                 "val_unheard": { "success": 0.2, "spl": 0.1, ... } } ] }
+//! ```
+
+use crate::checkpoint::{apply_parameters, write_atomic, Checkpoint};
+use crate::data;
+use crate::train::{build_model, read_metrics, TrainError};
+use burn::module::Module;
+use burn::tensor::Device;
+use sasavan_policy::{ModelCard, SoundSplit};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// The method name of a config: `av_nav`, `sa2_av_nav`, or an ablation.
+pub fn method_name(config: &crate::TrainConfig) -> &'static str {
+    match (config.sa2.classifier, config.sa2.location_predictor) {
+        (false, false) => "av_nav",
+        (true, true) => "sa2_av_nav",
+        (true, false) => "av_nav_classifier_only",
+        (false, true) => "av_nav_location_only",
+    }
+}
+
+/// A human-readable label for a method.
+pub fn method_label(method: &str) -> &'static str {
+    match method {
+        "av_nav" => "AV-Nav",
+        "sa2_av_nav" => "SA²+AV-Nav",
+        "av_nav_classifier_only" => "AV-Nav + classifier (ablation)",
+        "av_nav_location_only" => "AV-Nav + location predictor (ablation)",
+        _ => "policy",
+    }
+}
+
+/// The model card of a checkpoint. `run_dir` (the folder with `metrics.jsonl`) supplies the
+/// validation metrics recorded at the checkpoint's update and the training window's metrics.
+pub fn card_for_checkpoint(ckpt: &Checkpoint, run_dir: Option<&Path>, notes: &str) -> ModelCard {
+    let cfg = &ckpt.header.config;
+    let library = data::sound_library();
+    let train_sounds = (0..library.entries().len() as u32)
+        .filter(|&i| library.train_class_id(i).is_some())
+        .filter_map(|i| library.entry(i).map(|e| e.name.clone()))
+        .collect();
+    let val = data::load_split(&cfg.data, &cfg.data.val_split, cfg.run.seed.wrapping_add(1)).ok();
+    let train_source = match cfg.data.source {
+        crate::config::DataSource::Files => {
+            format!("scenes/episodes/{}/{}.json.gz", cfg.data.family, cfg.data.train_split)
+        }
+        crate::config::DataSource::Generated => format!("generated {}/{}", cfg.data.family, cfg.data.train_split),
+    };
+    let mut card = ModelCard {
+        model: method_name(cfg).into(),
+        config: serde_json::to_value(cfg).unwrap_or_default(),
+        seed: cfg.run.seed,
+        env_steps: ckpt.header.progress.env_steps,
+        updates: ckpt.header.progress.updates,
+        wall_clock_s: ckpt.header.progress.wall_clock_s,
+        git_commit: ckpt.header.git_commit.clone(),
+        sound_split: SoundSplit {
+            train: train_sounds,
+            val: val.as_ref().map(|d| d.sound_categories()).unwrap_or_default(),
+            episode_sources: std::iter::once(train_source)
+                .chain(val.as_ref().map(|d| d.source.replace(&data::scenes_root().display().to_string(), "scenes")))
+                .collect(),
+        },
+        parameters: 0,
+        metrics: BTreeMap::new(),
+        notes: notes.to_string(),
+    };
+    let as_map = |m: &sasavan_sim::metrics::EpisodeMetrics| -> BTreeMap<String, f64> {
+        serde_json::to_value(m)
+            .ok()
+            .and_then(|v| v.as_object().cloned())
+            .map(|o| o.into_iter().filter_map(|(k, v)| v.as_f64().map(|x| (k, x))).collect())
+            .unwrap_or_default()
+    };
+    if let Some(dir) = run_dir {
+        let records = read_metrics(&dir.join("metrics.jsonl"));
+        if let Some(r) = records.iter().find(|r| r.update == ckpt.header.progress.updates) {
+            if let Some(v) = &r.val {
+                let mut m = as_map(v);
+                m.insert("episodes".into(), f64::from(cfg.run.validation_episodes));
+                card.metrics.insert(cfg.data.val_split.clone(), m);
+            }
+            let mut t = as_map(&r.train);
+            t.insert("episodes".into(), f64::from(r.train_window));
+            card.metrics.insert("train_window".into(), t);
+        }
+    }
+    card
+}
+
+/// Exports `checkpoint` to `out` (ONNX with the card embedded) and `out` with the extension
+/// `model_card.json`. Returns the card and the ONNX size in bytes.
+pub fn export_checkpoint(checkpoint: &Path, out: &Path, notes: &str) -> Result<(ModelCard, u64), TrainError> {
+    let file = checkpoint.display().to_string();
+    let ckpt = Checkpoint::load(checkpoint)?;
+    let cfg = &ckpt.header.config;
+    let model = apply_parameters(build_model(cfg, &Device::flex())?, &ckpt.parameters, &file)?;
+    // best.ckpt / latest.ckpt sit in the run folder, periodic ones in <run>/checkpoints/.
+    let parent = checkpoint.parent().unwrap_or(Path::new("."));
+    let run_dir = if parent.file_name().is_some_and(|n| n == "checkpoints") { parent.parent() } else { Some(parent) };
+    let mut card = card_for_checkpoint(&ckpt, run_dir, notes);
+    card.parameters = model.num_params() as u64;
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| TrainError::Io { file: dir.display().to_string(), reason: e.to_string() })?;
+    }
+    let bytes = crate::onnx_export::export_policy_bytes(&model, cfg.model.num_classes, Some(&card));
+    write_atomic(out, &bytes)?;
+    write_atomic(&card_path(out), card.to_json().as_bytes())?;
+    Ok((card, bytes.len() as u64))
+}
+
+/// `x/av_nav.onnx` → `x/av_nav.model_card.json`.
+pub fn card_path(onnx: &Path) -> PathBuf {
+    onnx.with_extension("model_card.json")
+}
+
+/// One entry of `models/index.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct IndexEntry {
+    /// Unique, e.g. `apartment/av_nav`.
+    pub id: String,
+    pub name: String,
+    pub family: String,
+    pub method: String,
+    /// The ONNX file, relative to the index.
+    pub onnx: String,
+    /// The model card, relative to the index.
+    pub card: String,
+    pub bytes: u64,
+    pub env_steps: u64,
+    #[serde(default)]
+    pub notes: String,
+    /// Validation metrics on unheard sounds at the selected checkpoint (empty if none).
+    #[serde(default)]
+    pub val_unheard: BTreeMap<String, f64>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ModelIndex {
+    pub format: u32,
+    pub models: Vec<IndexEntry>,
+}
+
+impl Default for ModelIndex {
+    fn default() -> Self {
+        ModelIndex { format: 1, models: Vec::new() }
+    }
+}
+
+/// Adds (or replaces, by id) the model at `onnx` in the index at `index_path`; the entry's paths
+/// are relative to the index's folder.
+pub fn add_to_index(index_path: &Path, onnx: &Path, card: &ModelCard, bytes: u64) -> Result<ModelIndex, TrainError> {
+    let io =
+        |e: &dyn std::fmt::Display| TrainError::Io { file: index_path.display().to_string(), reason: e.to_string() };
+    let mut index: ModelIndex = match std::fs::read_to_string(index_path) {
+        Ok(text) => serde_json::from_str(&text).map_err(|e| io(&e))?,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => ModelIndex::default(),
+        Err(e) => return Err(io(&e)),
+    };
+    let base = index_path.parent().unwrap_or(Path::new("."));
+    let rel = |p: &Path| -> String {
+        let abs = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+        let (b, p) = (abs(base), abs(p));
+        p.strip_prefix(&b).unwrap_or(&p).to_string_lossy().replace('\\', "/")
+    };
+    let onnx_rel = rel(onnx);
+    let id = onnx_rel.trim_end_matches(".onnx").to_string();
+    let cfg: Option<crate::TrainConfig> = serde_json::from_value(card.config.clone()).ok();
+    let family = cfg.as_ref().map(|c| c.data.family.clone()).unwrap_or_default();
+    let val_split = cfg.as_ref().map(|c| c.data.val_split.clone()).unwrap_or_else(|| "val_unheard".into());
+    let entry = IndexEntry {
+        name: format!("{} ({family})", method_label(&card.model)),
+        family,
+        method: card.model.clone(),
+        onnx: onnx_rel,
+        card: rel(&card_path(onnx)),
+        bytes,
+        env_steps: card.env_steps,
+        notes: card.notes.clone(),
+        val_unheard: card.metrics.get(&val_split).cloned().unwrap_or_default(),
+        id: id.clone(),
+    };
+    match index.models.iter_mut().find(|m| m.id == id) {
+        Some(m) => *m = entry,
+        None => index.models.push(entry),
+    }
+    index.models.sort_by(|a, b| a.id.cmp(&b.id));
+    let text = serde_json::to_string_pretty(&index).map_err(|e| io(&e))? + "\n";
+    write_atomic(index_path, text.as_bytes())?;
+    Ok(index)
+}

@@ -1,0 +1,77 @@
+//! Sounds for the audio panel: the library listing, the dry clip, and the binaural waveform at a
+//! pose through the same [`Hearing`] pipeline the env uses (without noise), so what the user
+//! hears is what the agent's spectrogram is computed from.
+
+use sasavan_sim::acoustics::AcousticRenderer;
+use sasavan_sim::audio::bank::SoundSplit;
+use sasavan_sim::audio::hearing::Hearing;
+use sasavan_sim::audio::library::SoundLibrary;
+use sasavan_sim::audio::noise::AudioNoise;
+use sasavan_sim::audio::spectrogram::PadMode;
+use sasavan_sim::rng::Pcg32;
+use sasavan_sim::Pose;
+use serde_json::json;
+
+pub fn split_name(split: SoundSplit) -> &'static str {
+    match split {
+        SoundSplit::Train => "train",
+        SoundSplit::Val => "val",
+        SoundSplit::Test => "test",
+    }
+}
+
+pub fn sounds_json(library: &SoundLibrary) -> String {
+    let list: Vec<_> = library
+        .entries()
+        .iter()
+        .enumerate()
+        .map(|(i, e)| {
+            json!({
+                "id": i,
+                "name": e.name,
+                "family": e.family,
+                "split": split_name(e.split),
+                "heard": e.split == SoundSplit::Train,
+                "variants": library.variant_count(i as u32),
+            })
+        })
+        .collect();
+    serde_json::Value::Array(list).to_string()
+}
+
+fn find(library: &SoundLibrary, name: &str) -> Result<u32, String> {
+    library.find(name).ok_or_else(|| format!("unknown sound \"{name}\" (not in the sound library)"))
+}
+
+fn check_rate(sample_rate_hz: u32) -> Result<(), String> {
+    if sample_rate_hz == 16_000 || sample_rate_hz == 44_100 {
+        Ok(())
+    } else {
+        Err(format!("sample rate {sample_rate_hz} Hz is not supported (16000 or 44100)"))
+    }
+}
+
+pub fn dry(library: &SoundLibrary, name: &str, variant: u32, sample_rate_hz: u32) -> Result<Vec<f32>, String> {
+    check_rate(sample_rate_hz)?;
+    let id = find(library, name)?;
+    library.clip(id, variant, sample_rate_hz).map(|c| c.to_vec()).ok_or_else(|| format!("sound \"{name}\" has no clip"))
+}
+
+/// `[left…, right…]` heard at `pose` from a source at `source`.
+pub fn binaural(
+    library: &SoundLibrary,
+    renderer: &AcousticRenderer,
+    source: glam::Vec3,
+    pose: Pose,
+    name: &str,
+    variant: u32,
+    sample_rate_hz: u32,
+) -> Result<Vec<f32>, String> {
+    let clip = dry(library, name, variant, sample_rate_hz)?;
+    let rir = renderer.render(source, pose.node, pose.rotation);
+    let mut hearing = Hearing::new(PadMode::default());
+    let mut rng = Pcg32::new(0, 0);
+    let [mut left, right] = hearing.waveform(&clip, &rir, AudioNoise::None, &mut rng);
+    left.extend_from_slice(&right);
+    Ok(left)
+}

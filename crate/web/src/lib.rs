@@ -1,0 +1,79 @@
+//! # sasavan-web
+//!
+//! The wasm side of the browser viewer (`web/`): the simulator ([`World`], [`Run`]) and exported
+//! policies ([`WebPolicy`]) behind a small wasm-bindgen API. Structured results cross into
+//! JavaScript as JSON text (one `JSON.parse` per call, no extra serializer crate); bulk arrays
+//! (depth images, spectrograms, audio) as `Float32Array`s. Every error that bad input can cause
+//! comes back as a thrown `Error` naming the file and field; a Rust panic is reported to the page
+//! by [`panic_hook`] instead of dying silently.
+//!
+//! Natively this crate builds too (the rlib), so the pure parts (the cross-sound consistency
+//! measure, the policy fixture) are tested with plain `cargo test`.
+
+pub mod audio;
+pub mod consistency;
+pub mod panic_hook;
+pub mod policy;
+pub mod run;
+pub mod timing;
+pub mod world;
+
+pub use policy::WebPolicy;
+pub use run::Run;
+pub use world::World;
+
+use wasm_bindgen::prelude::*;
+
+/// Runs when the module is instantiated: installs the panic hook.
+#[wasm_bindgen(start)]
+pub fn start() {
+    panic_hook::install();
+}
+
+/// The sound library as JSON: `[{id, name, family, split, heard}]`, where `split` is the bank's
+/// split (`train`, `val`, `test`) and `heard` means "a training category of the embedded bank".
+#[wasm_bindgen]
+pub fn sounds_json() -> String {
+    audio::sounds_json(&world::shared_library())
+}
+
+/// The crate version, shown in the page footer.
+#[wasm_bindgen]
+pub fn version() -> String {
+    env!("CARGO_PKG_VERSION").to_string()
+}
+
+/// Mean cross-sound path divergence (metres) of the trajectories `flat_xz` (x, z pairs, all
+/// concatenated) with `lengths` points each: see [`consistency::mean_pairwise_divergence`].
+#[wasm_bindgen]
+pub fn cross_sound_divergence(flat_xz: &[f32], lengths: &[u32]) -> f64 {
+    let mut paths = Vec::with_capacity(lengths.len());
+    let mut at = 0usize;
+    for &n in lengths {
+        let n = n as usize;
+        let end = (at + 2 * n).min(flat_xz.len());
+        paths.push(flat_xz[at..end].chunks_exact(2).map(|p| [p[0], p[1]]).collect::<Vec<_>>());
+        at = end;
+    }
+    consistency::mean_pairwise_divergence(&paths)
+}
+
+/// The scenes an episode dataset file refers to, as JSON `[{scene_id, episodes}]` in first-use
+/// order; errors name the file and field.
+#[wasm_bindgen]
+pub fn dataset_scenes_json(bytes: &[u8], file: &str) -> Result<String, JsError> {
+    let dataset = sasavan_sim::episode::EpisodeDataset::from_bytes(bytes, file).map_err(js_error)?;
+    let mut order: Vec<(String, u32)> = Vec::new();
+    for e in &dataset.episodes {
+        match order.iter_mut().find(|(s, _)| *s == e.scene_id) {
+            Some((_, n)) => *n += 1,
+            None => order.push((e.scene_id.clone(), 1)),
+        }
+    }
+    let list: Vec<_> = order.iter().map(|(s, n)| serde_json::json!({"scene_id": s, "episodes": n})).collect();
+    Ok(serde_json::Value::Array(list).to_string())
+}
+
+pub(crate) fn js_error(e: impl std::fmt::Display) -> JsError {
+    JsError::new(&e.to_string())
+}

@@ -1,0 +1,293 @@
+//! [`Run`]: one agent on one episode of a [`World`], stepped from the page. The agent is an
+//! exported policy ([`WebPolicy`]) or a built-in one (`shortest-path`, `random`,
+//! `random-oracle-stop`). After every step the policy "thinks" on the new observation, so the
+//! panels show the depth, the spectrogram and the action probabilities that the next action
+//! will be chosen from.
+
+use crate::policy::WebPolicy;
+use crate::world::World;
+use crate::{js_error, timing};
+use sasavan_policy::PolicyRunner;
+use sasavan_sim::agents::{builtin_agent, Agent};
+use sasavan_sim::env::{AudioGoalEnv, EnvConfig, Observation, StepInfo};
+use sasavan_sim::metrics::EpisodeMetrics;
+use sasavan_sim::rng::Pcg32;
+use sasavan_sim::Action;
+use serde_json::json;
+use std::cell::RefCell;
+use std::rc::Rc;
+use wasm_bindgen::prelude::*;
+
+enum Driver {
+    Policy { runner: Rc<RefCell<PolicyRunner>>, greedy: bool, rng: Pcg32, state: Vec<f32> },
+    Builtin(Box<dyn Agent + Send>),
+}
+
+/// What the agent decided at the current observation.
+#[derive(Clone, Default)]
+struct Decision {
+    action: Option<Action>,
+    probs: Option<[f32; 4]>,
+    value: Option<f32>,
+    location: Option<[f32; 3]>,
+    next_state: Vec<f32>,
+    policy_ms: f64,
+}
+
+#[wasm_bindgen]
+pub struct Run {
+    env: AudioGoalEnv,
+    driver: Driver,
+    observation: Observation,
+    info: StepInfo,
+    decision: Decision,
+    trajectory: Vec<[f32; 2]>,
+    metrics: Option<EpisodeMetrics>,
+    last_reward: f32,
+    last_action: Option<Action>,
+    env_ms: f64,
+    reset_ms: f64,
+    policy_ms_total: f64,
+    env_ms_total: f64,
+    steps: u32,
+}
+
+fn softmax(logits: &[f32]) -> [f32; 4] {
+    let m = logits.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+    let mut p = [0.0f32; 4];
+    let mut sum = 0.0;
+    for (o, &l) in p.iter_mut().zip(logits) {
+        *o = (l - m).exp();
+        sum += *o;
+    }
+    for o in &mut p {
+        *o /= sum;
+    }
+    p
+}
+
+impl Run {
+    fn build(
+        world: &World,
+        episode: u32,
+        sound: Option<String>,
+        config: EnvConfig,
+        driver: Driver,
+    ) -> Result<Run, JsError> {
+        let mut ep = world.episode(episode)?.episode.clone();
+        if let Some(name) = sound.filter(|s| !s.is_empty()) {
+            if world.library.find(&name).is_none() {
+                return Err(JsError::new(&format!("unknown sound \"{name}\" (not in the sound library)")));
+            }
+            if ep.info.sound.as_deref() != Some(name.as_str()) {
+                ep.info.sound_variant = Some(0);
+            }
+            ep.info.sound = Some(name);
+        }
+        let t = timing::now_ms();
+        let mut env =
+            AudioGoalEnv::with_library(vec![world.scene.clone()], world.library.clone(), &[ep], config, &world.file)
+                .map_err(js_error)?;
+        let (observation, info) = env.reset_to(0);
+        let reset_ms = timing::now_ms() - t;
+        let start = world.scene.nav.position(info.pose.node);
+        let mut run = Run {
+            env,
+            driver,
+            observation,
+            info,
+            decision: Decision::default(),
+            trajectory: vec![[start.x, start.y]],
+            metrics: None,
+            last_reward: 0.0,
+            last_action: None,
+            env_ms: 0.0,
+            reset_ms,
+            policy_ms_total: 0.0,
+            env_ms_total: 0.0,
+            steps: 0,
+        };
+        if let Driver::Builtin(agent) = &mut run.driver {
+            agent.reset();
+        }
+        run.think()?;
+        Ok(run)
+    }
+
+    fn think(&mut self) -> Result<(), JsError> {
+        let t = timing::now_ms();
+        self.decision = match &mut self.driver {
+            Driver::Policy { runner, greedy, rng, state } => {
+                let out = runner
+                    .borrow_mut()
+                    .step(&self.observation.depth.data, &self.observation.spectrogram.data, state)
+                    .map_err(js_error)?;
+                let probs = softmax(out.logits_of(0));
+                let action_id = if *greedy {
+                    out.argmax_action(0)
+                } else {
+                    let u = rng.next_f32();
+                    let mut acc = 0.0;
+                    let mut chosen = 3;
+                    for (i, p) in probs.iter().enumerate() {
+                        acc += p;
+                        if u < acc {
+                            chosen = i as u32;
+                            break;
+                        }
+                    }
+                    chosen
+                };
+                Decision {
+                    action: Action::from_id(action_id),
+                    probs: Some(probs),
+                    value: out.value.first().copied(),
+                    location: (out.location.len() >= 3).then(|| [out.location[0], out.location[1], out.location[2]]),
+                    next_state: out.gru_state,
+                    policy_ms: 0.0,
+                }
+            }
+            Driver::Builtin(agent) => {
+                Decision { action: Some(agent.act(&self.observation, &self.info)), ..Decision::default() }
+            }
+        };
+        self.decision.policy_ms = timing::now_ms() - t;
+        self.policy_ms_total += self.decision.policy_ms;
+        Ok(())
+    }
+}
+
+#[wasm_bindgen]
+impl Run {
+    /// `policy` on episode `episode` of `world`, with `sound` (a library name; empty keeps
+    /// the episode's own). `greedy` takes the most probable action, otherwise it samples with
+    /// `seed`.
+    pub fn with_policy(
+        world: &World,
+        episode: u32,
+        sound: Option<String>,
+        policy: &WebPolicy,
+        greedy: bool,
+        seed: u64,
+    ) -> Result<Run, JsError> {
+        let state = policy.runner.borrow().initial_state(1);
+        let driver = Driver::Policy { runner: policy.runner.clone(), greedy, rng: Pcg32::new(seed, 0x7e6), state };
+        Run::build(world, episode, sound, policy.env_config.clone(), driver)
+    }
+
+    /// A built-in agent: `shortest-path` (the oracle), `random` or `random-oracle-stop`.
+    pub fn with_agent(
+        world: &World,
+        episode: u32,
+        sound: Option<String>,
+        agent: &str,
+        seed: u64,
+    ) -> Result<Run, JsError> {
+        let config = EnvConfig::default();
+        let a = builtin_agent(agent, seed, config.success_distance_m).ok_or_else(|| {
+            JsError::new(&format!("unknown agent \"{agent}\" (shortest-path, random, random-oracle-stop)"))
+        })?;
+        Run::build(world, episode, sound, config, Driver::Builtin(a))
+    }
+
+    pub fn done(&self) -> bool {
+        self.metrics.is_some()
+    }
+
+    /// Takes the decided action; returns [`Run::frame_json`] of the new state. A finished run
+    /// stays finished.
+    pub fn step(&mut self) -> Result<String, JsError> {
+        if self.metrics.is_some() {
+            return Ok(self.frame_json());
+        }
+        let action = self.decision.action.unwrap_or(Action::Stop);
+        let t = timing::now_ms();
+        let r = self.env.step(action);
+        self.env_ms = timing::now_ms() - t;
+        self.env_ms_total += self.env_ms;
+        self.steps += 1;
+        self.last_action = Some(action);
+        self.last_reward = r.reward;
+        if let Driver::Policy { state, .. } = &mut self.driver {
+            *state = std::mem::take(&mut self.decision.next_state);
+        }
+        let p = self.env.current_scene().nav.position(r.info.pose.node);
+        self.trajectory.push([p.x, p.y]);
+        self.metrics = r.info.episode_metrics;
+        self.observation = r.observation;
+        self.info = r.info;
+        // After the end the panels keep showing the last decision (usually the STOP).
+        if self.metrics.is_none() {
+            self.think()?;
+        }
+        Ok(self.frame_json())
+    }
+
+    /// Steps until the episode ends (at most `max_steps`); returns the final frame.
+    pub fn run_to_end(&mut self, max_steps: u32) -> Result<String, JsError> {
+        for _ in 0..max_steps {
+            if self.metrics.is_some() {
+                break;
+            }
+            self.step()?;
+        }
+        Ok(self.frame_json())
+    }
+
+    /// The current state as JSON: step, pose, the decision at this observation (action,
+    /// probabilities, value, predicted location), the true location target, reward, collision,
+    /// distance to goal, metrics when done, and timings.
+    pub fn frame_json(&self) -> String {
+        let p = self.env.current_scene().nav.position(self.info.pose.node);
+        let d = &self.decision;
+        json!({
+            "step": self.steps,
+            "position": [p.x, p.y],
+            "node": self.info.pose.node.0,
+            "quarter_turns": self.info.pose.rotation.quarter_turns(),
+            "heading_deg": self.info.pose.rotation.degrees(),
+            "last_action": self.last_action.map(Action::name),
+            "next_action": if self.metrics.is_some() { None } else { d.action.map(Action::name) },
+            "probs": d.probs,
+            "value": d.value,
+            "location_predicted": d.location,
+            "location_target": self.info.location_target,
+            "reward": self.last_reward,
+            "collision": self.info.collision,
+            "distance_to_goal_m": self.info.distance_to_goal_m,
+            "metrics": self.metrics,
+            "done": self.metrics.is_some(),
+            "policy_ms": d.policy_ms,
+            "env_ms": self.env_ms,
+            "reset_ms": self.reset_ms,
+            "mean_policy_ms": if self.steps > 0 { self.policy_ms_total / f64::from(self.steps + 1) } else { self.policy_ms_total },
+            "mean_env_ms": if self.steps > 0 { self.env_ms_total / f64::from(self.steps) } else { 0.0 },
+        })
+        .to_string()
+    }
+
+    /// The path so far as `[x0, z0, x1, z1, …]`, one point per step (turns repeat a point).
+    pub fn trajectory(&self) -> Vec<f32> {
+        self.trajectory.iter().flatten().copied().collect()
+    }
+
+    /// The current depth image, row-major `H × W` (values as the policy sees them).
+    pub fn depth(&self) -> Vec<f32> {
+        self.observation.depth.data.to_vec()
+    }
+
+    /// `[H, W, C]` of [`Run::depth`].
+    pub fn depth_shape(&self) -> Vec<u32> {
+        self.observation.depth.shape.to_vec()
+    }
+
+    /// The current spectrogram, `F × T × 2` row-major (channel last: left, right).
+    pub fn spectrogram(&self) -> Vec<f32> {
+        self.observation.spectrogram.data.to_vec()
+    }
+
+    /// `[F, T, 2]` of [`Run::spectrogram`].
+    pub fn spectrogram_shape(&self) -> Vec<u32> {
+        self.observation.spectrogram.shape.to_vec()
+    }
+}

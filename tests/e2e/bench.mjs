@@ -1,0 +1,64 @@
+// The viewer's speed benchmark in headless Debian Chromium: `node bench.mjs URL [--models
+// INDEX] [--steps N]` (run by `cargo xtask bench`). A fresh profile (nothing cached) loads the
+// page: cold start to first frame and total transfer come from that load; then each policy of
+// the index steps N times on the default task (restarting episodes as they end), and the
+// medians of its policy step and env step are reported. Ends with one JSON line.
+import { launch } from './browser.mjs';
+
+const args = process.argv.slice(2);
+const base = args[0];
+const opt = (name, def) => { const i = args.indexOf(name); return i > 0 ? args[i + 1] : def; };
+const models = opt('--models', 'models/index.json');
+const steps = Number(opt('--steps', '200'));
+if (!base) { console.error('usage: node bench.mjs URL [--models INDEX] [--steps N]'); process.exit(2); }
+
+const b = await launch();
+const { page } = b;
+try {
+  await page.goto(new URL(`?models=${encodeURIComponent(models)}`, base).href);
+  await page.waitForFunction(() => document.body.dataset.ready === '1' || !document.getElementById('error').hidden, null, { timeout: 120000 });
+  const err = await page.evaluate(() => !document.getElementById('error').hidden && document.getElementById('error-text').textContent);
+  if (err) throw new Error(`the page reported: ${err}`);
+  const load = await page.evaluate(() => window.sasavanSpeed());
+  const perPolicy = await page.evaluate(async (steps) => {
+    const wasm = await import('./pkg/sasavan_web.js');
+    const s = window.sasavan;
+    const median = (xs) => { const v = [...xs].sort((a, b) => a - b); return v[Math.floor(v.length / 2)]; };
+    const out = [];
+    for (const a of s.agents.filter((x) => x.kind === 'policy')) {
+      const policy = [], env = [];
+      let run = wasm.Run.with_policy(s.world, s.task.index, undefined, a.policy, true, 1n);
+      policy.push(JSON.parse(run.frame_json()).policy_ms);
+      while (env.length < steps) {
+        const f = JSON.parse(run.step());
+        env.push(f.env_ms);
+        if (f.done) { run.free(); run = wasm.Run.with_policy(s.world, s.task.index, undefined, a.policy, true, 1n); }
+        policy.push(JSON.parse(run.frame_json()).policy_ms);
+      }
+      run.free();
+      out.push({ policy: a.label, model: a.info.model, depth: a.info.depth, hidden_size: a.info.dims.hidden_size,
+        policy_step_ms_median: median(policy), env_step_ms_median: median(env), steps, load_ms: a.info.load_ms });
+    }
+    return out;
+  }, steps);
+  const ua = await page.evaluate(() => navigator.userAgent);
+  console.log(`browser: ${ua}`);
+  console.log(`cold start to first frame: ${(load.cold_start_to_first_frame_ms / 1000).toFixed(2)} s (goal ≤ 1.5 s); wasm instantiate ${load.wasm_init_ms.toFixed(0)} ms`);
+  console.log(`total transfer: ${(load.total_transfer_bytes / 1e6).toFixed(2)} MB (goal ≤ 8 MB)`);
+  for (const p of perPolicy) {
+    console.log(`${p.policy} (${p.model}, depth ${p.depth.join('×')}, GRU ${p.hidden_size}): policy step ${p.policy_step_ms_median.toFixed(2)} ms median (goal ≤ 3 ms for the cpu preset), env step ${p.env_step_ms_median.toFixed(2)} ms median, over ${p.steps} steps; model load ${p.load_ms.toFixed(0)} ms`);
+  }
+  console.log(JSON.stringify({
+    bench: 'viewer', models,
+    cold_start_to_first_frame_ms: load.cold_start_to_first_frame_ms,
+    wasm_init_ms: load.wasm_init_ms,
+    total_transfer_bytes: load.total_transfer_bytes,
+    policies: perPolicy,
+  }));
+} catch (e) {
+  console.error(`bench failed: ${e.message}`);
+  console.error(b.logs.join('\n'));
+  process.exitCode = 1;
+} finally {
+  await b.close();
+}

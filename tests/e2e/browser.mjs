@@ -1,0 +1,31 @@
+// Launching Debian's Chromium through playwright-core (never a downloaded browser), with the
+// flags this machine kind needs: no sandbox as root, no background networking (the network is
+// closed), SwiftShader for WebGL2/WebGPU, autoplay allowed for the realtime AudioContext.
+import { chromium } from 'playwright-core';
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+
+export const CHROMIUM = process.env.CHROMIUM || '/usr/bin/chromium';
+export const FLAGS = [
+  '--no-sandbox', '--disable-quic', '--no-first-run', '--disable-background-networking',
+  '--disable-component-update', '--disable-sync', '--disable-dev-shm-usage',
+  '--enable-unsafe-webgpu', '--use-angle=swiftshader', '--enable-unsafe-swiftshader',
+  '--enable-features=Vulkan', '--use-vulkan=swiftshader', '--autoplay-policy=no-user-gesture-required',
+];
+
+/** A fresh browser profile; `close()` removes it. */
+export async function launch() {
+  const udd = fs.mkdtempSync(path.join(os.tmpdir(), 'sasavan-pw-'));
+  const ctx = await chromium.launchPersistentContext(udd, {
+    executablePath: CHROMIUM, headless: true, args: FLAGS, viewport: { width: 1400, height: 1000 },
+  });
+  const page = ctx.pages()[0] || await ctx.newPage();
+  const logs = [];
+  page.on('console', (m) => logs.push(`[console.${m.type()}] ${m.text()}`));
+  page.on('pageerror', (e) => logs.push(`[pageerror] ${e.message}`));
+  return {
+    page, logs,
+    async close() { await ctx.close(); fs.rmSync(udd, { recursive: true, force: true }); },
+  };
+}

@@ -1,0 +1,176 @@
+// End-to-end test of the viewer in Debian's Chromium: `node viewer.test.mjs URL` (xtask starts
+// the server and passes the URL; `cargo xtask test --only e2e`). Loads the page with the
+// fixture policies, picks a scene and two sounds, runs both agents and checks that their
+// trajectories are on the map canvas by reading its pixels, runs the across-sounds grid and a
+// small batch evaluation, loads a broken scene and a broken model and sees the errors while the
+// page stays usable. Screenshots go to $E2E_ARTIFACTS (default target/e2e-artifacts).
+import { launch } from './browser.mjs';
+import fs from 'node:fs';
+import path from 'node:path';
+
+const base = process.argv[2];
+if (!base) { console.error('usage: node viewer.test.mjs http://127.0.0.1:PORT/'); process.exit(2); }
+const artifacts = process.env.E2E_ARTIFACTS || 'target/e2e-artifacts';
+fs.mkdirSync(artifacts, { recursive: true });
+
+let failures = 0;
+function check(ok, what, detail = '') {
+  console.log(`${ok ? 'ok  ' : 'FAIL'} - ${what}${detail ? ` (${detail})` : ''}`);
+  if (!ok) failures++;
+}
+
+/** Pixels of `canvasSelector` (index `nth`) whose colour lies on agent slot `slot`'s
+ * dark → light gradient (within a small RGB distance). */
+async function pathPixels(page, slot, canvasSelector = '#map', nth = 0) {
+  return page.evaluate(async ({ slot, canvasSelector, nth }) => {
+    const { PALETTES } = await import('./js/map.js');
+    const [d, l] = PALETTES[slot];
+    const c = document.querySelectorAll(canvasSelector)[nth];
+    const px = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+    let n = 0;
+    const seg = l.map((v, i) => v - d[i]);
+    const len2 = seg.reduce((s, v) => s + v * v, 0);
+    for (let i = 0; i < px.length; i += 4) {
+      const v = [px[i] - d[0], px[i + 1] - d[1], px[i + 2] - d[2]];
+      const t = Math.max(0, Math.min(1, (v[0] * seg[0] + v[1] * seg[1] + v[2] * seg[2]) / len2));
+      const e = Math.hypot(v[0] - t * seg[0], v[1] - t * seg[1], v[2] - t * seg[2]);
+      if (e < 10) n++;
+    }
+    return n;
+  }, { slot, canvasSelector, nth });
+}
+
+const errorShown = (page) => page.evaluate(() => !document.getElementById('error').hidden && document.getElementById('error-text').textContent);
+const shot = (page, name) => page.screenshot({ path: path.join(artifacts, `${name}.png`), fullPage: true });
+
+const b = await launch();
+const { page } = b;
+const t0 = Date.now();
+try {
+  await page.goto(new URL('?models=fixtures/index.json', base).href);
+  await page.waitForFunction(() => document.body.dataset.ready === '1' || !document.getElementById('error').hidden, null, { timeout: 60000 });
+  check(!(await errorShown(page)), 'page loads without an error', await errorShown(page) || '');
+  const agents = await page.evaluate(() => window.sasavan.agents.map((a) => `${a.label}:${a.kind}:${a.checked}`));
+  check(agents.filter((a) => a.endsWith(':policy:true')).length === 2, 'both fixture policies are listed and checked', agents.join(', '));
+
+  // A scene other than the first, and two sounds: one heard, one unheard.
+  const scenes = await page.$$eval('#scene option', (os) => os.map((o) => o.value));
+  await page.selectOption('#scene', scenes[1]);
+  await page.waitForFunction((s) => window.sasavan.map?.name === s && window.sasavan.task, scenes[1]);
+  check(true, `picked scene ${scenes[1]}`);
+  const sounds = await page.evaluate(() => [window.sasavan.sounds.find((s) => s.heard).name, window.sasavan.sounds.find((s) => !s.heard).name]);
+  await page.click('#controls details summary');
+  for (const s of sounds) await page.check(`#sound-list input[value="${s}"]`);
+  await page.selectOption('#sound', sounds[0]);
+  check((await page.textContent('#sound-count')) === '2', 'two sounds picked', sounds.join(' + '));
+
+  // Both policies, sampled (the fixtures are barely trained; greedy they mostly turn on the
+  // spot), plus the shortest-path oracle, which always walks.
+  await page.uncheck('#greedy');
+  await page.check('#agents label:has-text("Oracle") input');
+  const slots = [0, 1, 2];
+  const before = [];
+  for (const k of slots) before.push(await pathPixels(page, k));
+  await page.evaluate(() => { document.getElementById('speed').value = 60; });
+  await page.click('#run');
+  await page.waitForFunction(() => window.sasavan.runs.length === 3 && window.sasavan.runs.every((r) => r.frame.done), null, { timeout: 120000 });
+  const runs = await page.evaluate(() => window.sasavan.runs.map((r) => {
+    const pts = new Set();
+    for (let i = 0; i < r.trajectory.length; i += 2) pts.add(`${r.trajectory[i]},${r.trajectory[i + 1]}`);
+    return { label: r.agent.label, slot: r.slot, steps: r.frame.step, nodes: pts.size, success: r.frame.metrics.success };
+  }));
+  await shot(page, '1-both-agents');
+  let moved = 0;
+  for (const r of runs) {
+    const after = await pathPixels(page, r.slot);
+    const detail = `${before[r.slot]} → ${after} path-coloured pixels; ${r.steps} steps over ${r.nodes} nodes`;
+    if (r.nodes >= 2) {
+      moved++;
+      check(after > before[r.slot] + 40, `${r.label}: trajectory drawn on the map (pixels)`, detail);
+    } else {
+      console.log(`note - ${r.label} never left its start node (${detail})`);
+    }
+  }
+  check(moved >= 2, 'at least two agents walked and were drawn', `${moved} of ${runs.length}`);
+  check(runs.find((r) => r.label.startsWith('Oracle'))?.success === 1, 'the oracle reaches the goal');
+  const green = await page.evaluate(() => {
+    const c = document.getElementById('map');
+    const px = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+    let n = 0;
+    for (let i = 0; i < px.length; i += 4) if (Math.abs(px[i] - 44) < 8 && Math.abs(px[i + 1] - 160) < 8 && Math.abs(px[i + 2] - 44) < 8) n++;
+    return n;
+  });
+  check(green > 20, 'shortest path drawn in green', `${green} pixels`);
+  const panels = await page.evaluate(() => ['depth', 'spec-left', 'compass', 'probs'].map((id) => {
+    const c = document.getElementById(id);
+    const px = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+    let n = 0;
+    for (let i = 3; i < px.length; i += 4) if (px[i] > 0) n++;
+    return n;
+  }));
+  check(panels.every((n) => n > 100), 'depth, spectrogram, direction and probability panels drawn', panels.join(', '));
+
+  // Audio through a realtime AudioContext (autoplay allowed by the launch flags).
+  await page.click('#play-binaural');
+  const audio = await page.evaluate(() => document.getElementById('status').textContent);
+  check(audio.startsWith('playing') && !(await errorShown(page)), 'binaural sound plays at the agent pose', audio);
+
+  // Across sounds: 2 agents × 2 sounds.
+  await page.click('.tabs button[data-tab=across]');
+  await page.click('#across-run');
+  await page.waitForFunction(() => document.getElementById('across-bar').style.width === '100%' && (window.sasavan.across || []).filter((a) => 'divergence_m' in a).length === 3, null, { timeout: 180000 });
+  const cells = await page.$$eval('canvas.across-map', (cs) => cs.length);
+  const oraclePixels = [await pathPixels(page, 2, 'canvas.across-map', 4), await pathPixels(page, 2, 'canvas.across-map', 5)];
+  const divergence = await page.evaluate(() => window.sasavan.across.filter((a) => 'divergence_m' in a));
+  await shot(page, '2-across-sounds');
+  check(cells === 6 && oraclePixels.every((n) => n > 40), 'across-sounds grid: 3 agents × 2 sounds, trajectories drawn', `${cells} maps, oracle cells ${oraclePixels.join(', ')} pixels`);
+  const oracleDivergence = divergence.find((d) => d.agent.startsWith('Oracle'))?.divergence_m;
+  check(oracleDivergence === 0 && divergence.every((d) => Number.isFinite(d.divergence_m)), 'cross-sound divergence: finite for every agent, 0 for the oracle (same path whatever the sound)', divergence.map((d) => `${d.agent}: ${d.divergence_m.toFixed(3)} m`).join('; '));
+
+  // A small batch evaluation.
+  await page.click('.tabs button[data-tab=batch]');
+  await page.fill('#batch-n', '2');
+  await page.click('#batch-run');
+  await page.waitForFunction(() => /episodes in/.test(document.getElementById('batch-status').textContent), null, { timeout: 300000 });
+  const table = await page.$$eval('#batch-table tr', (rows) => rows.map((r) => r.textContent));
+  const oracleCells = await page.$$eval('#batch-table tr', (rows) => [...([...rows].find((r) => r.textContent.startsWith('Oracle'))?.querySelectorAll('td') ?? [])].map((td) => td.textContent));
+  check(oracleCells[1] === '1.000' && oracleCells[4] === '1.000' && oracleCells[2] === '1.000', 'batch: the oracle scores SR 1 and SPL 1 on heard and unheard', oracleCells.join(' '));
+  await shot(page, '3-batch');
+  check(table.length === 2 + 3 && table.slice(2).every((r) => /\d\.\d{3}/.test(r)), 'batch table: SR/SPL/SNA heard and unheard per method', table.slice(2).join(' | '));
+
+  // A broken scene file: an error naming the file; the page stays usable.
+  await page.click('.tabs button[data-tab=single]');
+  await page.setInputFiles('#scene-file', { name: 'broken-scene.json', mimeType: 'application/json', buffer: Buffer.from('{"format": "sasavan-scene/1", "name": 5, "rooms": [') });
+  await page.waitForFunction(() => !document.getElementById('error').hidden);
+  const err = await errorShown(page);
+  await shot(page, '4-broken-scene');
+  check(/broken-scene\.json/.test(err), 'a broken scene file shows an error naming it', err);
+  await page.click('#error-close');
+  await page.click('#step');
+  check(!(await errorShown(page)) && (await page.evaluate(() => window.sasavan.map.name === document.querySelector('#scene').value)), 'the page stays usable after the error (old scene kept)');
+
+  await page.setInputFiles('#model-file', { name: 'broken-policy.onnx', mimeType: 'application/octet-stream', buffer: Buffer.from('not an onnx model') });
+  await page.waitForFunction(() => !document.getElementById('error').hidden);
+  const merr = await errorShown(page);
+  check(/broken-policy\.onnx/.test(merr), 'a broken model file shows an error naming it', merr);
+  await page.click('#error-close');
+
+  // The panic hook reports into the page instead of dying silently.
+  await page.evaluate(async () => { const m = await import('./pkg/sasavan_web.js'); try { m.trigger_test_panic(); } catch { /* a panic surfaces as a RuntimeError */ } });
+  const perr = await errorShown(page);
+  check(/test panic requested/.test(perr || ''), 'a Rust panic is reported in the page', perr || 'nothing shown');
+
+  await page.click('.tabs button[data-tab=speed]');
+  await shot(page, '5-speed');
+  const speed = await page.evaluate(() => window.sasavanSpeed());
+  console.log('speed figures:', JSON.stringify(speed));
+} catch (e) {
+  failures++;
+  console.log(`FAIL - ${e.message}`);
+  await shot(page, 'failure').catch(() => {});
+} finally {
+  if (failures) console.log(b.logs.join('\n'));
+  await b.close();
+}
+console.log(`${failures ? 'FAILED' : 'passed'}: viewer e2e in ${((Date.now() - t0) / 1000).toFixed(1)} s; screenshots in ${artifacts}`);
+process.exit(failures ? 1 : 0);

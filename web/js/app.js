@@ -1,0 +1,636 @@
+// The sasavan viewer: scene, task and sound pickers, agents from models/index.json, animated
+// runs with per-step panels, the across-sounds grid, batch evaluation and speed figures.
+// Everything simulated runs in the wasm module (crate/web); this file only drives and draws.
+
+import init, * as wasm from '../pkg/sasavan_web.js';
+import { drawTask, makeTransform, palette } from './map.js';
+import { drawDepth, drawSpectrograms, drawCompass, drawProbs } from './panels.js';
+
+const $ = (id) => document.getElementById(id);
+const params = new URLSearchParams(location.search);
+const MODELS_INDEX = params.get('models') || 'models/index.json';
+const t0 = performance.now();
+
+// ---------------------------------------------------------------- state
+const state = {
+  sounds: [],            // [{id, name, family, split, heard, variants}]
+  agents: [],            // [{key, label, kind: 'policy'|'builtin', policy?, info?, checked, slot}]
+  world: null,           // wasm World of the current scene
+  map: null,             // its map JSON
+  episodes: [],          // episodes of the current world
+  task: null,            // {index, start, goal, shortestPath, ...}
+  runs: [],              // [{agent, run, frame, trajectory, slot}]
+  playing: false,
+  timer: null,
+  worlds: new Map(),     // scene id -> World (batch evaluation)
+  datasets: new Map(),   // path -> Uint8Array
+  placing: null,         // null | 'start' | {startNode}
+  timings: { policy: [], env: [], firstFrameMs: null, wasmInitMs: null, modelLoadMs: [] },
+  batchStop: false,
+};
+window.sasavan = state; // for the e2e tests and the console
+
+// ---------------------------------------------------------------- errors
+function showError(message) {
+  $('error-text').textContent = String(message);
+  $('error').hidden = false;
+  console.error(message);
+}
+window.sasavanPanic = (message) => showError(`Internal error (please report): ${message}`);
+window.addEventListener('unhandledrejection', (e) => showError(e.reason?.message ?? e.reason));
+$('error-close').onclick = () => { $('error').hidden = true; };
+function status(text) { $('status').textContent = text; }
+/** Runs an async UI action; errors go to the banner and the page stays usable. */
+function guarded(fn) {
+  return async (...args) => {
+    try { await fn(...args); } catch (e) { showError(e?.message ?? e); }
+  };
+}
+
+// ---------------------------------------------------------------- fetching
+/** The bytes of `path`, fetched once (the promise is cached, so parallel callers share it). */
+function fetchBytes(path) {
+  if (!state.datasets.has(path)) {
+    const p = fetch(path).then(async (res) => {
+      if (!res.ok) throw new Error(`${path}: HTTP ${res.status}`);
+      return new Uint8Array(await res.arrayBuffer());
+    });
+    p.catch(() => state.datasets.delete(path));
+    state.datasets.set(path, p);
+  }
+  return state.datasets.get(path);
+}
+const datasetPath = (family, split) => `scenes/episodes/${family}/${split}.json.gz`;
+const scenePath = (family, split, scene) => `scenes/${family}/${split.split('_')[0]}/${scene}.json`;
+
+// ---------------------------------------------------------------- sounds
+function soundLabel(s) { return `${s.name} (${s.heard ? 'heard' : 'unheard'})`; }
+
+function fillSounds() {
+  const sel = $('sound');
+  sel.innerHTML = '';
+  const keep = document.createElement('option');
+  keep.value = ''; keep.textContent = "episode's own sound";
+  sel.append(keep);
+  for (const group of [['heard', true], ['unheard', false]]) {
+    const og = document.createElement('optgroup');
+    og.label = `${group[0]} (bank ${group[1] ? 'train' : 'val/test'} split)`;
+    for (const s of state.sounds.filter((s) => s.heard === group[1])) {
+      const o = document.createElement('option');
+      o.value = s.name; o.textContent = soundLabel(s);
+      og.append(o);
+    }
+    sel.append(og);
+  }
+  const list = $('sound-list');
+  list.innerHTML = '';
+  for (const s of state.sounds) {
+    const l = document.createElement('label');
+    l.dataset.name = s.name;
+    l.innerHTML = `<input type="checkbox" value="${s.name}"> ${s.name}<span class="tag ${s.heard ? 'heard' : 'unheard'}">${s.heard ? 'heard' : 'unheard'}</span> <span class="small">${s.family}</span>`;
+    list.append(l);
+  }
+  list.onchange = updateSoundCount;
+}
+function pickedSounds() { return [...$('sound-list').querySelectorAll('input:checked')].map((i) => i.value); }
+function updateSoundCount() { $('sound-count').textContent = pickedSounds().length; }
+$('sound-filter').oninput = () => {
+  const q = $('sound-filter').value.toLowerCase();
+  for (const l of $('sound-list').children) l.hidden = q && !l.dataset.name.includes(q);
+};
+$('pick-none').onclick = () => { for (const i of $('sound-list').querySelectorAll('input')) i.checked = false; updateSoundCount(); };
+$('pick-mixed').onclick = () => {
+  $('pick-none').onclick();
+  const pick = [...state.sounds.filter((s) => s.heard).slice(0, 2), ...state.sounds.filter((s) => !s.heard).slice(0, 2)];
+  for (const s of pick) $('sound-list').querySelector(`input[value="${s.name}"]`).checked = true;
+  updateSoundCount();
+};
+
+// ---------------------------------------------------------------- agents
+function agentSlotColour(slot) { const [d, l] = palette(slot); return `linear-gradient(90deg, rgb(${d}), rgb(${l}))`; }
+
+function renderAgents() {
+  const box = $('agents');
+  box.innerHTML = '';
+  state.agents.forEach((a, i) => {
+    a.slot = i;
+    const l = document.createElement('label');
+    const card = a.info?.card;
+    const title = card ? `${card.model}: ${card.env_steps} env steps, ${card.updates} updates, seed ${card.seed}, ${card.parameters} parameters` : a.kind;
+    l.title = title;
+    l.innerHTML = `<input type="checkbox" ${a.checked ? 'checked' : ''}> <span class="swatch" style="background:${agentSlotColour(i)}"></span>${a.label}`;
+    l.querySelector('input').onchange = (e) => { a.checked = e.target.checked; renderSelectedAgent(); };
+    box.append(l);
+    if (card) {
+      const d = document.createElement('details');
+      d.className = 'small';
+      d.innerHTML = `<summary>model card</summary><pre style="max-height:160px;overflow:auto">${JSON.stringify(card, null, 1).replace(/</g, '&lt;')}</pre>`;
+      box.append(d);
+    }
+  });
+  renderSelectedAgent();
+}
+
+function renderSelectedAgent() {
+  const sel = $('selected-agent');
+  const prev = sel.value;
+  sel.innerHTML = '';
+  state.agents.forEach((a, i) => {
+    if (!a.checked) return;
+    const o = document.createElement('option'); o.value = i; o.textContent = a.label; sel.append(o);
+  });
+  if ([...sel.options].some((o) => o.value === prev)) sel.value = prev;
+}
+$('selected-agent').onchange = () => drawAll();
+
+async function loadPolicy(bytes, file, label, cardText) {
+  const t = performance.now();
+  const policy = new wasm.WebPolicy(bytes, file);
+  if (cardText) policy.set_card_json(cardText, file.replace(/\.onnx$/, '.model_card.json'));
+  const info = JSON.parse(policy.info_json());
+  state.timings.modelLoadMs.push(performance.now() - t);
+  return { key: file, label: label || info.model || file, kind: 'policy', policy, info, checked: true };
+}
+
+async function loadModelsIndex() {
+  let index;
+  try {
+    const res = await fetch(MODELS_INDEX);
+    if (!res.ok) throw new Error(`HTTP ${res.status}`);
+    index = await res.json();
+  } catch (e) {
+    status(`no models index at ${MODELS_INDEX} (${e.message}); built-in agents only`);
+    return [];
+  }
+  const base = MODELS_INDEX.replace(/[^/]*$/, '');
+  const list = Array.isArray(index) ? index : (index.models || []);
+  // Fetch every file at once, then build the policies in index order.
+  const fetched = list.map((m) => {
+    const file = m.onnx || m.file || m.path;
+    if (!file) return Promise.reject(new Error(`${MODELS_INDEX}: an entry has no "onnx" path: ${JSON.stringify(m)}`));
+    const card = m.card ? fetch(base + m.card).then((r) => (r.ok ? r.text() : null)) : Promise.resolve(null);
+    return Promise.all([fetchBytes(base + file), card]).then(([bytes, cardText]) => ({ m, file: base + file, bytes, cardText }));
+  });
+  const out = [];
+  for (const f of fetched) {
+    try {
+      const { m, file, bytes, cardText } = await f;
+      out.push(await loadPolicy(bytes, file, m.name, cardText));
+      state.datasets.delete(file); // the policy keeps what it needs
+    } catch (e) {
+      showError(e.message ?? e);
+    }
+  }
+  return out;
+}
+
+$('model-file').onchange = guarded(async (e) => {
+  const f = e.target.files[0];
+  if (!f) return;
+  e.target.value = '';
+  const a = await loadPolicy(new Uint8Array(await f.arrayBuffer()), f.name, `${f.name} (loaded)`);
+  state.agents.splice(state.agents.length - 2, 0, a);
+  renderAgents();
+  status(`loaded policy ${f.name}`);
+});
+
+// ---------------------------------------------------------------- scenes and tasks
+async function loadDataset() {
+  const family = $('family').value, split = $('split').value;
+  const bytes = await fetchBytes(datasetPath(family, split));
+  const scenes = JSON.parse(wasm.dataset_scenes_json(bytes, datasetPath(family, split)));
+  const sel = $('scene');
+  sel.innerHTML = '';
+  for (const s of scenes) {
+    const o = document.createElement('option'); o.value = s.scene_id; o.textContent = `${s.scene_id} (${s.episodes} episodes)`; sel.append(o);
+  }
+  await loadScene();
+}
+
+async function loadScene() {
+  const family = $('family').value, split = $('split').value, scene = $('scene').value;
+  const path = scenePath(family, split, scene);
+  const world = new wasm.World(await fetchBytes(path), path);
+  world.load_episodes(await fetchBytes(datasetPath(family, split)), datasetPath(family, split));
+  setWorld(world);
+}
+
+function setWorld(world) {
+  state.world = world;
+  state.map = JSON.parse(world.map_json());
+  refreshEpisodes(0);
+}
+
+function refreshEpisodes(select) {
+  state.episodes = JSON.parse(state.world.episodes_json());
+  const sel = $('episode');
+  sel.innerHTML = '';
+  for (const e of state.episodes) {
+    const o = document.createElement('option');
+    o.value = e.index;
+    o.textContent = `${e.id}: ${e.geodesic_m.toFixed(1)} m${e.sound ? ', ' + e.sound : ''}`;
+    sel.append(o);
+  }
+  if (state.episodes.length) { sel.value = select; selectEpisode(); } else { state.task = null; clearRuns(); drawAll(); }
+}
+
+function selectEpisode() {
+  const e = state.episodes[Number($('episode').value)];
+  if (!e) return;
+  state.task = { ...e, shortestPath: state.world.shortest_path(e.index) };
+  const s = state.sounds.find((x) => x.name === e.sound);
+  $('task-info').textContent = `${state.map.name}: ${state.map.floor_area_m2.toFixed(0)} m², geodesic ${e.geodesic_m.toFixed(2)} m, ${e.num_action} actions at best; sound ${e.sound ?? '(none)'}${s ? (s.heard ? ' (heard)' : ' (unheard)') : ''}`;
+  // Fresh runs at the start pose, so the panels show what each agent sees before its first step.
+  startRuns();
+}
+
+$('family').onchange = guarded(loadDataset);
+$('split').onchange = guarded(loadDataset);
+$('scene').onchange = guarded(loadScene);
+$('episode').onchange = guarded(async () => selectEpisode());
+
+$('scene-file').onchange = guarded(async (e) => {
+  const f = e.target.files[0];
+  if (!f) return;
+  e.target.value = '';
+  // Errors (malformed JSON, a bad field) are thrown here and shown; the current scene stays.
+  const world = new wasm.World(new Uint8Array(await f.arrayBuffer()), f.name);
+  setWorld(world);
+  status(`loaded scene ${f.name}: place start and goal on the map`);
+  state.placing = 'start';
+});
+
+$('place').onclick = () => { state.placing = 'start'; status('click the map to place the start'); };
+$('map').onclick = guarded(async (ev) => {
+  if (!state.placing || !state.map) return;
+  const canvas = $('map');
+  const rect = canvas.getBoundingClientRect();
+  const tf = makeTransform(state.map, canvas.width, canvas.height);
+  const [x, z] = tf.toWorld((ev.clientX - rect.left) * canvas.width / rect.width, (ev.clientY - rect.top) * canvas.height / rect.height);
+  const node = state.world.nearest_node(x, z);
+  if (node === undefined) { status('no navigable point there; click inside a room'); return; }
+  if (state.placing === 'start') {
+    state.placing = { startNode: node };
+    status('now click the goal (where the sound source is)');
+    return;
+  }
+  const index = state.world.place_episode(state.placing.startNode, 0, node, 1.2);
+  state.placing = null;
+  refreshEpisodes(index);
+  status(`placed episode ${index}`);
+});
+
+// ---------------------------------------------------------------- runs
+function clearRuns() {
+  pause();
+  for (const r of state.runs) r.run.free();
+  state.runs = [];
+  renderRunTable();
+}
+
+function makeRun(agent, world, episode, sound) {
+  const greedy = $('greedy').checked;
+  return agent.kind === 'policy'
+    ? wasm.Run.with_policy(world, episode, sound || undefined, agent.policy, greedy, 1n)
+    : wasm.Run.with_agent(world, episode, sound || undefined, agent.key, 1n);
+}
+
+function startRuns() {
+  clearRuns();
+  if (!state.task) throw new Error('pick or place an episode first');
+  const sound = $('sound').value;
+  for (const agent of state.agents.filter((a) => a.checked)) {
+    const run = makeRun(agent, state.world, state.task.index, sound);
+    const frame = JSON.parse(run.frame_json());
+    state.runs.push({ agent, run, frame, trajectory: run.trajectory(), slot: agent.slot });
+  }
+  drawAll();
+  if (state.timings.firstFrameMs === null) state.timings.firstFrameMs = performance.now();
+}
+
+function stepRuns() {
+  let active = false;
+  for (const r of state.runs) {
+    if (r.frame.done) continue;
+    r.frame = JSON.parse(r.run.step());
+    r.trajectory = r.run.trajectory();
+    if (r.agent.kind === 'policy') state.timings.policy.push(r.frame.policy_ms);
+    state.timings.env.push(r.frame.env_ms);
+    active ||= !r.frame.done;
+  }
+  drawAll();
+  return active;
+}
+
+function play() {
+  if (!state.runs.length) startRuns();
+  pause();
+  state.playing = true;
+  const tick = () => {
+    if (!state.playing) return;
+    const t = performance.now();
+    const more = stepRuns();
+    if (!more) { pause(); status('all agents finished'); return; }
+    const wait = Math.max(0, 1000 / Number($('speed').value) - (performance.now() - t));
+    state.timer = setTimeout(tick, wait);
+  };
+  tick();
+}
+function pause() { state.playing = false; clearTimeout(state.timer); }
+
+$('run').onclick = guarded(async () => { startRuns(); play(); });
+$('play').onclick = guarded(async () => play());
+$('pause').onclick = () => pause();
+$('step').onclick = guarded(async () => { pause(); if (!state.runs.length) startRuns(); else stepRuns(); });
+$('speed').oninput = () => { $('speed-label').textContent = $('speed').value; };
+
+// ---------------------------------------------------------------- drawing
+function selectedRun() {
+  const i = Number($('selected-agent').value);
+  return state.runs.find((r) => r.slot === i) || state.runs[0];
+}
+
+function drawAll() {
+  if (!state.map) return;
+  drawTask($('map'), state.map, state.task, state.runs);
+  $('legend').innerHTML = '<span class="swatch" style="background:#ffd60a"></span>start <span class="swatch" style="background:#e3262b"></span>goal <span class="swatch" style="background:#2ca02c"></span>shortest path ' +
+    state.runs.map((r) => `<span class="swatch" style="background:${agentSlotColour(r.slot)}"></span>${r.agent.label} (dark → light = early → late)`).join(' ');
+  const r = selectedRun();
+  for (const id of ['depth', 'spec-left', 'spec-right', 'compass', 'probs']) if (!r) $(id).getContext('2d').clearRect(0, 0, 1e4, 1e4);
+  if (!r) $('frame-info').textContent = 'no agent checked';
+  if (r) {
+    drawDepth($('depth'), r.run.depth(), r.run.depth_shape());
+    drawSpectrograms($('spec-left'), $('spec-right'), r.run.spectrogram(), r.run.spectrogram_shape());
+    const pred = r.frame.location_predicted;
+    const hasPred = pred && pred.some((v) => v !== 0);
+    drawCompass($('compass'), r.frame.location_target, hasPred ? pred : null);
+    drawProbs($('probs'), r.frame.probs, r.frame.value, r.frame.next_action);
+    $('frame-info').textContent = `step ${r.frame.step}, ${r.frame.distance_to_goal_m.toFixed(1)} m to goal${r.frame.collision ? ', collided' : ''}${r.frame.done ? ' — done' : `, next ${r.frame.next_action}`}`;
+  }
+  renderRunTable();
+}
+
+const fmt = (v, d = 2) => (v == null || Number.isNaN(v) ? '—' : Number(v).toFixed(d));
+
+function renderRunTable() {
+  const t = $('run-table');
+  if (!state.runs.length) { t.innerHTML = ''; return; }
+  t.innerHTML = '<tr><th>agent</th><th>step</th><th>done</th><th>success</th><th>SPL</th><th>SoftSPL</th><th>SNA</th><th>DTG (m)</th><th>policy ms</th><th>env ms</th></tr>' +
+    state.runs.map((r) => {
+      const m = r.frame.metrics;
+      return `<tr><td><span class="swatch" style="background:${agentSlotColour(r.slot)}"></span>${r.agent.label}</td><td>${r.frame.step}</td><td>${r.frame.done ? 'yes' : ''}</td>` +
+        `<td>${m ? fmt(m.success, 0) : ''}</td><td>${m ? fmt(m.spl) : ''}</td><td>${m ? fmt(m.softspl) : ''}</td><td>${m ? fmt(m.sna) : ''}</td>` +
+        `<td>${fmt(r.frame.distance_to_goal_m)}</td><td>${fmt(r.frame.mean_policy_ms)}</td><td>${fmt(r.frame.mean_env_ms)}</td></tr>`;
+    }).join('');
+}
+
+// ---------------------------------------------------------------- audio
+let audioCtx = null;
+let audioSource = null;
+function playBuffer(channels, rate) {
+  audioCtx ??= new AudioContext();
+  stopAudio();
+  const buf = audioCtx.createBuffer(channels.length, channels[0].length, rate);
+  channels.forEach((c, i) => buf.copyToChannel(c, i));
+  audioSource = audioCtx.createBufferSource();
+  audioSource.buffer = buf;
+  audioSource.connect(audioCtx.destination);
+  audioSource.start();
+  return buf;
+}
+function stopAudio() { try { audioSource?.stop(); } catch { /* already stopped */ } audioSource = null; }
+function currentSound() {
+  return $('sound').value || state.task?.sound || null;
+}
+const RATE = 44100;
+$('play-dry').onclick = guarded(async () => {
+  const name = currentSound();
+  if (!name) throw new Error('this episode has no sound; pick one');
+  playBuffer([new Float32Array(state.world.dry_sound(name, 0, RATE))], RATE);
+  status(`playing ${name} (dry)`);
+});
+$('play-binaural').onclick = guarded(async () => {
+  const name = currentSound();
+  if (!name || !state.task) throw new Error('pick an episode and a sound first');
+  const r = selectedRun();
+  const node = r ? r.frame.node : state.task.start_node;
+  const qt = r ? r.frame.quarter_turns : state.task.start_deg / 90;
+  const both = state.world.binaural(state.task.index, name, 0, node, qt, RATE);
+  const n = both.length / 2;
+  playBuffer([both.slice(0, n), both.slice(n)], RATE);
+  status(`playing ${name} as heard at node ${node}, heading ${qt * 90}°`);
+});
+$('stop-audio').onclick = stopAudio;
+$('sound').onchange = guarded(async () => { if (state.task) startRuns(); });
+$('greedy').onchange = guarded(async () => { if (state.task) startRuns(); });
+
+// ---------------------------------------------------------------- tabs
+for (const b of document.querySelectorAll('.tabs button')) {
+  b.onclick = () => {
+    for (const o of document.querySelectorAll('.tabs button')) o.classList.toggle('active', o === b);
+    for (const t of document.querySelectorAll('.tab')) t.hidden = t.id !== `tab-${b.dataset.tab}`;
+    if (b.dataset.tab === 'speed') renderSpeed();
+  };
+}
+const yieldToPage = () => new Promise((r) => setTimeout(r, 0));
+
+/** Runs one agent on one episode to the end, yielding to the page every few steps. */
+async function runToEnd(agent, world, episode, sound) {
+  const run = makeRun(agent, world, episode, sound);
+  try {
+    let frame = JSON.parse(run.frame_json());
+    while (!frame.done) {
+      frame = JSON.parse(run.run_to_end(25));
+      await yieldToPage();
+    }
+    return { frame, trajectory: run.trajectory() };
+  } finally {
+    run.free();
+  }
+}
+
+// ---------------------------------------------------------------- across sounds
+$('across-run').onclick = guarded(async () => {
+  if (!state.task) throw new Error('pick or place an episode first');
+  let sounds = pickedSounds();
+  if (sounds.length < 2) { $('pick-mixed').onclick(); sounds = pickedSounds(); }
+  const agents = state.agents.filter((a) => a.checked);
+  const grid = $('across-grid');
+  grid.innerHTML = '';
+  grid.style.gridTemplateColumns = `140px repeat(${sounds.length}, 1fr) 120px`;
+  grid.append(Object.assign(document.createElement('div'), { className: 'rowhead', textContent: '' }));
+  for (const s of sounds) {
+    const info = state.sounds.find((x) => x.name === s);
+    const h = document.createElement('div');
+    h.className = 'rowhead';
+    h.innerHTML = `${s}<span class="tag ${info?.heard ? 'heard' : 'unheard'}">${info?.heard ? 'heard' : 'unheard'}</span>`;
+    grid.append(h);
+  }
+  grid.append(Object.assign(document.createElement('div'), { className: 'rowhead', textContent: 'cross-sound divergence' }));
+  const total = agents.length * sounds.length;
+  let done = 0;
+  state.across = [];
+  for (const agent of agents) {
+    grid.append(Object.assign(document.createElement('div'), { className: 'rowhead', textContent: agent.label }));
+    const paths = [];
+    for (const s of sounds) {
+      const res = await runToEnd(agent, state.world, state.task.index, s);
+      paths.push(res.trajectory);
+      const cell = document.createElement('div');
+      cell.className = 'cell';
+      const c = document.createElement('canvas');
+      c.width = 220; c.height = 180;
+      c.className = 'across-map';
+      cell.append(c);
+      drawTask(c, state.map, state.task, [{ trajectory: res.trajectory, slot: agent.slot }], { margin: 6, noPose: true, width: 2.5 });
+      const m = res.frame.metrics;
+      const d = document.createElement('div');
+      d.textContent = `success ${fmt(m.success, 0)} · SPL ${fmt(m.spl)} · SNA ${fmt(m.sna)} · ${res.frame.step} steps`;
+      cell.append(d);
+      grid.append(cell);
+      state.across.push({ agent: agent.label, sound: s, metrics: m, steps: res.frame.step });
+      $('across-bar').style.width = `${(100 * ++done) / total}%`;
+    }
+    const flat = new Float32Array(paths.reduce((n, p) => n + p.length, 0));
+    let at = 0;
+    for (const p of paths) { flat.set(p, at); at += p.length; }
+    const div = wasm.cross_sound_divergence(flat, new Uint32Array(paths.map((p) => p.length / 2)));
+    grid.append(Object.assign(document.createElement('div'), { className: 'cell', textContent: `${fmt(div)} m` }));
+    state.across.push({ agent: agent.label, divergence_m: div });
+  }
+  status('across sounds: done');
+});
+
+// ---------------------------------------------------------------- batch evaluation
+async function worldFor(family, split, sceneId) {
+  const key = `${family}/${split}/${sceneId}`;
+  if (!state.worlds.has(key)) {
+    const path = scenePath(family, split, sceneId);
+    const w = new wasm.World(await fetchBytes(path), path);
+    w.load_episodes(await fetchBytes(datasetPath(family, split)), datasetPath(family, split));
+    state.worlds.set(key, w);
+  }
+  return state.worlds.get(key);
+}
+
+$('batch-stop').onclick = () => { state.batchStop = true; };
+$('batch-run').onclick = guarded(async () => {
+  state.batchStop = false;
+  const family = $('family').value;
+  const n = Math.max(1, Number($('batch-n').value) || 1);
+  const agents = state.agents.filter((a) => a.checked);
+  const splits = ['test_heard', 'test_unheard'];
+  // The first n episodes of each split file, grouped per scene.
+  const jobs = [];
+  for (const split of splits) {
+    const bytes = await fetchBytes(datasetPath(family, split));
+    const scenes = JSON.parse(wasm.dataset_scenes_json(bytes, datasetPath(family, split)));
+    let left = n;
+    for (const s of scenes) {
+      if (left <= 0) break;
+      const w = await worldFor(family, split, s.scene_id);
+      const take = Math.min(left, s.episodes);
+      for (let i = 0; i < take; i++) jobs.push({ split, world: w, episode: i });
+      left -= take;
+    }
+  }
+  const results = {};
+  const total = jobs.length * agents.length;
+  let done = 0;
+  const t = performance.now();
+  for (const agent of agents) {
+    for (const job of jobs) {
+      if (state.batchStop) { status('batch evaluation stopped'); renderBatch(results, agents, splits); return; }
+      const res = await runToEnd(agent, job.world, job.episode, '');
+      const key = `${agent.label}|${job.split}`;
+      (results[key] ??= []).push(res.frame.metrics);
+      done++;
+      $('batch-bar').style.width = `${(100 * done) / total}%`;
+      const eta = ((performance.now() - t) / done) * (total - done) / 1000;
+      $('batch-status').textContent = `${done} / ${total} episodes · ${agent.label} · ${job.split} · about ${eta.toFixed(0)} s left`;
+    }
+    renderBatch(results, agents, splits);
+  }
+  $('batch-status').textContent = `${total} episodes in ${((performance.now() - t) / 1000).toFixed(1)} s`;
+  state.batchResults = results;
+  renderBatch(results, agents, splits);
+});
+
+function renderBatch(results, agents, splits) {
+  const mean = (list, k) => list.reduce((s, m) => s + m[k], 0) / list.length;
+  let html = '<tr><th rowspan="2">method</th>' + splits.map((s) => `<th colspan="3">${s.replace('test_', '')}</th>`).join('') + '</tr><tr>' +
+    splits.map(() => '<th>SR</th><th>SPL</th><th>SNA</th>').join('') + '</tr>';
+  for (const a of agents) {
+    html += `<tr><td>${a.label}</td>`;
+    for (const s of splits) {
+      const list = results[`${a.label}|${s}`];
+      html += list?.length ? `<td>${fmt(mean(list, 'success'), 3)}</td><td>${fmt(mean(list, 'spl'), 3)}</td><td>${fmt(mean(list, 'sna'), 3)}</td>` : '<td></td><td></td><td></td>';
+    }
+    html += '</tr>';
+  }
+  $('batch-table').innerHTML = html;
+}
+
+// ---------------------------------------------------------------- speed
+function median(xs) {
+  if (!xs.length) return null;
+  const s = [...xs].sort((a, b) => a - b);
+  return s[Math.floor(s.length / 2)];
+}
+function mean(xs) { return xs.length ? xs.reduce((a, b) => a + b, 0) / xs.length : null; }
+export function speedFigures() {
+  const entries = [...performance.getEntriesByType('navigation'), ...performance.getEntriesByType('resource')];
+  const transfer = entries.reduce((n, e) => n + (e.transferSize || e.encodedBodySize || 0), 0);
+  return {
+    policy_step_ms_median: median(state.timings.policy),
+    policy_step_ms_mean: mean(state.timings.policy),
+    env_step_ms_median: median(state.timings.env),
+    env_step_ms_mean: mean(state.timings.env),
+    wasm_init_ms: state.timings.wasmInitMs,
+    cold_start_to_first_frame_ms: state.timings.firstFrameMs,
+    policies_loaded_ms: state.timings.policiesLoadedMs ?? null,
+    model_load_ms: state.timings.modelLoadMs,
+    total_transfer_bytes: transfer,
+    steps_timed: state.timings.env.length,
+  };
+}
+window.sasavanSpeed = speedFigures;
+function renderSpeed() {
+  const f = speedFigures();
+  const rows = [
+    ['policy step (median / mean)', f.policy_step_ms_median == null ? '—' : `${fmt(f.policy_step_ms_median)} / ${fmt(f.policy_step_ms_mean)} ms`, '≤ 3 ms for the cpu preset'],
+    ['env step (median / mean)', f.env_step_ms_median == null ? '—' : `${fmt(f.env_step_ms_median)} / ${fmt(f.env_step_ms_mean)} ms`, 'turns hit the observation cache; the browser clock has 0.1 ms steps'],
+    ['wasm instantiate', `${fmt(f.wasm_init_ms, 0)} ms`, ''],
+    ['cold start → first frame', f.cold_start_to_first_frame_ms == null ? '—' : `${fmt(f.cold_start_to_first_frame_ms / 1000)} s`, '≤ 1.5 s from localhost'],
+    ['… of which: policies loaded at', f.policies_loaded_ms == null ? '—' : `${fmt(f.policies_loaded_ms / 1000)} s`, ''],
+    ['total transfer', `${fmt(f.total_transfer_bytes / 1e6)} MB`, '≤ 8 MB'],
+    ['steps timed', f.steps_timed, ''],
+  ];
+  $('speed-table').innerHTML = '<tr><th>figure</th><th>measured here</th><th>goal</th></tr>' + rows.map((r) => `<tr><td>${r[0]}</td><td>${r[1]}</td><td>${r[2]}</td></tr>`).join('');
+}
+
+// ---------------------------------------------------------------- start
+async function main() {
+  status('loading the simulator (wasm)…');
+  await init();
+  state.timings.wasmInitMs = performance.now() - t0;
+  $('version').textContent = wasm.version();
+  state.sounds = JSON.parse(wasm.sounds_json());
+  fillSounds();
+  status('loading policies…');
+  // Fetch the default dataset while the policies load; both are needed for the first frame.
+  fetchBytes(datasetPath($('family').value, $('split').value)).catch(() => {});
+  const policies = await loadModelsIndex();
+  state.timings.policiesLoadedMs = performance.now();
+  state.agents = [
+    ...policies,
+    { key: 'shortest-path', label: 'Oracle (shortest path)', kind: 'builtin', checked: policies.length === 0 },
+    { key: 'random', label: 'Random', kind: 'builtin', checked: false },
+  ];
+  renderAgents();
+  status('loading scenes…');
+  await loadDataset(); // ends with the first frame: the default task's start, every checked agent
+  status(`ready: ${policies.length} polic${policies.length === 1 ? 'y' : 'ies'} from ${MODELS_INDEX}, ${state.sounds.length} sounds`);
+  document.body.dataset.ready = '1';
+}
+main().catch((e) => { showError(e?.message ?? e); status('failed to start'); });

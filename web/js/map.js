@@ -1,0 +1,146 @@
+// Top-down map in the SA² paper's trajectory style: start yellow, goal red, shortest path
+// green, each agent's path fading from dark to light along time.
+
+/** Path colours per agent slot: [dark, light] RGB. Slot 0 is the paper's blue. */
+export const PALETTES = [
+  [[8, 48, 107], [158, 202, 225]],    // blue
+  [[84, 39, 143], [203, 180, 228]],   // purple
+  [[0, 90, 50], [161, 217, 155]],     // green-teal
+  [[127, 39, 4], [253, 174, 107]],    // brown-orange
+  [[60, 60, 60], [200, 200, 200]],    // grey
+];
+
+export function palette(slot) {
+  return PALETTES[slot % PALETTES.length];
+}
+
+function mix(a, b, t) {
+  return `rgb(${a.map((v, i) => Math.round(v + (b[i] - v) * t)).join(',')})`;
+}
+
+/** World (x, z) ↔ canvas transform that fits the scene with a margin, keeping the aspect. */
+export function makeTransform(map, width, height, margin = 12) {
+  const [x0, z0] = map.min, [x1, z1] = map.max;
+  const scale = Math.min((width - 2 * margin) / (x1 - x0), (height - 2 * margin) / (z1 - z0));
+  const ox = margin + ((width - 2 * margin) - (x1 - x0) * scale) / 2;
+  const oy = margin + ((height - 2 * margin) - (z1 - z0) * scale) / 2;
+  return {
+    scale,
+    toCanvas: ([x, z]) => [ox + (x - x0) * scale, oy + (z - z0) * scale],
+    toWorld: (cx, cy) => [x0 + (cx - ox) / scale, z0 + (cy - oy) / scale],
+  };
+}
+
+function poly(ctx, tf, corners) {
+  ctx.beginPath();
+  corners.forEach((c, i) => {
+    const [x, y] = tf.toCanvas(c);
+    if (i === 0) ctx.moveTo(x, y); else ctx.lineTo(x, y);
+  });
+  ctx.closePath();
+}
+
+export function drawScene(ctx, tf, map, { nodes = false } = {}) {
+  const { width, height } = ctx.canvas;
+  ctx.fillStyle = '#ffffff';
+  ctx.fillRect(0, 0, width, height);
+  for (const r of map.rooms) {
+    const [ax, ay] = tf.toCanvas(r.min), [bx, by] = tf.toCanvas(r.max);
+    ctx.fillStyle = '#eeeae2';
+    ctx.fillRect(ax, ay, bx - ax, by - ay);
+  }
+  ctx.fillStyle = '#b9b2a6';
+  for (const f of map.furniture) { poly(ctx, tf, f.corners); ctx.fill(); }
+  ctx.fillStyle = '#e2ddd3';
+  for (const l of map.lintels) { poly(ctx, tf, l); ctx.fill(); }
+  ctx.fillStyle = '#2b2b2b';
+  for (const w of map.walls) { poly(ctx, tf, w); ctx.fill(); }
+  if (nodes) {
+    ctx.fillStyle = 'rgba(0,0,0,0.18)';
+    for (const n of map.nodes) {
+      const [x, y] = tf.toCanvas(n);
+      ctx.fillRect(x - 1, y - 1, 2, 2);
+    }
+  }
+}
+
+export function drawShortestPath(ctx, tf, flat) {
+  if (!flat || flat.length < 4) return;
+  ctx.strokeStyle = '#2ca02c';
+  ctx.lineWidth = Math.max(2, tf.scale * 0.08);
+  ctx.lineJoin = 'round';
+  ctx.beginPath();
+  for (let i = 0; i < flat.length; i += 2) {
+    const [x, y] = tf.toCanvas([flat[i], flat[i + 1]]);
+    if (i === 0) ctx.moveTo(x, y); else ctx.lineTo(x, y);
+  }
+  ctx.stroke();
+}
+
+/** An agent's path, segment by segment from dark (early) to light (late), offset a little per
+ * slot so overlapping agents stay visible. */
+export function drawAgentPath(ctx, tf, flat, slot, { width } = {}) {
+  if (!flat || flat.length < 2) return;
+  const [dark, light] = palette(slot);
+  const off = (slot % 3 - 1) * Math.min(3, tf.scale * 0.05);
+  const pts = [];
+  for (let i = 0; i < flat.length; i += 2) {
+    const p = tf.toCanvas([flat[i], flat[i + 1]]);
+    const last = pts[pts.length - 1];
+    if (!last || last[0] !== p[0] + off || last[1] !== p[1] + off) pts.push([p[0] + off, p[1] + off]);
+  }
+  ctx.lineWidth = width ?? Math.max(2.5, tf.scale * 0.1);
+  ctx.lineCap = 'round';
+  for (let i = 1; i < pts.length; i++) {
+    ctx.strokeStyle = mix(dark, light, pts.length > 2 ? (i - 1) / (pts.length - 2) : 0);
+    ctx.beginPath();
+    ctx.moveTo(...pts[i - 1]);
+    ctx.lineTo(...pts[i]);
+    ctx.stroke();
+  }
+}
+
+export function drawAgentPose(ctx, tf, position, quarterTurns, slot) {
+  const [x, y] = tf.toCanvas(position);
+  // Heading: quarter turns counter-clockwise about +Y from facing -Z; on the map (x right,
+  // z down) forward is (-sin, -cos).
+  const a = quarterTurns * Math.PI / 2;
+  const fx = -Math.sin(a), fy = -Math.cos(a);
+  const r = Math.max(6, tf.scale * 0.25);
+  ctx.fillStyle = mix(...palette(slot), 0);
+  ctx.strokeStyle = '#fff';
+  ctx.lineWidth = 1.5;
+  ctx.beginPath();
+  ctx.moveTo(x + fx * r, y + fy * r);
+  ctx.lineTo(x - fx * r * 0.6 - fy * r * 0.6, y - fy * r * 0.6 + fx * r * 0.6);
+  ctx.lineTo(x - fx * r * 0.6 + fy * r * 0.6, y - fy * r * 0.6 - fx * r * 0.6);
+  ctx.closePath();
+  ctx.fill();
+  ctx.stroke();
+}
+
+export function drawMarker(ctx, tf, position, fill, r) {
+  const [x, y] = tf.toCanvas(position);
+  ctx.fillStyle = fill;
+  ctx.strokeStyle = '#000';
+  ctx.lineWidth = 1.5;
+  ctx.beginPath();
+  ctx.arc(x, y, r ?? Math.max(5, tf.scale * 0.22), 0, 2 * Math.PI);
+  ctx.fill();
+  ctx.stroke();
+}
+
+/** The whole task picture: scene, shortest path, agent paths, start and goal on top. */
+export function drawTask(canvas, map, task, runs, opts = {}) {
+  const ctx = canvas.getContext('2d');
+  const tf = makeTransform(map, canvas.width, canvas.height, opts.margin ?? 12);
+  drawScene(ctx, tf, map, opts);
+  if (task) drawShortestPath(ctx, tf, task.shortestPath);
+  for (const r of runs) drawAgentPath(ctx, tf, r.trajectory, r.slot, opts);
+  if (task) {
+    drawMarker(ctx, tf, task.start, '#ffd60a');
+    drawMarker(ctx, tf, task.goal, '#e3262b');
+  }
+  if (!opts.noPose) for (const r of runs) if (r.frame) drawAgentPose(ctx, tf, r.frame.position, r.frame.quarter_turns, r.slot);
+  return tf;
+}
