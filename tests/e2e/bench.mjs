@@ -39,21 +39,33 @@ try {
       out.push({ policy: a.label, model: a.info.model, depth: a.info.depth, hidden_size: a.info.dims.hidden_size,
         policy_step_ms_median: median(policy), env_step_ms_median: median(env), steps, load_ms: a.info.load_ms });
     }
-    return out;
+    // The env alone, where it works hardest: the oracle walks, so every step is a new pose.
+    const env = [];
+    for (let e = 0; env.length < steps && e < s.episodes.length; e++) {
+      const run = wasm.Run.with_agent(s.world, e, undefined, 'shortest-path', 1n);
+      let f = JSON.parse(run.frame_json());
+      while (!f.done && env.length < steps) { f = JSON.parse(run.step()); env.push(f.env_ms); }
+      run.free();
+    }
+    return { policies: out, env_walking_ms_median: median(env), env_walking_ms_mean: env.reduce((a, b) => a + b, 0) / env.length, env_walking_steps: env.length };
   }, steps);
   const ua = await page.evaluate(() => navigator.userAgent);
   console.log(`browser: ${ua}`);
-  console.log(`cold start to first frame: ${(load.cold_start_to_first_frame_ms / 1000).toFixed(2)} s (goal ≤ 1.5 s); wasm instantiate ${load.wasm_init_ms.toFixed(0)} ms`);
+  console.log(`cold start to first frame (map and task): ${(load.cold_start_to_first_frame_ms / 1000).toFixed(2)} s (goal ≤ 1.5 s); every agent at its start: ${(load.agents_ready_ms / 1000).toFixed(2)} s; wasm instantiate ${load.wasm_init_ms.toFixed(0)} ms`);
   console.log(`total transfer: ${(load.total_transfer_bytes / 1e6).toFixed(2)} MB (goal ≤ 8 MB)`);
-  for (const p of perPolicy) {
-    console.log(`${p.policy} (${p.model}, depth ${p.depth.join('×')}, GRU ${p.hidden_size}): policy step ${p.policy_step_ms_median.toFixed(2)} ms median (goal ≤ 3 ms for the cpu preset), env step ${p.env_step_ms_median.toFixed(2)} ms median, over ${p.steps} steps; model load ${p.load_ms.toFixed(0)} ms`);
+  console.log(`env step, oracle walking (new pose every step): ${perPolicy.env_walking_ms_median.toFixed(2)} ms median, ${perPolicy.env_walking_ms_mean.toFixed(2)} ms mean over ${perPolicy.env_walking_steps} steps`);
+  for (const p of perPolicy.policies) {
+    console.log(`${p.policy} (${p.model}, depth ${p.depth.join('×')}, GRU ${p.hidden_size}): policy step ${p.policy_step_ms_median.toFixed(2)} ms median (goal ≤ 3 ms for the cpu preset), env step on its own path ${p.env_step_ms_median.toFixed(2)} ms median, over ${p.steps} steps; model load ${p.load_ms.toFixed(0)} ms`);
   }
   console.log(JSON.stringify({
     bench: 'viewer', models,
     cold_start_to_first_frame_ms: load.cold_start_to_first_frame_ms,
+    cold_start_to_agents_ready_ms: load.agents_ready_ms,
     wasm_init_ms: load.wasm_init_ms,
     total_transfer_bytes: load.total_transfer_bytes,
-    policies: perPolicy,
+    env_step_walking_ms_median: perPolicy.env_walking_ms_median,
+    env_step_walking_ms_mean: perPolicy.env_walking_ms_mean,
+    policies: perPolicy.policies,
   }));
 } catch (e) {
   console.error(`bench failed: ${e.message}`);

@@ -65,34 +65,37 @@ try {
   check((await page.textContent('#sound-count')) === '2', 'two sounds picked', sounds.join(' + '));
 
   // Both policies, sampled (the fixtures are barely trained; greedy they mostly turn on the
-  // spot), plus the shortest-path oracle, which always walks.
+  // spot), plus the shortest-path oracle, which always walks. A policy that stops before its
+  // first step forward gets another seed (at most 8 runs); every agent that walked must be on
+  // the map in its own colour.
   await page.uncheck('#greedy');
   await page.check('#agents label:has-text("Oracle") input');
-  const slots = [0, 1, 2];
-  const before = [];
-  for (const k of slots) before.push(await pathPixels(page, k));
   await page.evaluate(() => { document.getElementById('speed').value = 60; });
-  await page.click('#run');
-  await page.waitForFunction(() => window.sasavan.runs.length === 3 && window.sasavan.runs.every((r) => r.frame.done), null, { timeout: 120000 });
-  const runs = await page.evaluate(() => window.sasavan.runs.map((r) => {
-    const pts = new Set();
-    for (let i = 0; i < r.trajectory.length; i += 2) pts.add(`${r.trajectory[i]},${r.trajectory[i + 1]}`);
-    return { label: r.agent.label, slot: r.slot, steps: r.frame.step, nodes: pts.size, success: r.frame.metrics.success };
-  }));
-  await shot(page, '1-both-agents');
+  const walked = new Map();
   let moved = 0;
-  for (const r of runs) {
-    const after = await pathPixels(page, r.slot);
-    const detail = `${before[r.slot]} → ${after} path-coloured pixels; ${r.steps} steps over ${r.nodes} nodes`;
-    if (r.nodes >= 2) {
+  for (let attempt = 0; attempt < 8 && walked.size < 3; attempt++) {
+    await page.fill('#seed', String(1 + 10 * attempt));
+    await page.dispatchEvent('#seed', 'change');
+    const before = [];
+    for (const k of [0, 1, 2]) before.push(await pathPixels(page, k));
+    await page.click('#run');
+    await page.waitForFunction(() => window.sasavan.runs.length === 3 && window.sasavan.runs.every((r) => r.frame.done), null, { timeout: 120000 });
+    const runs = await page.evaluate(() => window.sasavan.runs.map((r) => {
+      const pts = new Set();
+      for (let i = 0; i < r.trajectory.length; i += 2) pts.add(`${r.trajectory[i]},${r.trajectory[i + 1]}`);
+      return { label: r.agent.label, slot: r.slot, steps: r.frame.step, nodes: pts.size, success: r.frame.metrics.success };
+    }));
+    for (const r of runs) {
+      if (walked.has(r.label) || r.nodes < 2) continue;
+      const after = await pathPixels(page, r.slot);
+      walked.set(r.label, true);
       moved++;
-      check(after > before[r.slot] + 40, `${r.label}: trajectory drawn on the map (pixels)`, detail);
-    } else {
-      console.log(`note - ${r.label} never left its start node (${detail})`);
+      check(after > before[r.slot] + 40, `${r.label}: trajectory drawn on the map (pixels)`, `seed ${1 + 10 * attempt}: ${before[r.slot]} → ${after} path-coloured pixels; ${r.steps} steps over ${r.nodes} nodes`);
+      if (r.label.startsWith('Oracle')) check(r.success === 1, 'the oracle reaches the goal');
     }
+    if (walked.size === 3 || attempt === 7) await shot(page, '1-both-agents');
   }
-  check(moved >= 2, 'at least two agents walked and were drawn', `${moved} of ${runs.length}`);
-  check(runs.find((r) => r.label.startsWith('Oracle'))?.success === 1, 'the oracle reaches the goal');
+  check(moved === 3, 'both policies and the oracle walked and were drawn', [...walked.keys()].join(', '));
   const green = await page.evaluate(() => {
     const c = document.getElementById('map');
     const px = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;

@@ -5,6 +5,7 @@
 import init, * as wasm from '../pkg/sasavan_web.js';
 import { drawTask, makeTransform, palette } from './map.js';
 import { drawDepth, drawSpectrograms, drawCompass, drawProbs } from './panels.js';
+import { setupView3d } from './view3d.js';
 
 const $ = (id) => document.getElementById(id);
 const params = new URLSearchParams(location.search);
@@ -290,9 +291,11 @@ function clearRuns() {
 
 function makeRun(agent, world, episode, sound) {
   const greedy = $('greedy').checked;
+  // Each agent samples from its own stream, so two policies never share their random draws.
+  const seed = BigInt(Math.max(0, Math.floor(Number($('seed').value) || 0)) + agent.slot);
   return agent.kind === 'policy'
-    ? wasm.Run.with_policy(world, episode, sound || undefined, agent.policy, greedy, 1n)
-    : wasm.Run.with_agent(world, episode, sound || undefined, agent.key, 1n);
+    ? wasm.Run.with_policy(world, episode, sound || undefined, agent.policy, greedy, seed)
+    : wasm.Run.with_agent(world, episode, sound || undefined, agent.key, seed);
 }
 
 function startRuns() {
@@ -423,6 +426,7 @@ $('play-binaural').onclick = guarded(async () => {
 $('stop-audio').onclick = stopAudio;
 $('sound').onchange = guarded(async () => { if (state.task) startRuns(); });
 $('greedy').onchange = guarded(async () => { if (state.task) startRuns(); });
+$('seed').onchange = guarded(async () => { if (state.task) startRuns(); });
 
 // ---------------------------------------------------------------- tabs
 for (const b of document.querySelectorAll('.tabs button')) {
@@ -430,8 +434,10 @@ for (const b of document.querySelectorAll('.tabs button')) {
     for (const o of document.querySelectorAll('.tabs button')) o.classList.toggle('active', o === b);
     for (const t of document.querySelectorAll('.tab')) t.hidden = t.id !== `tab-${b.dataset.tab}`;
     if (b.dataset.tab === 'speed') renderSpeed();
+    showView3d(b.dataset.tab === 'view3d').catch((e) => showError(e?.message ?? e));
   };
 }
+const showView3d = setupView3d(wasm, state, params.get('gfx') || 'auto');
 const yieldToPage = () => new Promise((r) => setTimeout(r, 0));
 
 /** Runs one agent on one episode to the end, yielding to the page every few steps. */
@@ -589,6 +595,7 @@ export function speedFigures() {
     wasm_init_ms: state.timings.wasmInitMs,
     cold_start_to_first_frame_ms: state.timings.firstFrameMs,
     policies_loaded_ms: state.timings.policiesLoadedMs ?? null,
+    agents_ready_ms: state.timings.agentsReadyMs ?? null,
     model_load_ms: state.timings.modelLoadMs,
     total_transfer_bytes: transfer,
     steps_timed: state.timings.env.length,
@@ -601,8 +608,8 @@ function renderSpeed() {
     ['policy step (median / mean)', f.policy_step_ms_median == null ? '—' : `${fmt(f.policy_step_ms_median)} / ${fmt(f.policy_step_ms_mean)} ms`, '≤ 3 ms for the cpu preset'],
     ['env step (median / mean)', f.env_step_ms_median == null ? '—' : `${fmt(f.env_step_ms_median)} / ${fmt(f.env_step_ms_mean)} ms`, 'turns hit the observation cache; the browser clock has 0.1 ms steps'],
     ['wasm instantiate', `${fmt(f.wasm_init_ms, 0)} ms`, ''],
-    ['cold start → first frame', f.cold_start_to_first_frame_ms == null ? '—' : `${fmt(f.cold_start_to_first_frame_ms / 1000)} s`, '≤ 1.5 s from localhost'],
-    ['… of which: policies loaded at', f.policies_loaded_ms == null ? '—' : `${fmt(f.policies_loaded_ms / 1000)} s`, ''],
+    ['cold start → first frame (map and task)', f.cold_start_to_first_frame_ms == null ? '—' : `${fmt(f.cold_start_to_first_frame_ms / 1000)} s`, '≤ 1.5 s from localhost'],
+    ['cold start → every agent at its start', f.agents_ready_ms == null ? '—' : `${fmt(f.agents_ready_ms / 1000)} s`, ''],
     ['total transfer', `${fmt(f.total_transfer_bytes / 1e6)} MB`, '≤ 8 MB'],
     ['steps timed', f.steps_timed, ''],
   ];
@@ -617,19 +624,24 @@ async function main() {
   $('version').textContent = wasm.version();
   state.sounds = JSON.parse(wasm.sounds_json());
   fillSounds();
-  status('loading policies…');
-  // Fetch the default dataset while the policies load; both are needed for the first frame.
-  fetchBytes(datasetPath($('family').value, $('split').value)).catch(() => {});
-  const policies = await loadModelsIndex();
-  state.timings.policiesLoadedMs = performance.now();
-  state.agents = [
-    ...policies,
-    { key: 'shortest-path', label: 'Oracle (shortest path)', kind: 'builtin', checked: policies.length === 0 },
+  // Policies and the default task load side by side: the map (scene, start, goal, shortest
+  // path) is the first frame; the agents join it when their files have arrived.
+  status('loading scenes and policies…');
+  const policiesLoading = loadModelsIndex();
+  const builtins = [
+    { key: 'shortest-path', label: 'Oracle (shortest path)', kind: 'builtin', checked: false },
     { key: 'random', label: 'Random', kind: 'builtin', checked: false },
   ];
+  state.agents = [...builtins];
   renderAgents();
-  status('loading scenes…');
-  await loadDataset(); // ends with the first frame: the default task's start, every checked agent
+  await loadDataset(); // draws the first frame
+  const policies = await policiesLoading;
+  state.timings.policiesLoadedMs = performance.now();
+  builtins[0].checked = policies.length === 0;
+  state.agents = [...policies, ...builtins];
+  renderAgents();
+  startRuns();
+  state.timings.agentsReadyMs = performance.now();
   status(`ready: ${policies.length} polic${policies.length === 1 ? 'y' : 'ies'} from ${MODELS_INDEX}, ${state.sounds.length} sounds`);
   document.body.dataset.ready = '1';
 }

@@ -95,9 +95,10 @@ cargo xtask test [OPTIONS]
     `.ci/run` is `cargo xtask test`.
 
 cargo xtask demo [--port <PORT>] [--no-build]
-    Installs what is missing (the wasm32 target, wasm-bindgen-cli), builds crate/web for
-    wasm32 in release, writes the bundle to web/pkg/ (git-ignored) and serves web/, scenes/,
-    models/ (and the sound pack, $SASAVAN_SOUNDS or sounds/, when fetched) on 127.0.0.1 only:
+    Installs what is missing (the wasm32 target, wasm-bindgen-cli), fetches the real sound pack
+    where apt is present (`sasavan sounds fetch`), builds crate/web for wasm32 in release, writes
+    the bundle to web/pkg/ (git-ignored) and serves web/, scenes/, models/ (and the sound pack,
+    $SASAVAN_SOUND_CACHE or .cache/sound-pack/, when fetched) on 127.0.0.1 only:
     static files, GET/HEAD, no directory listings, no path traversal. Ctrl-C stops it.
     --port <PORT>     Port (default 8477; 0 picks a free one)
     --no-build        Serve the existing web/pkg/ without rebuilding
@@ -108,12 +109,14 @@ cargo xtask demo --cli [ARGS...]
     An ARG flag replaces its default (`cargo xtask demo --cli --split val --limit 100`);
     `cargo xtask demo --cli --help` lists the options of `sasavan eval`.
 
-cargo xtask bench [--models <INDEX>] [--steps <N>]
+cargo xtask bench [--models <INDEX> | --models-dir <DIR>] [--steps <N>]
     Builds the bundle, serves it on a free port and opens it in headless Debian Chromium
     (installed when missing): cold start to first frame, wasm instantiate time, total transfer,
-    then per policy the median policy step and env step over N steps (default 200). Prints the
-    figures, then one JSON line. --models defaults to models/index.json (the committed test
-    fixtures when that has no models).
+    then per policy the median policy step over N steps (default 200), and the median env step
+    of the shortest-path agent walking episodes (every step a new pose: a fresh RIR and
+    spectrogram). Prints the figures, then one JSON line. --models is an index URL path
+    (default models/index.json, or the committed test fixtures when that lists no model);
+    --models-dir serves a folder with an index.json (e.g. freshly exported policies) instead.
 ",
         demo = demo_args(&[]).join(" ")
     )
@@ -214,6 +217,11 @@ fn parse_demo_args(args: &[String]) -> Result<DemoOptions> {
 fn run_demo(o: &DemoOptions) -> Result<()> {
     let mut ctx = Ctx::new();
     if o.build {
+        // The real sound pack is optional for the page: a failed fetch is reported, not fatal.
+        header("fetching the real sound pack (sasavan sounds fetch; skips without apt)");
+        if let Err(e) = ctx.cargo().args(["run", "--release", "-p", "sasavan-cli", "--", "sounds", "fetch"]).run() {
+            note(&format!("sound pack not fetched ({e:#}); the viewer uses the embedded sounds"));
+        }
         header("building the viewer (crate/web → web/pkg)");
         web::build_bundle(&mut ctx)?;
     } else if !ctx.root.join("web/pkg/sasavan_web.js").is_file() {
@@ -229,11 +237,13 @@ fn run_demo(o: &DemoOptions) -> Result<()> {
 #[derive(Debug, PartialEq)]
 struct BenchOptions {
     models: Option<String>,
+    /// A folder with an `index.json` and its policies, served at `/bench-models/`.
+    models_dir: Option<PathBuf>,
     steps: u32,
 }
 
 fn parse_bench_args(args: &[String]) -> Result<BenchOptions> {
-    let mut o = BenchOptions { models: None, steps: 200 };
+    let mut o = BenchOptions { models: None, models_dir: None, steps: 200 };
     let mut it = args.iter();
     while let Some(arg) = it.next() {
         let (flag, inline) = match arg.split_once('=') {
@@ -244,6 +254,7 @@ fn parse_bench_args(args: &[String]) -> Result<BenchOptions> {
             || inline.clone().or_else(|| it.next().cloned()).ok_or_else(|| anyhow::anyhow!("`{flag}` needs a value"));
         match flag {
             "--models" => o.models = Some(value()?),
+            "--models-dir" => o.models_dir = Some(PathBuf::from(value()?)),
             "--steps" => {
                 let v = value()?;
                 o.steps = v.parse().map_err(|_| anyhow::anyhow!("`--steps {v}`: not a number"))?;
@@ -260,8 +271,19 @@ fn run_bench(o: &BenchOptions) -> Result<()> {
     tools::ensure_chromium(&mut ctx)?;
     let e2e = tools::ensure_e2e_packages(&mut ctx)?;
     web::build_bundle(&mut ctx)?;
-    let url = serve::Server::bind(0, steps::e2e_mounts(&ctx))?.spawn();
-    let models = o.models.clone().unwrap_or_else(|| steps::default_models_index(&ctx));
+    let mut mounts = steps::e2e_mounts(&ctx);
+    if let Some(dir) = &o.models_dir {
+        if !dir.join("index.json").is_file() {
+            bail!("--models-dir {}: no index.json there", dir.display());
+        }
+        mounts.push(serve::Mount::new("bench-models", dir));
+    }
+    let url = serve::Server::bind(0, mounts)?.spawn();
+    let models = match (&o.models, &o.models_dir) {
+        (Some(m), _) => m.clone(),
+        (None, Some(_)) => "bench-models/index.json".into(),
+        (None, None) => steps::default_models_index(&ctx),
+    };
     sh::Cmd::new("node")
         .arg(e2e.join("bench.mjs"))
         .arg(&url)

@@ -325,6 +325,13 @@ mod tests {
         assert!(ok.starts_with("HTTP/1.1 200") && ok.contains("application/json") && ok.ends_with("{}"), "{ok}");
         assert!(get("GET /../outside/passwd HTTP/1.1\r\n\r\n").starts_with("HTTP/1.1 400"));
         assert!(get("POST /index.html HTTP/1.1\r\n\r\n").starts_with("HTTP/1.1 405"));
+        // A fresh .gz sibling goes to clients that accept gzip, with the original type.
+        std::fs::write(base.join("web/b.wasm"), "plain").unwrap();
+        std::fs::write(base.join("web/b.wasm.gz"), "packed").unwrap();
+        let packed = get("GET /b.wasm HTTP/1.1\r\nAccept-Encoding: gzip, br\r\n\r\n");
+        assert!(packed.contains("Content-Encoding: gzip") && packed.contains("application/wasm"), "{packed}");
+        assert!(packed.ends_with("packed"));
+        assert!(get("GET /b.wasm HTTP/1.1\r\n\r\n").ends_with("plain"));
         let _ = std::fs::remove_dir_all(base);
     }
 }

@@ -88,7 +88,15 @@ pub const STEPS: &[Step] = &[
 
 /// The packages the suite checks. `crate/policy` and `crate/trainer` are workspace members under
 /// construction (the trainer issue) and join this list when they build and pass here.
-pub const TESTED_PACKAGES: [&str; 5] = ["sasavan-sim", "sasavan-vec-env", "sasavan-sound-pack", "sasavan-cli", "xtask"];
+pub const TESTED_PACKAGES: [&str; 7] = [
+    "sasavan-sim",
+    "sasavan-vec-env",
+    "sasavan-sound-pack",
+    "sasavan-cli",
+    "sasavan-policy",
+    "sasavan-trainer",
+    "xtask",
+];
 
 fn package_args() -> Vec<&'static str> {
     TESTED_PACKAGES.iter().flat_map(|p| ["-p", *p]).collect()
@@ -140,9 +148,9 @@ fn wasm_node(ctx: &mut Ctx) -> Result<()> {
         .run()
 }
 
-/// The browser tests of crate/web. Its native tests and lints are here too while it is not in
-/// [`TESTED_PACKAGES`] (then they repeat cached work only); clippy runs for wasm32 because
-/// that is the target the crate exists for.
+/// The browser tests of crate/web. Its native fmt check and tests run here too while it is not
+/// in [`TESTED_PACKAGES`]; clippy runs for wasm32 because that is the target the crate exists
+/// for (the `clippy` step lints the host build only).
 fn web_wasm(ctx: &mut Ctx) -> Result<()> {
     tools::ensure_wasm_target(ctx)?;
     tools::ensure_wasm_bindgen(ctx)?;
@@ -154,23 +162,16 @@ fn web_wasm(ctx: &mut Ctx) -> Result<()> {
     }
     fmt.run()?;
     ctx.cargo()
-        .args([
-            "clippy",
-            "--release",
-            "-p",
-            web,
-            "--all-targets",
-            "--target",
-            tools::WASM_TARGET,
-            "--",
-            "-D",
-            "warnings",
-        ])
+        .args(["clippy", "--release", "-p", web, "--all-targets", "--target", tools::WASM_TARGET])
+        .args(crate::web::feature_args())
+        .args(["--", "-D", "warnings"])
         .run()?;
     ctx.cargo().args(["test", "--release", "-p", web]).run()?;
     let webdriver = ctx.root.join("crate/web/webdriver.json");
     ctx.cargo()
         .args(["test", "--release", "-p", web, "--target", tools::WASM_TARGET, "--test", "browser"])
+        .args(if crate::web::VIEW3D { &["--test", "view3d_browser"][..] } else { &[] })
+        .args(crate::web::feature_args())
         .env("CHROMEDRIVER", "/usr/bin/chromedriver")
         .env("WASM_BINDGEN_TEST_WEBDRIVER_JSON", &webdriver)
         .env("WASM_BINDGEN_TEST_TIMEOUT", "300")
@@ -205,5 +206,13 @@ fn e2e(ctx: &mut Ctx) -> Result<()> {
         .arg(dir.join("viewer.test.mjs"))
         .arg(&url)
         .env("E2E_ARTIFACTS", ctx.root.join("target/e2e-artifacts"))
-        .run()
+        .run()?;
+    if crate::web::VIEW3D {
+        crate::sh::Cmd::new("node")
+            .arg(dir.join("view3d.test.mjs"))
+            .arg(&url)
+            .env("E2E_ARTIFACTS", ctx.root.join("target/e2e-artifacts"))
+            .run()?;
+    }
+    Ok(())
 }

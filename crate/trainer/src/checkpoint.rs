@@ -36,6 +36,9 @@ pub struct TrainProgress {
     pub episodes: u64,
     pub wall_clock_s: f64,
     pub best_val_spl: Option<f32>,
+    /// SoftSPL of the best validation (the tie-breaker while every SPL is 0).
+    #[serde(default)]
+    pub best_val_softspl: Option<f32>,
     pub best_update: Option<u64>,
 }
 

@@ -147,6 +147,9 @@ pub struct ModelConfig {
     /// Width of each encoder's output and the GRU hidden size (paper: 512).
     pub hidden_size: usize,
     pub encoder_style: EncoderStyle,
+    /// Spectral normalisation of every encoder conv and final Linear (SA²'s
+    /// `normalize_config: spectralnorm`, spec §3). SA²'s AV-Nav baseline row uses "none".
+    pub encoder_spectral_norm: bool,
     /// Sound categories the classifier head distinguishes: the sound library's training
     /// categories (SA²: 73). Leave it out (0): the trainer fills in the library's count when a
     /// run starts and stores it with the run, so checkpoints keep their shape if the library
@@ -162,6 +165,7 @@ impl ModelConfig {
             audio_channels: [32, 64, 64],
             hidden_size: 512,
             encoder_style: EncoderStyle::AvNav,
+            encoder_spectral_norm: false,
             num_classes: 0,
         }
     }

@@ -326,6 +326,12 @@ pub fn load_episode_file(
 /// `user/<category>` sounds. Returns the library and the files that could not be decoded.
 pub fn library_with_sound_folder(dir: &Path, sample_rate_hz: u32) -> Result<(SoundLibrary, Vec<String>), DataError> {
     use sasavan_sim::audio::decode::{category_from_path, decode_clip};
+    if !dir.is_dir() {
+        return Err(DataError::Config {
+            field: "sounds",
+            reason: format!("\"{}\" is neither `heard`, `unheard` nor a folder of sound files", dir.display()),
+        });
+    }
     let list = |d: &Path| -> Result<Vec<PathBuf>, DataError> {
         Ok(std::fs::read_dir(d)
             .map_err(|e| DataError::Read { file: d.display().to_string(), reason: e.to_string() })?

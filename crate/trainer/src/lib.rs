@@ -7,7 +7,11 @@
 //! Layout, in the order data flows: [`config`] (TOML) → [`data`] (scenes, episodes) →
 //! [`model`] (AV-Nav network) + [`sa2`] (auxiliary heads) → [`ppo`] (rollouts, losses) +
 //! [`optim`] (Adam, global clip) → [`train`] (the run, [`checkpoint`]s, [`plot`]) →
-//! [`eval`] / [`onnx_export`] / [`bench`]. [`init`] holds the deterministic initialisers.
+//! [`eval`] / [`onnx_export`] / [`bench`] → [`publish`] (ONNX + model card + `models/index.json`).
+//! [`init`] holds the deterministic initialisers.
+//!
+//! The binary `sasavan-train` (`train`, `eval`, `export`, `bench`) is what `sasavan train`,
+//! `sasavan eval --model` and `sasavan bench train` run.
 
 pub mod bench;
 pub mod checkpoint;

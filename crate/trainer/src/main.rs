@@ -96,8 +96,12 @@ enum Command {
     /// (`<out stem>.model_card.json`) and inside it; optionally listed in a models index.
     Export {
         /// The checkpoint, e.g. runs/av_nav_cpu/best.ckpt (the best validation-unheard SPL).
+        #[arg(long, required_unless_present = "run", conflicts_with = "run")]
+        checkpoint: Option<PathBuf>,
+        /// A run folder: export its best retained checkpoint by validation-unheard SPL (ties,
+        /// e.g. while no episode succeeds yet, broken by SoftSPL), read from its metrics.jsonl.
         #[arg(long)]
-        checkpoint: PathBuf,
+        run: Option<PathBuf>,
         /// The ONNX file to write, e.g. models/apartment/av_nav.onnx.
         #[arg(long, short)]
         out: PathBuf,
@@ -225,7 +229,16 @@ fn main() -> Result<()> {
                 println!("wrote the report and {} trajectories to {}", report.records.len(), out.display());
             }
         }
-        Command::Export { checkpoint, out, index, notes } => {
+        Command::Export { checkpoint, run, out, index, notes } => {
+            let checkpoint = match (checkpoint, run) {
+                (Some(c), _) => c,
+                (None, Some(run)) => {
+                    let (file, update) = publish::select_checkpoint(&run)?;
+                    println!("selected {} (update {update}) by validation SPL, then SoftSPL", file.display());
+                    file
+                }
+                (None, None) => bail!("give --checkpoint or --run"),
+            };
             let (card, bytes) = publish::export_checkpoint(&checkpoint, &out, &notes)?;
             println!(
                 "wrote {} ({} parameters, {:.1} MB) and {}",

@@ -10,11 +10,12 @@
 
 use crate::config::{EncoderStyle, ModelConfig};
 use crate::init;
-use crate::sa2::{AudioClassifier, LocationPredictor};
+use crate::sa2::{spectral_normalized, AudioClassifier, LocationPredictor};
 use burn::module::{Module, Param};
 use burn::nn::conv::Conv2d;
 use burn::nn::{Linear, PaddingConfig2d};
 use burn::tensor::activation::{relu, sigmoid, tanh};
+use burn::tensor::ops::ConvOptions;
 use burn::tensor::{Device, Tensor, TensorData};
 use sasavan_sim::rng::Pcg32;
 
@@ -147,6 +148,10 @@ pub struct ConvEncoder {
     pub relu_after_linear: bool,
     #[module(skip)]
     pub flat_len: usize,
+    /// SA²'s `normalize_config: spectralnorm`: every conv and the final Linear use W/σ(W)
+    /// ([`crate::sa2::spectral_normalized`]).
+    #[module(skip)]
+    pub spectral_norm: bool,
 }
 
 impl ConvEncoder {
@@ -176,7 +181,22 @@ impl ConvEncoder {
             relu_after_last_conv: style == EncoderStyle::Sa2,
             relu_after_linear: style == EncoderStyle::AvNav,
             flat_len,
+            spectral_norm: false,
         })
+    }
+
+    /// A copy whose weights are what the forward pass applies (spectrally normalised when on),
+    /// with the normalisation switched off: for export.
+    pub fn effective(&self) -> ConvEncoder {
+        let mut e = self.clone();
+        if self.spectral_norm {
+            for conv in &mut e.convs {
+                conv.weight = Param::from_tensor(normalized_conv_weight(conv.weight.val()));
+            }
+            e.linear.weight = Param::from_tensor(spectral_normalized(self.linear.weight.val()));
+            e.spectral_norm = false;
+        }
+        e
     }
 
     /// `x`: `[B, C, H, W]` → `[B, out]`.
@@ -184,19 +204,41 @@ impl ConvEncoder {
         let last = self.convs.len() - 1;
         let mut x = x;
         for (i, conv) in self.convs.iter().enumerate() {
-            x = conv.forward(x);
+            x = if self.spectral_norm {
+                let options = ConvOptions::new(conv.stride, [0, 0], conv.dilation, conv.groups);
+                let bias = conv.bias.as_ref().map(|b| b.val());
+                burn::tensor::module::conv2d(x, normalized_conv_weight(conv.weight.val()), bias, options)
+            } else {
+                conv.forward(x)
+            };
             if i < last || self.relu_after_last_conv {
                 x = relu(x);
             }
         }
         let [b, _, _, _] = x.dims();
-        let y = self.linear.forward(x.reshape([b, self.flat_len]));
+        let x = x.reshape([b, self.flat_len]);
+        let y = if self.spectral_norm {
+            let y = x.matmul(spectral_normalized(self.linear.weight.val()));
+            match &self.linear.bias {
+                Some(bias) => y + bias.val().unsqueeze::<2>(),
+                None => y,
+            }
+        } else {
+            self.linear.forward(x)
+        };
         if self.relu_after_linear {
             relu(y)
         } else {
             y
         }
     }
+}
+
+/// A conv weight `[out, in, kh, kw]` divided by the spectral norm of its `[out, in·kh·kw]`
+/// matrix (PyTorch's `spectral_norm` on a conv).
+fn normalized_conv_weight(w: Tensor<4>) -> Tensor<4> {
+    let [o, i, kh, kw] = w.dims();
+    spectral_normalized(w.reshape([o, i * kh * kw])).reshape([o, i, kh, kw])
 }
 
 /// A single-layer GRU cell, gate blocks z, r, n (see the module docs).
@@ -335,7 +377,9 @@ impl AvNavNet {
     /// `spectrogram` `[B, F, T, 2]` (SoundSpaces layouts). Returns (audio embedding, `x_proj`).
     fn encode(&self, depth: Tensor<4>, spectrogram: Tensor<4>) -> (Tensor<2>, Tensor<2>) {
         let audio = self.audio_encoder.forward(spectrogram.permute([0, 3, 1, 2]));
-        let visual = self.depth_encoder.forward(depth.permute([0, 3, 1, 2]));
+        // One channel: NHWC → NCHW is a reshape, not a copy (a permute would transpose the data).
+        let [b, h, w, _] = depth.dims();
+        let visual = self.depth_encoder.forward(depth.reshape([b, 1, h, w]));
         let fused = Tensor::cat(vec![audio.clone(), visual], 1);
         (audio, self.gru.input.forward(fused))
     }

@@ -167,8 +167,8 @@ pub fn export_policy(model: &AvNavNet, num_classes: usize, card: Option<&ModelCa
     let num_classes = model.classifier.as_ref().map_or(num_classes, |c| c.num_classes());
     let dims = policy_dims(&model, num_classes);
     let mut g = GraphBuilder::default();
-    let audio = g.encoder("audio_encoder", contract::INPUT_SPECTROGRAM, &model.audio_encoder);
-    let visual = g.encoder("depth_encoder", contract::INPUT_DEPTH, &model.depth_encoder);
+    let audio = g.encoder("audio_encoder", contract::INPUT_SPECTROGRAM, &model.audio_encoder.effective());
+    let visual = g.encoder("depth_encoder", contract::INPUT_DEPTH, &model.depth_encoder.effective());
     let fused = g.node("Concat", &[&audio, &visual], None, vec![attr_int("axis", 1)]);
     let axes0 = g.int64("axes_0", vec![0]);
     let sequence = g.node("Unsqueeze", &[&fused, &axes0], None, vec![]);

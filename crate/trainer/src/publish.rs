@@ -18,9 +18,51 @@ use crate::train::{build_model, read_metrics, TrainError};
 use burn::module::Module;
 use burn::tensor::Device;
 use sasavan_policy::{ModelCard, SoundSplit};
+use sasavan_sim::metrics::EpisodeMetrics;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+
+/// Checkpoint selection (spec §5): the higher validation SPL on unheard sounds wins, as in the
+/// reference; while every SPL is equal (early in training all are 0, no episode succeeds yet) the
+/// higher SoftSPL breaks the tie. `best` is the (SPL, SoftSPL) to beat.
+pub fn better_validation(candidate: &EpisodeMetrics, best: Option<(f32, f32)>) -> bool {
+    match best {
+        None => true,
+        Some((spl, softspl)) => candidate.spl > spl || (candidate.spl == spl && candidate.softspl > softspl),
+    }
+}
+
+/// The best retained checkpoint of a run folder by [`better_validation`] over the validations in
+/// its `metrics.jsonl`: `checkpoints/ckpt-NNNNNN.ckpt`, or `best.ckpt` / `latest.ckpt` when their
+/// update matches. Returns the file and the update it holds.
+pub fn select_checkpoint(run_dir: &Path) -> Result<(PathBuf, u64), TrainError> {
+    let records = read_metrics(&run_dir.join("metrics.jsonl"));
+    let update_of = |p: &Path| Checkpoint::load(p).ok().map(|c| c.header.progress.updates);
+    let named: Vec<(PathBuf, Option<u64>)> =
+        ["best.ckpt", "latest.ckpt"].iter().map(|n| run_dir.join(n)).map(|p| (p.clone(), update_of(&p))).collect();
+    let mut chosen: Option<(PathBuf, u64, (f32, f32))> = None;
+    for r in &records {
+        let Some(v) = &r.val else { continue };
+        let periodic = run_dir.join("checkpoints").join(format!("ckpt-{:06}.ckpt", r.update));
+        let file = if periodic.exists() {
+            Some(periodic)
+        } else {
+            named.iter().find(|(_, u)| *u == Some(r.update)).map(|(p, _)| p.clone())
+        };
+        let Some(file) = file else { continue };
+        if better_validation(v, chosen.as_ref().map(|c| c.2)) {
+            chosen = Some((file, r.update, (v.spl, v.softspl)));
+        }
+    }
+    match chosen {
+        Some((file, update, _)) => Ok((file, update)),
+        None => Err(TrainError::Io {
+            file: run_dir.join("metrics.jsonl").display().to_string(),
+            reason: "no validated update with a retained checkpoint".into(),
+        }),
+    }
+}
 
 /// The method name of a config: `av_nav`, `sa2_av_nav`, or an ablation.
 pub fn method_name(config: &crate::TrainConfig) -> &'static str {
@@ -78,7 +120,7 @@ pub fn card_for_checkpoint(ckpt: &Checkpoint, run_dir: Option<&Path>, notes: &st
         metrics: BTreeMap::new(),
         notes: notes.to_string(),
     };
-    let as_map = |m: &sasavan_sim::metrics::EpisodeMetrics| -> BTreeMap<String, f64> {
+    let as_map = |m: &EpisodeMetrics| -> BTreeMap<String, f64> {
         serde_json::to_value(m)
             .ok()
             .and_then(|v| v.as_object().cloned())
@@ -202,4 +244,46 @@ pub fn add_to_index(index_path: &Path, onnx: &Path, card: &ModelCard, bytes: u64
     let text = serde_json::to_string_pretty(&index).map_err(|e| io(&e))? + "\n";
     write_atomic(index_path, text.as_bytes())?;
     Ok(index)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn metrics(spl: f32, softspl: f32) -> EpisodeMetrics {
+        EpisodeMetrics { spl, softspl, ..EpisodeMetrics::default() }
+    }
+
+    #[test]
+    fn selection_prefers_spl_and_breaks_ties_by_softspl() {
+        assert!(better_validation(&metrics(0.0, 0.0), None));
+        assert!(better_validation(&metrics(0.1, 0.0), Some((0.0, 0.9))), "SPL first");
+        assert!(!better_validation(&metrics(0.0, 0.9), Some((0.1, 0.0))));
+        assert!(better_validation(&metrics(0.0, 0.2), Some((0.0, 0.1))), "SoftSPL breaks an SPL tie");
+        assert!(!better_validation(&metrics(0.0, 0.1), Some((0.0, 0.1))), "a full tie keeps the earlier one");
+    }
+
+    #[test]
+    fn the_index_lists_each_model_once_with_paths_relative_to_it() {
+        let dir = std::env::temp_dir().join(format!("sasavan-index-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(dir.join("apartment")).unwrap();
+        let index = dir.join("index.json");
+        let onnx = dir.join("apartment/av_nav.onnx");
+        std::fs::write(&onnx, b"x").unwrap();
+        let mut card = ModelCard { model: "av_nav".into(), env_steps: 10, ..ModelCard::default() };
+        add_to_index(&index, &onnx, &card, 1).unwrap();
+        card.env_steps = 20;
+        let idx = add_to_index(&index, &onnx, &card, 2).unwrap();
+        assert_eq!(idx.models.len(), 1, "re-exporting replaces the entry");
+        let m = &idx.models[0];
+        assert_eq!(
+            (m.id.as_str(), m.onnx.as_str(), m.card.as_str()),
+            ("apartment/av_nav", "apartment/av_nav.onnx", "apartment/av_nav.model_card.json")
+        );
+        assert_eq!((m.env_steps, m.bytes, m.method.as_str()), (20, 2, "av_nav"));
+        let back: ModelIndex = serde_json::from_str(&std::fs::read_to_string(&index).unwrap()).unwrap();
+        assert_eq!(back, idx);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

@@ -89,6 +89,8 @@ pub fn build_model(config: &TrainConfig, device: &Device) -> Result<AvNavNet, Tr
     if let Some(c) = model.classifier.as_mut() {
         c.spectral_norm = config.sa2.classifier_spectral_norm;
     }
+    model.audio_encoder.spectral_norm = config.model.encoder_spectral_norm;
+    model.depth_encoder.spectral_norm = config.model.encoder_spectral_norm;
     Ok(model)
 }
 
@@ -590,8 +592,11 @@ pub fn run_training(config: Option<TrainConfig>, options: &TrainOptions) -> Resu
         if cfg.run.validation_interval > 0 && (u % cfg.run.validation_interval == 0 || u == total_updates) {
             if let Some(report) = trainer.validate()? {
                 val = Some(report.mean);
-                if trainer.progress.best_val_spl.is_none_or(|b| report.mean.spl > b) {
+                let to_beat =
+                    trainer.progress.best_val_spl.map(|s| (s, trainer.progress.best_val_softspl.unwrap_or(0.0)));
+                if crate::publish::better_validation(&report.mean, to_beat) {
                     trainer.progress.best_val_spl = Some(report.mean.spl);
+                    trainer.progress.best_val_softspl = Some(report.mean.softspl);
                     trainer.progress.best_update = Some(u);
                     trainer.progress.wall_clock_s = wall_before + session_start.elapsed().as_secs_f64();
                     trainer.checkpoint().save(&best)?;

@@ -131,10 +131,15 @@ fn exported_plain_av_nav_exports_zero_heads_and_matches() {
         audio_channels: [4, 8, 8],
         hidden_size: 16,
         encoder_style: EncoderStyle::Sa2,
+        encoder_spectral_norm: true,
         num_classes: 7,
     };
     let model = AvNavNet::new(&config, shapes(40), false, false, 5, &device).unwrap();
-    let worst = check_parity(perturbed(model, 2), 7, 2);
+    let mut model = perturbed(model, 2);
+    // SA²-style encoders with spectral normalisation: the normalised weights are exported.
+    model.audio_encoder.spectral_norm = true;
+    model.depth_encoder.spectral_norm = true;
+    let worst = check_parity(model, 7, 2);
     println!("plain small: max abs diff {worst:e}");
 }
 

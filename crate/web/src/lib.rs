@@ -16,10 +16,14 @@ pub mod panic_hook;
 pub mod policy;
 pub mod run;
 pub mod timing;
+#[cfg(all(feature = "view3d", target_arch = "wasm32"))]
+pub mod view3d;
 pub mod world;
 
 pub use policy::WebPolicy;
 pub use run::Run;
+#[cfg(all(feature = "view3d", target_arch = "wasm32"))]
+pub use view3d::View3d;
 pub use world::World;
 
 use wasm_bindgen::prelude::*;

@@ -1,0 +1,116 @@
+// End-to-end test of the 3D tab (wgpu) in Debian's Chromium: `node view3d.test.mjs URL`
+// (`cargo xtask test --only e2e` runs it after viewer.test.mjs). Three launches:
+//   1. the GPU flags of browser.mjs, `gfx` unset       → must pick WebGPU;
+//   2. the same flags, `?gfx=webgl2`                    → must use WebGL2;
+//   3. no `--enable-unsafe-webgpu` (no WebGPU adapter)  → must fall back to WebGL2 by itself.
+// Each one walks the shortest-path oracle on a task, opens the 3D tab and reads the view's
+// pixels back (an offscreen render of the same frame): the scene's walls and the oracle's
+// trajectory (its palette gradient) must be on screen, and dragging must turn the camera.
+// Screenshots go to $E2E_ARTIFACTS (default target/e2e-artifacts) as 6-view3d-*.png.
+import { chromium } from 'playwright-core';
+import { CHROMIUM, FLAGS } from './browser.mjs';
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+
+const base = process.argv[2];
+if (!base) { console.error('usage: node view3d.test.mjs http://127.0.0.1:PORT/'); process.exit(2); }
+const artifacts = process.env.E2E_ARTIFACTS || 'target/e2e-artifacts';
+fs.mkdirSync(artifacts, { recursive: true });
+
+let failures = 0;
+function check(ok, what, detail = '') {
+  console.log(`${ok ? 'ok  ' : 'FAIL'} - ${what}${detail ? ` (${detail})` : ''}`);
+  if (!ok) failures++;
+}
+
+/** Background / wall / oracle-path pixel counts of the 3D view, and a digest of the image. */
+async function census(page, slot) {
+  return page.evaluate(async (slot) => {
+    const { PALETTES } = await import('./js/map.js');
+    const shot = await window.sasavanView3d.readPixels();
+    if (!shot) return null;
+    const px = shot.pixels;
+    const bg = [18, 20, 28]; // BACKGROUND_RGB in crate/web/src/view3d.rs × 255
+    const [d, l] = PALETTES[slot];
+    const seg = l.map((v, i) => v - d[i]);
+    const len2 = seg.reduce((s, v) => s + v * v, 0);
+    let background = 0, wall = 0, trajectory = 0, digest = 0;
+    for (let i = 0; i < px.length; i += 4) {
+      const r = px[i], g = px[i + 1], b = px[i + 2];
+      digest = (digest * 31 + r * 7 + g * 3 + b) % 1000000007;
+      if (Math.abs(r - bg[0]) <= 3 && Math.abs(g - bg[1]) <= 3 && Math.abs(b - bg[2]) <= 3) { background++; continue; }
+      const v = [r - d[0], g - d[1], b - d[2]];
+      const t = Math.max(0, Math.min(1, (v[0] * seg[0] + v[1] * seg[1] + v[2] * seg[2]) / len2));
+      if (Math.hypot(v[0] - t * seg[0], v[1] - t * seg[1], v[2] - t * seg[2]) < 6) { trajectory++; continue; }
+      if (r > b + 25 && r > 60 && g / r > 0.75 && g / r < 0.98 && b > 0.55 * r) wall++;
+    }
+    return { width: shot.width, height: shot.height, total: px.length / 4, background, wall, trajectory, digest };
+  }, slot);
+}
+
+async function scenario(name, flags, query, expectBackend) {
+  const udd = fs.mkdtempSync(path.join(os.tmpdir(), 'sasavan-pw3d-'));
+  const ctx = await chromium.launchPersistentContext(udd, {
+    executablePath: CHROMIUM, headless: true, args: flags, viewport: { width: 1400, height: 1000 },
+  });
+  const page = ctx.pages()[0] || await ctx.newPage();
+  const logs = [];
+  page.on('console', (m) => logs.push(`[console.${m.type()}] ${m.text()}`));
+  page.on('pageerror', (e) => logs.push(`[pageerror] ${e.message}`));
+  const before = failures;
+  try {
+    await page.goto(new URL(`?models=fixtures/index.json${query}`, base).href);
+    await page.waitForFunction(() => document.body.dataset.ready === '1' || !document.getElementById('error').hidden, null, { timeout: 60000 });
+    // Only the oracle: it always walks to the goal, so there is a trajectory to see.
+    for (const box of await page.$$('#agents input[type=checkbox]')) await box.uncheck();
+    await page.check('#agents label:has-text("Oracle") input');
+    const slot = await page.evaluate(() => window.sasavan.agents.find((a) => a.key === 'shortest-path').slot);
+    await page.evaluate(() => { document.getElementById('speed').value = 60; });
+    await page.click('#run');
+    await page.waitForFunction(() => window.sasavan.runs.length === 1 && window.sasavan.runs[0].frame.done, null, { timeout: 120000 });
+
+    await page.click('.tabs button[data-tab=view3d]');
+    await page.waitForFunction(() => window.sasavanView3d.backend || !document.getElementById('view3d-message').hidden, null, { timeout: 60000 });
+    const label = await page.textContent('#view3d-backend');
+    const message = await page.evaluate(() => { const m = document.getElementById('view3d-message'); return m.hidden ? '' : m.textContent; });
+    check(label === `3D view: ${expectBackend}` && !message, `${name}: the 3D tab uses ${expectBackend} and says so`, `${label}${message ? `; ${message}` : ''}`);
+
+    const first = await census(page, slot);
+    check(first && first.background < first.total * 0.9 && first.wall > first.total / 100,
+      `${name}: the scene is drawn (walls on screen, not all background)`, JSON.stringify(first));
+    check(first && first.trajectory > 40, `${name}: the oracle's trajectory is drawn in its colours`, `${first?.trajectory} pixels`);
+    await page.waitForTimeout(300); // let a few frames reach the canvas
+    await page.screenshot({ path: path.join(artifacts, `6-view3d-${name}.png`), fullPage: true });
+
+    // Drag to orbit: the image must change.
+    const box = await page.locator('#view3d').boundingBox();
+    await page.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
+    await page.mouse.down();
+    await page.mouse.move(box.x + box.width / 2 + 150, box.y + box.height / 2 + 40, { steps: 5 });
+    await page.mouse.up();
+    await page.mouse.wheel(0, -300);
+    const turned = await census(page, slot);
+    check(turned && turned.digest !== first.digest && turned.wall > 0, `${name}: drag and wheel move the camera`, `digest ${first?.digest} → ${turned?.digest}`);
+    await page.screenshot({ path: path.join(artifacts, `6-view3d-${name}-orbit.png`), fullPage: true });
+    const frame = await page.evaluate(() => { const f = [...window.sasavanView3d.frameMs].sort((a, b) => a - b); return { frames: f.length, median_ms: f[f.length >> 1] }; });
+    console.log(`${name}: render() ${JSON.stringify(frame)}`);
+    const err = await page.evaluate(() => !document.getElementById('error').hidden && document.getElementById('error-text').textContent);
+    check(!err, `${name}: no error banner`, err || '');
+  } catch (e) {
+    failures++;
+    console.log(`FAIL - ${name}: ${e.message}`);
+    await page.screenshot({ path: path.join(artifacts, `6-view3d-${name}-failure.png`) }).catch(() => {});
+  } finally {
+    if (failures > before) console.log(logs.join('\n'));
+    await ctx.close();
+    fs.rmSync(udd, { recursive: true, force: true });
+  }
+}
+
+const t0 = Date.now();
+await scenario('webgpu', FLAGS, '', 'WebGPU');
+await scenario('webgl2', FLAGS, '&gfx=webgl2', 'WebGL2');
+await scenario('webgl2-fallback', FLAGS.filter((f) => f !== '--enable-unsafe-webgpu'), '', 'WebGL2');
+console.log(`${failures ? 'FAILED' : 'passed'}: 3D view e2e in ${((Date.now() - t0) / 1000).toFixed(1)} s; screenshots in ${artifacts}`);
+process.exit(failures ? 1 : 0);
