@@ -86,8 +86,8 @@ pub const STEPS: &[Step] = &[
     },
 ];
 
-/// The packages the suite checks. `crate/policy` and `crate/trainer` are workspace members under
-/// construction (the trainer issue) and join this list when they build and pass here.
+/// The packages the native steps (fmt, clippy, test) check. `sasavan-web` is checked by the
+/// `web-wasm` step instead, for wasm32 and with its `view3d` feature.
 pub const TESTED_PACKAGES: [&str; 7] = [
     "sasavan-sim",
     "sasavan-vec-env",
