@@ -2,6 +2,7 @@
 //! (`configs/*.toml`). Defaults are the paper's values (spec §5, §6); the `cpu` presets in
 //! `configs/` override what a 2-core machine cannot afford.
 
+use sasavan_sim::audio::library::SoundSelection;
 use sasavan_sim::env::EnvConfig;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -109,6 +110,13 @@ pub struct DataConfig {
     /// Generated data: give every episode a sound as the committed datasets do (training sounds,
     /// or the split's held-out ones). Off: silent episodes (depth-only learning).
     pub generated_sounds: bool,
+    /// The sound library episodes draw from: `"embedded"` (the procedural bank, the default),
+    /// `"real"` (the recorded pack that `sasavan sounds fetch` puts in `.cache/sound-pack`, or
+    /// `$SASAVAN_SOUND_CACHE`) or `"both"`. With `real` / `both` every episode's sound is drawn
+    /// again (seeded) from the selected library's split: training sounds for `train` and
+    /// `*_heard`, the split's held-out sounds for `*_unheard`. The SA² classifier then has one
+    /// class per training category of that library (embedded 73, real 127, both 200).
+    pub sounds: SoundSelection,
 }
 
 impl Default for DataConfig {
@@ -124,6 +132,7 @@ impl Default for DataConfig {
             min_start_distance_m: 0.0,
             max_start_distance_m: 3.0,
             generated_sounds: true,
+            sounds: SoundSelection::Embedded,
         }
     }
 }

@@ -4,7 +4,7 @@
 use crate::config::{DataConfig, DataSource};
 use sasavan_sim::agent::Rotation;
 use sasavan_sim::audio::bank::SoundSplit;
-use sasavan_sim::audio::library::{SoundLibrary, UserSound, USER_PREFIX};
+use sasavan_sim::audio::library::{SoundLibrary, SoundSelection, UserSound, USER_PREFIX};
 use sasavan_sim::episode::{assign_sounds, generate_episodes, min_actions, Episode, EpisodeDataset, EpisodeInfo, Goal};
 use sasavan_sim::nav::{NodeId, UNREACHABLE};
 use sasavan_sim::rng::Pcg32;
@@ -38,6 +38,24 @@ pub struct Dataset {
 pub fn sound_library() -> Arc<SoundLibrary> {
     Arc::new(SoundLibrary::embedded())
 }
+
+/// The sound library `config.sounds` selects: the embedded bank, the fetched real pack, or both
+/// (see [`DataConfig::sounds`]). The real pack is read from `sasavan_sound_pack::cache_dir`.
+pub fn sound_library_for(config: &DataConfig) -> Result<Arc<SoundLibrary>, DataError> {
+    if !config.sounds.includes_real() {
+        return Ok(sound_library());
+    }
+    let cache = sasavan_sound_pack::cache_dir(None);
+    sasavan_sound_pack::library(config.sounds, &cache, TRAINING_SAMPLE_RATE_HZ).map(Arc::new).map_err(|e| {
+        DataError::Config { field: "data.sounds", reason: format!("{e} (fetch it with `sasavan sounds fetch`)") }
+    })
+}
+
+/// The sample rate the policy hears at (the SoundSpaces spectrogram recipe's 16 kHz).
+const TRAINING_SAMPLE_RATE_HZ: u32 = 16_000;
+
+/// Seed salt for re-drawing committed episodes' sounds from a non-embedded library.
+const RESOUND_SEED_SALT: u64 = 0x5e_1e_c7;
 
 /// A dataset name (`train`, `val_heard`, `val_unheard`, `test_heard`, `test_unheard`): the scene
 /// split is the part before `_`, the suffix says which sounds the episodes carry.
@@ -113,13 +131,19 @@ pub fn load_split(config: &DataConfig, split_name: &str, seed: u64) -> Result<Da
     let split = SplitName::parse(split_name)?;
     match config.source {
         DataSource::Generated => generated(config, family, split, seed),
-        DataSource::Files => from_files(family, split_name, split.scenes),
+        DataSource::Files => from_files(config, family, split_name, split, seed),
     }
 }
 
-fn from_files(family: Family, dataset_name: &str, split: Split) -> Result<Dataset, DataError> {
+fn from_files(
+    config: &DataConfig,
+    family: Family,
+    dataset_name: &str,
+    split_name: SplitName,
+    seed: u64,
+) -> Result<Dataset, DataError> {
     let root = scenes_root();
-    let dir = root.join(family.name()).join(split.name());
+    let dir = root.join(family.name()).join(split_name.scenes.name());
     let mut paths: Vec<PathBuf> = std::fs::read_dir(&dir)
         .map_err(|e| DataError::Read {
             file: dir.display().to_string(),
@@ -136,9 +160,16 @@ fn from_files(family: Family, dataset_name: &str, split: Split) -> Result<Datase
     }
     let ep_path = root.join("episodes").join(family.name()).join(format!("{dataset_name}.json.gz"));
     let name = ep_path.display().to_string();
-    let episodes =
+    let mut episodes =
         EpisodeDataset::from_bytes(&read(&ep_path)?, &name).map_err(|e| DataError::Invalid(e.to_string()))?.episodes;
-    Ok(Dataset { scenes, episodes, source: name, library: sound_library() })
+    let library = sound_library_for(config)?;
+    let mut source = name;
+    if config.sounds != SoundSelection::Embedded {
+        let sound_ids = library.in_split(split_name.sound_split());
+        assign_sounds(&mut episodes, &library, &sound_ids, seed ^ RESOUND_SEED_SALT);
+        source = format!("{source} with {:?} sounds", config.sounds).to_lowercase();
+    }
+    Ok(Dataset { scenes, episodes, source, library })
 }
 
 fn generated(config: &DataConfig, family: Family, name: SplitName, seed: u64) -> Result<Dataset, DataError> {
@@ -165,7 +196,7 @@ fn generated(config: &DataConfig, family: Family, name: SplitName, seed: u64) ->
         return Err(DataError::Invalid(format!("no episodes could be generated for {family} {split}")));
     }
     // Sounds as the committed datasets get them: training sounds, or the split's held-out ones.
-    let library = sound_library();
+    let library = sound_library_for(config)?;
     let sound_ids = if config.generated_sounds { library.in_split(name.sound_split()) } else { Vec::new() };
     assign_sounds(&mut episodes, &library, &sound_ids, seed ^ 0x50_0a_d5);
     let source = format!(
@@ -416,7 +447,7 @@ pub fn load_eval_data(
             let (lib, problems) = library_with_sound_folder(dir, sample_rate_hz)?;
             (Arc::new(lib), problems)
         }
-        _ => (sound_library(), Vec::new()),
+        _ => (sound_library_for(config)?, Vec::new()),
     };
     let mut data = match episodes_file {
         Some(file) => load_episode_file(file, scenes_dir, library.clone())?,

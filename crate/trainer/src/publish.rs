@@ -89,11 +89,18 @@ pub fn method_label(method: &str) -> &'static str {
 /// validation metrics recorded at the checkpoint's update and the training window's metrics.
 pub fn card_for_checkpoint(ckpt: &Checkpoint, run_dir: Option<&Path>, notes: &str) -> ModelCard {
     let cfg = &ckpt.header.config;
-    let library = data::sound_library();
-    let train_sounds = (0..library.entries().len() as u32)
-        .filter(|&i| library.train_class_id(i).is_some())
-        .filter_map(|i| library.entry(i).map(|e| e.name.clone()))
-        .collect();
+    // The classifier's categories in id order; a card written where the run's real pack is not
+    // fetched lists none rather than the wrong ones.
+    let train_sounds = match data::sound_library_for(&cfg.data) {
+        Ok(library) => (0..library.entries().len() as u32)
+            .filter(|&i| library.train_class_id(i).is_some())
+            .filter_map(|i| library.entry(i).map(|e| e.name.clone()))
+            .collect(),
+        Err(e) => {
+            eprintln!("warning: the model card lists no training sounds: {e}");
+            Vec::new()
+        }
+    };
     let val = data::load_split(&cfg.data, &cfg.data.val_split, cfg.run.seed.wrapping_add(1)).ok();
     let train_source = match cfg.data.source {
         crate::config::DataSource::Files => {

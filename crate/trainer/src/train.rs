@@ -97,7 +97,7 @@ pub fn build_model(config: &TrainConfig, device: &Device) -> Result<AvNavNet, Tr
 /// Fills in `model.num_classes` from the sound library's training categories (the SA²
 /// classifier's classes), or checks a value the config gives against it.
 pub fn resolve_num_classes(config: &mut TrainConfig, file: &str) -> Result<(), TrainError> {
-    let library_classes = data::sound_library().train_class_count() as usize;
+    let library_classes = data::sound_library_for(&config.data)?.train_class_count() as usize;
     match config.model.num_classes {
         0 => config.model.num_classes = library_classes,
         n if n == library_classes => {}

@@ -1,0 +1,37 @@
+//! `data.sounds = "both"` trains on the embedded bank and the real pack together: committed
+//! episodes get their sounds re-drawn from the selected library's split, and the classifier gets
+//! one class per training category of that library. Needs the fetched pack (`sasavan sounds
+//! fetch`; `cargo xtask test` fetches it first) and skips with a message without it.
+
+use sasavan_sim::audio::bank::SoundSplit;
+use sasavan_sim::audio::library::SoundSelection;
+use sasavan_trainer::config::DataConfig;
+use sasavan_trainer::data::{load_split, sound_library};
+
+#[test]
+fn both_libraries_redraw_episode_sounds_by_split_and_widen_the_classifier() {
+    let cache = sasavan_sound_pack::cache_dir(None);
+    if sasavan_sound_pack::library(SoundSelection::Real, &cache, 16_000).is_err() {
+        eprintln!("SKIPPED: the real sound pack is not in {} (run `sasavan sounds fetch`)", cache.display());
+        return;
+    }
+    let config = DataConfig { sounds: SoundSelection::Both, ..DataConfig::default() };
+    let train = load_split(&config, "train", 0).expect("train split with both libraries");
+    let classes = train.library.train_class_count();
+    assert!(classes > sound_library().train_class_count(), "both libraries have more classes: {classes}");
+    let mut real = 0;
+    for e in &train.episodes {
+        let name = e.info.sound.as_deref().expect("every training episode has a sound");
+        let id = train.library.find(name).unwrap_or_else(|| panic!("{name} is in the library"));
+        assert!(train.library.train_class_id(id).is_some(), "{name} is a training sound");
+        real += usize::from(name.starts_with("real/"));
+    }
+    assert!(real > train.episodes.len() / 4, "real sounds are drawn too: {real} of {}", train.episodes.len());
+
+    let unheard = load_split(&config, "val_unheard", 0).expect("val_unheard with both libraries");
+    let val_ids = unheard.library.in_split(SoundSplit::Val);
+    for e in &unheard.episodes {
+        let id = unheard.library.find(e.info.sound.as_deref().unwrap_or_default()).expect("a library sound");
+        assert!(val_ids.contains(&id) && unheard.library.train_class_id(id).is_none(), "held out: {:?}", e.info.sound);
+    }
+}
