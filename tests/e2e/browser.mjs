@@ -14,11 +14,11 @@ export const FLAGS = [
   '--enable-features=Vulkan', '--use-vulkan=swiftshader', '--autoplay-policy=no-user-gesture-required',
 ];
 
-/** A fresh browser profile; `close()` removes it. */
-export async function launch() {
+/** A fresh browser profile started with `flags`; `close()` removes it. */
+export async function launch(flags = FLAGS) {
   const udd = fs.mkdtempSync(path.join(os.tmpdir(), 'sasavan-pw-'));
   const ctx = await chromium.launchPersistentContext(udd, {
-    executablePath: CHROMIUM, headless: true, args: FLAGS, viewport: { width: 1400, height: 1000 },
+    executablePath: CHROMIUM, headless: true, args: flags, viewport: { width: 1400, height: 1000 },
   });
   const page = ctx.pages()[0] || await ctx.newPage();
   const logs = [];
@@ -28,4 +28,20 @@ export async function launch() {
     page, logs,
     async close() { await ctx.close(); fs.rmSync(udd, { recursive: true, force: true }); },
   };
+}
+
+/** The command line of an e2e script (`node NAME URL`), the screenshot folder
+ * ($E2E_ARTIFACTS, default target/e2e-artifacts, created) and a `check` that prints one
+ * ok/FAIL line and counts failures (`checks.failures`). */
+export function e2eSetup(name) {
+  const base = process.argv[2];
+  if (!base) { console.error(`usage: node ${name} http://127.0.0.1:PORT/`); process.exit(2); }
+  const artifacts = process.env.E2E_ARTIFACTS || 'target/e2e-artifacts';
+  fs.mkdirSync(artifacts, { recursive: true });
+  const checks = { failures: 0 };
+  checks.check = (ok, what, detail = '') => {
+    console.log(`${ok ? 'ok  ' : 'FAIL'} - ${what}${detail ? ` (${detail})` : ''}`);
+    if (!ok) checks.failures++;
+  };
+  return { base, artifacts, checks };
 }

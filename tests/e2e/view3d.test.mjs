@@ -7,22 +7,11 @@
 // pixels back (an offscreen render of the same frame): the scene's walls and the oracle's
 // trajectory (its palette gradient) must be on screen, and dragging must turn the camera.
 // Screenshots go to $E2E_ARTIFACTS (default target/e2e-artifacts) as 6-view3d-*.png.
-import { chromium } from 'playwright-core';
-import { CHROMIUM, FLAGS } from './browser.mjs';
-import fs from 'node:fs';
-import os from 'node:os';
+import { FLAGS, e2eSetup, launch } from './browser.mjs';
 import path from 'node:path';
 
-const base = process.argv[2];
-if (!base) { console.error('usage: node view3d.test.mjs http://127.0.0.1:PORT/'); process.exit(2); }
-const artifacts = process.env.E2E_ARTIFACTS || 'target/e2e-artifacts';
-fs.mkdirSync(artifacts, { recursive: true });
-
-let failures = 0;
-function check(ok, what, detail = '') {
-  console.log(`${ok ? 'ok  ' : 'FAIL'} - ${what}${detail ? ` (${detail})` : ''}`);
-  if (!ok) failures++;
-}
+const { base, artifacts, checks } = e2eSetup('view3d.test.mjs');
+const { check } = checks;
 
 /** Background / wall / oracle-path pixel counts of the 3D view, and a digest of the image. */
 async function census(page, slot) {
@@ -50,15 +39,9 @@ async function census(page, slot) {
 }
 
 async function scenario(name, flags, query, expectBackend) {
-  const udd = fs.mkdtempSync(path.join(os.tmpdir(), 'sasavan-pw3d-'));
-  const ctx = await chromium.launchPersistentContext(udd, {
-    executablePath: CHROMIUM, headless: true, args: flags, viewport: { width: 1400, height: 1000 },
-  });
-  const page = ctx.pages()[0] || await ctx.newPage();
-  const logs = [];
-  page.on('console', (m) => logs.push(`[console.${m.type()}] ${m.text()}`));
-  page.on('pageerror', (e) => logs.push(`[pageerror] ${e.message}`));
-  const before = failures;
+  const b = await launch(flags);
+  const { page, logs } = b;
+  const before = checks.failures;
   try {
     await page.goto(new URL(`?models=fixtures/index.json${query}`, base).href);
     await page.waitForFunction(() => document.body.dataset.ready === '1' || !document.getElementById('error').hidden, null, { timeout: 60000 });
@@ -98,13 +81,12 @@ async function scenario(name, flags, query, expectBackend) {
     const err = await page.evaluate(() => !document.getElementById('error').hidden && document.getElementById('error-text').textContent);
     check(!err, `${name}: no error banner`, err || '');
   } catch (e) {
-    failures++;
+    checks.failures++;
     console.log(`FAIL - ${name}: ${e.message}`);
     await page.screenshot({ path: path.join(artifacts, `6-view3d-${name}-failure.png`) }).catch(() => {});
   } finally {
-    if (failures > before) console.log(logs.join('\n'));
-    await ctx.close();
-    fs.rmSync(udd, { recursive: true, force: true });
+    if (checks.failures > before) console.log(logs.join('\n'));
+    await b.close();
   }
 }
 
@@ -112,5 +94,5 @@ const t0 = Date.now();
 await scenario('webgpu', FLAGS, '', 'WebGPU');
 await scenario('webgl2', FLAGS, '&gfx=webgl2', 'WebGL2');
 await scenario('webgl2-fallback', FLAGS.filter((f) => f !== '--enable-unsafe-webgpu'), '', 'WebGL2');
-console.log(`${failures ? 'FAILED' : 'passed'}: 3D view e2e in ${((Date.now() - t0) / 1000).toFixed(1)} s; screenshots in ${artifacts}`);
-process.exit(failures ? 1 : 0);
+console.log(`${checks.failures ? 'FAILED' : 'passed'}: 3D view e2e in ${((Date.now() - t0) / 1000).toFixed(1)} s; screenshots in ${artifacts}`);
+process.exit(checks.failures ? 1 : 0);

@@ -4,20 +4,11 @@
 // trajectories are on the map canvas by reading its pixels, runs the across-sounds grid and a
 // small batch evaluation, loads a broken scene and a broken model and sees the errors while the
 // page stays usable. Screenshots go to $E2E_ARTIFACTS (default target/e2e-artifacts).
-import { launch } from './browser.mjs';
-import fs from 'node:fs';
+import { e2eSetup, launch } from './browser.mjs';
 import path from 'node:path';
 
-const base = process.argv[2];
-if (!base) { console.error('usage: node viewer.test.mjs http://127.0.0.1:PORT/'); process.exit(2); }
-const artifacts = process.env.E2E_ARTIFACTS || 'target/e2e-artifacts';
-fs.mkdirSync(artifacts, { recursive: true });
-
-let failures = 0;
-function check(ok, what, detail = '') {
-  console.log(`${ok ? 'ok  ' : 'FAIL'} - ${what}${detail ? ` (${detail})` : ''}`);
-  if (!ok) failures++;
-}
+const { base, artifacts, checks } = e2eSetup('viewer.test.mjs');
+const { check } = checks;
 
 /** Pixels of `canvasSelector` (index `nth`) whose colour lies on agent slot `slot`'s
  * dark → light gradient (within a small RGB distance). */
@@ -168,12 +159,12 @@ try {
   const speed = await page.evaluate(() => window.sasavanSpeed());
   console.log('speed figures:', JSON.stringify(speed));
 } catch (e) {
-  failures++;
+  checks.failures++;
   console.log(`FAIL - ${e.message}`);
   await shot(page, 'failure').catch(() => {});
 } finally {
-  if (failures) console.log(b.logs.join('\n'));
+  if (checks.failures) console.log(b.logs.join('\n'));
   await b.close();
 }
-console.log(`${failures ? 'FAILED' : 'passed'}: viewer e2e in ${((Date.now() - t0) / 1000).toFixed(1)} s; screenshots in ${artifacts}`);
-process.exit(failures ? 1 : 0);
+console.log(`${checks.failures ? 'FAILED' : 'passed'}: viewer e2e in ${((Date.now() - t0) / 1000).toFixed(1)} s; screenshots in ${artifacts}`);
+process.exit(checks.failures ? 1 : 0);

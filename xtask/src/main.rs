@@ -189,6 +189,14 @@ struct DemoOptions {
     build: bool,
 }
 
+/// `--flag=value` → (`--flag`, `Some("value")`); anything else → (`arg`, `None`).
+fn split_flag(arg: &str) -> (&str, Option<String>) {
+    match arg.split_once('=') {
+        Some((f, v)) if f.starts_with("--") => (f, Some(v.to_string())),
+        _ => (arg, None),
+    }
+}
+
 /// The port `cargo xtask demo` serves on by default.
 const DEMO_PORT: u16 = 8477;
 
@@ -196,10 +204,7 @@ fn parse_demo_args(args: &[String]) -> Result<DemoOptions> {
     let mut o = DemoOptions { port: DEMO_PORT, build: true };
     let mut it = args.iter();
     while let Some(arg) = it.next() {
-        let (flag, inline) = match arg.split_once('=') {
-            Some((f, v)) if f.starts_with("--") => (f, Some(v.to_string())),
-            _ => (arg.as_str(), None),
-        };
+        let (flag, inline) = split_flag(arg);
         match flag {
             "--no-build" => o.build = false,
             "--port" => {
@@ -246,10 +251,7 @@ fn parse_bench_args(args: &[String]) -> Result<BenchOptions> {
     let mut o = BenchOptions { models: None, models_dir: None, steps: 200 };
     let mut it = args.iter();
     while let Some(arg) = it.next() {
-        let (flag, inline) = match arg.split_once('=') {
-            Some((f, v)) if f.starts_with("--") => (f, Some(v.to_string())),
-            _ => (arg.as_str(), None),
-        };
+        let (flag, inline) = split_flag(arg);
         let mut value =
             || inline.clone().or_else(|| it.next().cloned()).ok_or_else(|| anyhow::anyhow!("`{flag}` needs a value"));
         match flag {
@@ -308,10 +310,7 @@ fn parse_test_args(args: &[String]) -> Result<TestArgs> {
     let mut skip_wasm = false;
     let mut it = args.iter();
     while let Some(arg) = it.next() {
-        let (flag, inline) = match arg.split_once('=') {
-            Some((f, v)) if f.starts_with("--") => (f, Some(v.to_string())),
-            _ => (arg.as_str(), None),
-        };
+        let (flag, inline) = split_flag(arg);
         match flag {
             "--skip-wasm" => skip_wasm = true,
             "--list" => return Ok(TestArgs::List),

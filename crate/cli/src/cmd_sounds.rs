@@ -144,7 +144,7 @@ pub fn run(args: SoundsArgs) -> Result<()> {
             let cache = sasavan_sound_pack::cache_dir(cache.as_deref());
             let mut library = sasavan_sound_pack::library(sounds, &cache, sample_rate)?;
             if let Some(dir) = &dir {
-                let (user, problems) = data::load_sound_folder(dir, sample_rate)?;
+                let (user, problems) = sasavan_sound_pack::load_sound_folder(dir, sample_rate)?;
                 for p in &problems {
                     eprintln!("skipped: {p}");
                 }

@@ -19,8 +19,11 @@
 
 pub mod containers;
 pub mod fetch;
+mod folder;
 pub mod manifest;
 pub mod mhr;
+
+pub use folder::load_sound_folder;
 
 use sasavan_sim::acoustics::{AcousticConfig, Hrtf, MeasuredHrtf, MeasuredHrtfData};
 use sasavan_sim::audio::bank::SoundSplit;

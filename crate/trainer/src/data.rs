@@ -356,55 +356,21 @@ pub fn load_episode_file(
 /// subfolder, or per file at the top or in a SoundSpaces `1s_all` folder), added as unheard
 /// `user/<category>` sounds. Returns the library and the files that could not be decoded.
 pub fn library_with_sound_folder(dir: &Path, sample_rate_hz: u32) -> Result<(SoundLibrary, Vec<String>), DataError> {
-    use sasavan_sim::audio::decode::{category_from_path, decode_clip};
     if !dir.is_dir() {
         return Err(DataError::Config {
             field: "sounds",
             reason: format!("\"{}\" is neither `heard`, `unheard` nor a folder of sound files", dir.display()),
         });
     }
-    let list = |d: &Path| -> Result<Vec<PathBuf>, DataError> {
-        Ok(std::fs::read_dir(d)
-            .map_err(|e| DataError::Read { file: d.display().to_string(), reason: e.to_string() })?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .collect())
-    };
-    let mut files = Vec::new();
-    for p in list(dir)? {
-        if p.is_dir() {
-            files.extend(list(&p)?);
-        } else {
-            files.push(p);
-        }
-    }
-    files.sort();
-    let mut by_category: std::collections::BTreeMap<String, Vec<Arc<[f32]>>> = Default::default();
-    let mut problems = Vec::new();
-    for path in files {
-        let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
-        if !matches!(ext.as_deref(), Some("wav" | "ogg" | "oga" | "flac")) {
-            continue;
-        }
-        let relative = path.strip_prefix(dir).unwrap_or(&path).to_string_lossy().replace('\\', "/");
-        match std::fs::read(&path) {
-            Ok(bytes) => match decode_clip(&bytes, &path.display().to_string(), sample_rate_hz) {
-                Ok(clip) => by_category.entry(category_from_path(&relative)).or_default().push(clip.into()),
-                Err(e) => problems.push(e.to_string()),
-            },
-            Err(e) => problems.push(format!("{}: {e}", path.display())),
-        }
-    }
-    if by_category.is_empty() {
+    let (sounds, problems) = sasavan_sound_pack::load_sound_folder(dir, sample_rate_hz)
+        .map_err(|e| DataError::Read { file: dir.display().to_string(), reason: e.to_string() })?;
+    if sounds.is_empty() {
         return Err(DataError::Invalid(format!(
             "{}: no decodable sound files (WAV, OGG, FLAC){}",
             dir.display(),
             if problems.is_empty() { String::new() } else { format!("; {}", problems.join("; ")) }
         )));
     }
-    let sounds = by_category
-        .into_iter()
-        .map(|(name, variants)| UserSound { name, split: SoundSplit::Test, sample_rate_hz, variants })
-        .collect();
     Ok((SoundLibrary::embedded().with_user_sounds(sounds), problems))
 }
 
