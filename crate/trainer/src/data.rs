@@ -4,7 +4,7 @@
 use crate::config::{DataConfig, DataSource};
 use sasavan_sim::agent::Rotation;
 use sasavan_sim::audio::bank::SoundSplit;
-use sasavan_sim::audio::library::{SoundLibrary, SoundSelection, UserSound, USER_PREFIX};
+use sasavan_sim::audio::library::{SoundLibrary, SoundSelection, USER_PREFIX};
 use sasavan_sim::episode::{assign_sounds, generate_episodes, min_actions, Episode, EpisodeDataset, EpisodeInfo, Goal};
 use sasavan_sim::nav::{NodeId, UNREACHABLE};
 use sasavan_sim::rng::Pcg32;
