@@ -1,7 +1,6 @@
 //! `sasavan sounds`: fetch the real recorded pack, list the sound library (embedded bank, real
 //! pack, user folders).
 
-use crate::data;
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use sasavan_sim::audio::library::{SoundLibrary, SoundOrigin, SoundSelection};
