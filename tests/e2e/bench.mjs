@@ -2,7 +2,8 @@
 // INDEX] [--steps N]` (run by `cargo xtask bench`). A fresh profile (nothing cached) loads the
 // page: cold start to first frame and total transfer come from that load; then each policy of
 // the index steps N times on the default task (restarting episodes as they end), and the
-// medians of its policy step and env step are reported. Ends with one JSON line.
+// medians of its policy step and env step are reported; last the 3D tab is opened, and the
+// transfer with its module (fetched only then) is reported too. Ends with one JSON line.
 import { launch } from './browser.mjs';
 
 const args = process.argv.slice(2);
@@ -49,10 +50,14 @@ try {
     }
     return { policies: out, env_walking_ms_median: median(env), env_walking_ms_mean: env.reduce((a, b) => a + b, 0) / env.length, env_walking_steps: env.length };
   }, steps);
+  // The 3D module is fetched only when its tab opens: what that adds to the transfer.
+  await page.click('.tabs button[data-tab=view3d]');
+  await page.waitForFunction(() => window.sasavanView3d?.backend || !document.getElementById('view3d-message').hidden, null, { timeout: 120000 });
+  const with3d = await page.evaluate(() => ({ bytes: window.sasavanSpeed().total_transfer_bytes, backend: window.sasavanView3d.backend }));
   const ua = await page.evaluate(() => navigator.userAgent);
   console.log(`browser: ${ua}`);
   console.log(`cold start to first frame (map and task): ${(load.cold_start_to_first_frame_ms / 1000).toFixed(2)} s (goal ≤ 1.5 s); every agent at its start: ${(load.agents_ready_ms / 1000).toFixed(2)} s; wasm instantiate ${load.wasm_init_ms.toFixed(0)} ms`);
-  console.log(`total transfer: ${(load.total_transfer_bytes / 1e6).toFixed(2)} MB (goal ≤ 8 MB)`);
+  console.log(`total transfer: ${(load.total_transfer_bytes / 1e6).toFixed(2)} MB (goal ≤ 8 MB); after opening the 3D tab (${with3d.backend ?? 'unavailable'}): ${(with3d.bytes / 1e6).toFixed(2)} MB`);
   console.log(`env step, oracle walking (new pose every step): ${perPolicy.env_walking_ms_median.toFixed(2)} ms median, ${perPolicy.env_walking_ms_mean.toFixed(2)} ms mean over ${perPolicy.env_walking_steps} steps`);
   for (const p of perPolicy.policies) {
     console.log(`${p.policy} (${p.model}, depth ${p.depth.join('×')}, GRU ${p.hidden_size}): policy step ${p.policy_step_ms_median.toFixed(2)} ms median (goal ≤ 3 ms for the cpu preset), env step on its own path ${p.env_step_ms_median.toFixed(2)} ms median, over ${p.steps} steps; model load ${p.load_ms.toFixed(0)} ms`);
@@ -63,6 +68,7 @@ try {
     cold_start_to_agents_ready_ms: load.agents_ready_ms,
     wasm_init_ms: load.wasm_init_ms,
     total_transfer_bytes: load.total_transfer_bytes,
+    total_transfer_with_3d_tab_bytes: with3d.bytes,
     env_step_walking_ms_median: perPolicy.env_walking_ms_median,
     env_step_walking_ms_mean: perPolicy.env_walking_ms_mean,
     policies: perPolicy.policies,

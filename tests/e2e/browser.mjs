@@ -45,3 +45,25 @@ export function e2eSetup(name) {
   };
   return { base, artifacts, checks };
 }
+
+/** Pixels of `canvasSelector` (index `nth`) whose colour lies on agent slot `slot`'s
+ * dark → light gradient (within a small RGB distance). */
+export async function pathPixels(page, slot, canvasSelector = '#map', nth = 0) {
+  return page.evaluate(async ({ slot, canvasSelector, nth }) => {
+    const { PALETTES } = await import('./js/map.js');
+    const [d, l] = PALETTES[slot];
+    const c = document.querySelectorAll(canvasSelector)[nth];
+    const px = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+    let n = 0;
+    const seg = l.map((v, i) => v - d[i]);
+    const len2 = seg.reduce((s, v) => s + v * v, 0);
+    for (let i = 0; i < px.length; i += 4) {
+      const v = [px[i] - d[0], px[i + 1] - d[1], px[i + 2] - d[2]];
+      const t = Math.max(0, Math.min(1, (v[0] * seg[0] + v[1] * seg[1] + v[2] * seg[2]) / len2));
+      const e = Math.hypot(v[0] - t * seg[0], v[1] - t * seg[1], v[2] - t * seg[2]);
+      if (e < 10) n++;
+    }
+    return n;
+  }, { slot, canvasSelector, nth });
+}
+

@@ -4,8 +4,10 @@
 //   2. the same flags, `?gfx=webgl2`                    → must use WebGL2;
 //   3. no `--enable-unsafe-webgpu` (no WebGPU adapter)  → must fall back to WebGL2 by itself.
 // Each one walks the shortest-path oracle on a task, opens the 3D tab and reads the view's
-// pixels back (an offscreen render of the same frame): the scene's walls and the oracle's
-// trajectory (its palette gradient) must be on screen, and dragging must turn the camera.
+// pixels back (an offscreen render of the same frame): the scene's walls, the oracle's
+// trajectory (its palette gradient) and its pose (a post in its dark colour) must be on screen,
+// dragging must turn the camera and the cut-away must lower the walls. The 3D module is a
+// separate wasm file: it must not be fetched before the tab opens.
 // Screenshots go to $E2E_ARTIFACTS (default target/e2e-artifacts) as 6-view3d-*.png.
 import { FLAGS, e2eSetup, launch } from './browser.mjs';
 import path from 'node:path';
@@ -20,21 +22,25 @@ async function census(page, slot) {
     const shot = await window.sasavanView3d.readPixels();
     if (!shot) return null;
     const px = shot.pixels;
-    const bg = [18, 20, 28]; // BACKGROUND_RGB in crate/web/src/view3d.rs × 255
+    const bg = [18, 20, 28]; // BACKGROUND_RGB in crate/web-3d/src/view3d.rs × 255
     const [d, l] = PALETTES[slot];
     const seg = l.map((v, i) => v - d[i]);
     const len2 = seg.reduce((s, v) => s + v * v, 0);
-    let background = 0, wall = 0, trajectory = 0, digest = 0;
+    let background = 0, wall = 0, trajectory = 0, agent = 0, digest = 0;
     for (let i = 0; i < px.length; i += 4) {
       const r = px[i], g = px[i + 1], b = px[i + 2];
       digest = (digest * 31 + r * 7 + g * 3 + b) % 1000000007;
       if (Math.abs(r - bg[0]) <= 3 && Math.abs(g - bg[1]) <= 3 && Math.abs(b - bg[2]) <= 3) { background++; continue; }
       const v = [r - d[0], g - d[1], b - d[2]];
       const t = Math.max(0, Math.min(1, (v[0] * seg[0] + v[1] * seg[1] + v[2] * seg[2]) / len2));
-      if (Math.hypot(v[0] - t * seg[0], v[1] - t * seg[1], v[2] - t * seg[2]) < 6) { trajectory++; continue; }
+      if (Math.hypot(v[0] - t * seg[0], v[1] - t * seg[1], v[2] - t * seg[2]) < 6) {
+        // The pose post is the dark end, shaded by its faces' lighting: count it apart.
+        if (t < 0.02) agent++; else trajectory++;
+        continue;
+      }
       if (r > b + 25 && r > 60 && g / r > 0.75 && g / r < 0.98 && b > 0.55 * r) wall++;
     }
-    return { width: shot.width, height: shot.height, total: px.length / 4, background, wall, trajectory, digest };
+    return { width: shot.width, height: shot.height, total: px.length / 4, background, wall, trajectory, agent, digest };
   }, slot);
 }
 
@@ -53,6 +59,9 @@ async function scenario(name, flags, query, expectBackend) {
     await page.click('#run');
     await page.waitForFunction(() => window.sasavan.runs.length === 1 && window.sasavan.runs[0].frame.done, null, { timeout: 120000 });
 
+    const fetched3d = () => page.evaluate(() => performance.getEntriesByType('resource').filter((e) => e.name.includes('sasavan_web_3d')).map((e) => e.name.replace(/^.*\//, '')));
+    const early = await fetched3d();
+    check(early.length === 0, `${name}: the 3D module is not fetched before the 3D tab opens`, early.join(', ') || 'nothing fetched');
     await page.click('.tabs button[data-tab=view3d]');
     await page.waitForFunction(() => window.sasavanView3d.backend || !document.getElementById('view3d-message').hidden, null, { timeout: 60000 });
     const label = await page.textContent('#view3d-backend');
@@ -63,6 +72,24 @@ async function scenario(name, flags, query, expectBackend) {
     check(first && first.background < first.total * 0.9 && first.wall > first.total / 100,
       `${name}: the scene is drawn (walls on screen, not all background)`, JSON.stringify(first));
     check(first && first.trajectory > 40, `${name}: the oracle's trajectory is drawn in its colours`, `${first?.trajectory} pixels`);
+    const late = await fetched3d();
+    check(late.some((f) => f.endsWith('_bg.wasm')), `${name}: the 3D module was fetched when the tab opened`, late.join(', '));
+    // The agent's current pose: an unlit post in the oracle's dark colour. Hide the poses
+    // (trajectory kept) and those pixels must go.
+    await page.evaluate(() => window.sasavanView3d.showPoses(false));
+    const without = await census(page, slot);
+    await page.evaluate(() => window.sasavanView3d.showPoses(true));
+    check(first && without && first.agent - without.agent > 30,
+      `${name}: the agent's current pose is drawn (a post in its colour)`, `${first?.agent} dark-colour pixels with the pose, ${without?.agent} without`);
+    // Wall cut-away at a low camera pitch: fewer wall pixels.
+    await page.evaluate(() => window.sasavanView3d.setCamera(0.6, 0.35));
+    const low = await census(page, slot);
+    await page.check('#view3d-cutaway');
+    const cut = await census(page, slot);
+    check(low && cut && cut.wall * 2 < low.wall, `${name}: the wall cut-away lowers the walls`, `wall pixels ${low?.wall} → ${cut?.wall}`);
+    await page.screenshot({ path: path.join(artifacts, `6-view3d-${name}-cutaway.png`), fullPage: true });
+    await page.uncheck('#view3d-cutaway');
+    await page.evaluate(() => window.sasavanView3d.resetCamera());
     await page.waitForTimeout(300); // let a few frames reach the canvas
     await page.screenshot({ path: path.join(artifacts, `6-view3d-${name}.png`), fullPage: true });
 

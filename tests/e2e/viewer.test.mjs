@@ -4,32 +4,11 @@
 // trajectories are on the map canvas by reading its pixels, runs the across-sounds grid and a
 // small batch evaluation, loads a broken scene and a broken model and sees the errors while the
 // page stays usable. Screenshots go to $E2E_ARTIFACTS (default target/e2e-artifacts).
-import { e2eSetup, launch } from './browser.mjs';
+import { e2eSetup, launch, pathPixels } from './browser.mjs';
 import path from 'node:path';
 
 const { base, artifacts, checks } = e2eSetup('viewer.test.mjs');
 const { check } = checks;
-
-/** Pixels of `canvasSelector` (index `nth`) whose colour lies on agent slot `slot`'s
- * dark → light gradient (within a small RGB distance). */
-async function pathPixels(page, slot, canvasSelector = '#map', nth = 0) {
-  return page.evaluate(async ({ slot, canvasSelector, nth }) => {
-    const { PALETTES } = await import('./js/map.js');
-    const [d, l] = PALETTES[slot];
-    const c = document.querySelectorAll(canvasSelector)[nth];
-    const px = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
-    let n = 0;
-    const seg = l.map((v, i) => v - d[i]);
-    const len2 = seg.reduce((s, v) => s + v * v, 0);
-    for (let i = 0; i < px.length; i += 4) {
-      const v = [px[i] - d[0], px[i + 1] - d[1], px[i + 2] - d[2]];
-      const t = Math.max(0, Math.min(1, (v[0] * seg[0] + v[1] * seg[1] + v[2] * seg[2]) / len2));
-      const e = Math.hypot(v[0] - t * seg[0], v[1] - t * seg[1], v[2] - t * seg[2]);
-      if (e < 10) n++;
-    }
-    return n;
-  }, { slot, canvasSelector, nth });
-}
 
 const errorShown = (page) => page.evaluate(() => !document.getElementById('error').hidden && document.getElementById('error-text').textContent);
 const shot = (page, name) => page.screenshot({ path: path.join(artifacts, `${name}.png`), fullPage: true });
@@ -49,7 +28,24 @@ try {
   await page.selectOption('#scene', scenes[1]);
   await page.waitForFunction((s) => window.sasavan.map?.name === s && window.sasavan.task, scenes[1]);
   check(true, `picked scene ${scenes[1]}`);
-  const sounds = await page.evaluate(() => [window.sasavan.sounds.find((s) => s.heard).name, window.sasavan.sounds.find((s) => !s.heard).name]);
+  // Heard / unheard per model: the marks must follow each policy's model card (the fixture
+  // cards list no training sounds: "unknown", and the bank's split picks the two sounds).
+  const sounds = await page.evaluate(() => {
+    const pick = (cls, split) => (window.sasavan.sounds.find((s) => document.querySelector(`#sound-list label[data-name="${CSS.escape(s.name)}"]`)?.dataset.heard === cls)
+      ?? window.sasavan.sounds.find((s) => s.origin === 'embedded' && split(s.split)))?.name;
+    return [pick('heard', (x) => x === 'train'), pick('unheard', (x) => x !== 'train')];
+  });
+  const marks = await page.evaluate((names) => names.map((n) => {
+    const l = document.querySelector(`#sound-list label[data-name="${CSS.escape(n)}"]`);
+    const cls = (t) => ['heard', 'unheard', 'unknown'].find((c) => t.classList.contains(c));
+    const tags = [...l.querySelectorAll('.tag[data-model]')].map((t) => `${t.dataset.model}=${cls(t)}`);
+    const cards = window.sasavan.agents.filter((a) => a.kind === 'policy').map((a) => {
+      const train = a.info.train_sounds ?? [];
+      return `${a.label}=${train.length ? (train.includes(n) ? 'heard' : 'unheard') : 'unknown'}`;
+    });
+    return { n, tags: tags.join(','), cards: cards.join(',') };
+  }), sounds);
+  check(sounds.every(Boolean) && marks.every((m) => m.tags === m.cards && m.tags.split(',').length === 2), 'heard / unheard marks per model follow the model cards', marks.map((m) => `${m.n}: ${m.tags}`).join('; '));
   await page.click('#controls details summary');
   for (const s of sounds) await page.check(`#sound-list input[value="${s}"]`);
   await page.selectOption('#sound', sounds[0]);
@@ -128,7 +124,7 @@ try {
   await page.waitForFunction(() => /episodes in/.test(document.getElementById('batch-status').textContent), null, { timeout: 300000 });
   const table = await page.$$eval('#batch-table tr', (rows) => rows.map((r) => r.textContent));
   const oracleCells = await page.$$eval('#batch-table tr', (rows) => [...([...rows].find((r) => r.textContent.startsWith('Oracle'))?.querySelectorAll('td') ?? [])].map((td) => td.textContent));
-  check(oracleCells[1] === '1.000' && oracleCells[4] === '1.000' && oracleCells[2] === '1.000', 'batch: the oracle scores SR 1 and SPL 1 on heard and unheard', oracleCells.join(' '));
+  check(oracleCells[1] === '1.000' && oracleCells[5] === '1.000' && oracleCells[2] === '1.000' && oracleCells[6] === '1.000', 'batch: the oracle scores SR 1 and SPL 1 on heard and unheard', oracleCells.join(' '));
   await shot(page, '3-batch');
   check(table.length === 2 + 3 && table.slice(2).every((r) => /\d\.\d{3}/.test(r)), 'batch table: SR/SPL/SNA heard and unheard per method', table.slice(2).join(' | '));
 

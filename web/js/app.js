@@ -6,6 +6,7 @@ import init, * as wasm from '../pkg/sasavan_web.js';
 import { drawTask, makeTransform, palette } from './map.js';
 import { drawDepth, drawSpectrograms, drawCompass, drawProbs } from './panels.js';
 import { setupView3d } from './view3d.js';
+import { loadPack, ensureSounds, heardClass, heardText, heardTags, PACK_BASE } from './sounds.js';
 
 const $ = (id) => document.getElementById(id);
 const params = new URLSearchParams(location.search);
@@ -14,7 +15,8 @@ const t0 = performance.now();
 
 // ---------------------------------------------------------------- state
 const state = {
-  sounds: [],            // [{id, name, family, split, heard, variants}]
+  sounds: [],            // [{name, family, split, origin, source, licence, variants, loaded}]
+  pack: null,            // {available, count, note}: the real sound pack (sounds.js)
   agents: [],            // [{key, label, kind: 'policy'|'builtin', policy?, info?, checked, slot}]
   world: null,           // wasm World of the current scene
   map: null,             // its map JSON
@@ -65,33 +67,74 @@ const datasetPath = (family, split) => `scenes/episodes/${family}/${split}.json.
 const scenePath = (family, split, scene) => `scenes/${family}/${split.split('_')[0]}/${scene}.json`;
 
 // ---------------------------------------------------------------- sounds
-function soundLabel(s) { return `${s.name} (${s.heard ? 'heard' : 'unheard'})`; }
+const esc = (t) => String(t).replace(/[&<>"]/g, (c) => ({ '&': '&amp;', '<': '&lt;', '>': '&gt;', '"': '&quot;' }[c]));
+function soundLabel(s) { return `${s.name} (${heardText(state.agents, s)})`; }
+const GROUPS = [
+  ['heard', 'heard by every model'], ['unheard', 'unheard by every model'],
+  ['mixed', 'heard by some models'], ['unknown', 'no model card to say'],
+];
+
+/** The sample rate the policies' envs render audio at (their cards), for pack clips. */
+function envRateHz() {
+  for (const a of state.agents) {
+    const r = a.info?.card?.config?.env?.audio?.acoustics?.sample_rate_hz;
+    if (r) return r;
+  }
+  return 16000;
+}
+/** Loads the real-pack sounds among `names` (if any) and refreshes the lists. */
+async function prepareSounds(names) {
+  if (await ensureSounds(wasm, state.sounds, names, envRateHz())) {
+    state.sounds = JSON.parse(wasm.sounds_json());
+    fillSounds();
+  }
+}
+const episodeSound = (e) => e?.sound ?? null;
 
 function fillSounds() {
   const sel = $('sound');
+  const prev = sel.value;
   sel.innerHTML = '';
   const keep = document.createElement('option');
   keep.value = ''; keep.textContent = "episode's own sound";
   sel.append(keep);
-  for (const group of [['heard', true], ['unheard', false]]) {
-    const og = document.createElement('optgroup');
-    og.label = `${group[0]} (bank ${group[1] ? 'train' : 'val/test'} split)`;
-    for (const s of state.sounds.filter((s) => s.heard === group[1])) {
-      const o = document.createElement('option');
-      o.value = s.name; o.textContent = soundLabel(s);
-      og.append(o);
+  // Heard / unheard per model (model cards), embedded bank first, then the real pack.
+  for (const [cls, title] of GROUPS) {
+    for (const origin of ['embedded', 'real', 'user']) {
+      const list = state.sounds.filter((s) => s.origin === origin && heardClass(state.agents, s) === cls);
+      if (!list.length) continue;
+      const og = document.createElement('optgroup');
+      og.label = `${title} · ${origin === 'embedded' ? 'embedded bank' : origin === 'real' ? 'real recorded pack' : 'your sounds'}`;
+      for (const s of list) {
+        const o = document.createElement('option');
+        o.value = s.name; o.textContent = soundLabel(s);
+        og.append(o);
+      }
+      sel.append(og);
     }
-    sel.append(og);
   }
+  if ([...sel.options].some((o) => o.value === prev)) sel.value = prev;
   const list = $('sound-list');
+  const checked = new Set(pickedSounds());
   list.innerHTML = '';
   for (const s of state.sounds) {
     const l = document.createElement('label');
     l.dataset.name = s.name;
-    l.innerHTML = `<input type="checkbox" value="${s.name}"> ${s.name}<span class="tag ${s.heard ? 'heard' : 'unheard'}">${s.heard ? 'heard' : 'unheard'}</span> <span class="small">${s.family}</span>`;
+    l.dataset.heard = heardClass(state.agents, s);
+    l.title = `${s.name}: ${s.split} split of the ${s.origin === 'real' ? 'real pack' : s.origin === 'embedded' ? 'embedded bank' : 'user sounds'}; source ${s.source}${s.licence ? `; licence ${s.licence}` : ''}`;
+    l.innerHTML = `<input type="checkbox" value="${esc(s.name)}"${checked.has(s.name) ? ' checked' : ''}> ${esc(s.name)}${heardTags(state.agents, s)} <span class="small">${esc(s.family)}</span>`;
     list.append(l);
   }
   list.onchange = updateSoundCount;
+  updateSoundCount();
+  showSoundInfo();
+}
+function showSoundInfo() {
+  const name = $('sound').value || episodeSound(state.task);
+  const s = state.sounds.find((x) => x.name === name);
+  if (!s) { $('sound-info').textContent = ''; return; }
+  const credits = s.origin === 'real' ? ` · <a href="${PACK_BASE}CREDITS.md" target="_blank">credits</a>` : '';
+  $('sound-info').innerHTML = `${esc(s.name)}: ${heardTags(state.agents, s)} · ${esc(s.origin === 'real' ? 'recorded' : s.origin)}, ${esc(s.split)} split · source ${esc(s.source)}${s.licence ? ` · licence ${esc(s.licence)}` : ''}${credits}`;
 }
 function pickedSounds() { return [...$('sound-list').querySelectorAll('input:checked')].map((i) => i.value); }
 function updateSoundCount() { $('sound-count').textContent = pickedSounds().length; }
@@ -102,8 +145,10 @@ $('sound-filter').oninput = () => {
 $('pick-none').onclick = () => { for (const i of $('sound-list').querySelectorAll('input')) i.checked = false; updateSoundCount(); };
 $('pick-mixed').onclick = () => {
   $('pick-none').onclick();
-  const pick = [...state.sounds.filter((s) => s.heard).slice(0, 2), ...state.sounds.filter((s) => !s.heard).slice(0, 2)];
-  for (const s of pick) $('sound-list').querySelector(`input[value="${s.name}"]`).checked = true;
+  const by = (cls) => state.sounds.filter((s) => heardClass(state.agents, s) === cls);
+  let heard = by('heard'), unheard = by('unheard');
+  if (!heard.length && !unheard.length) { heard = state.sounds.filter((s) => s.split === 'train'); unheard = state.sounds.filter((s) => s.split !== 'train'); }
+  for (const s of [...heard.slice(0, 2), ...unheard.slice(0, 2)]) $('sound-list').querySelector(`input[value="${CSS.escape(s.name)}"]`).checked = true;
   updateSoundCount();
 };
 
@@ -130,6 +175,7 @@ function renderAgents() {
     }
   });
   renderSelectedAgent();
+  fillSounds(); // heard / unheard marks follow the agents' model cards
 }
 
 function renderSelectedAgent() {
@@ -213,16 +259,16 @@ async function loadScene() {
   const path = scenePath(family, split, scene);
   const world = new wasm.World(await fetchBytes(path), path);
   world.load_episodes(await fetchBytes(datasetPath(family, split)), datasetPath(family, split));
-  setWorld(world);
+  await setWorld(world);
 }
 
-function setWorld(world) {
+async function setWorld(world) {
   state.world = world;
   state.map = JSON.parse(world.map_json());
-  refreshEpisodes(0);
+  await refreshEpisodes(0);
 }
 
-function refreshEpisodes(select) {
+async function refreshEpisodes(select) {
   state.episodes = JSON.parse(state.world.episodes_json());
   const sel = $('episode');
   sel.innerHTML = '';
@@ -232,15 +278,17 @@ function refreshEpisodes(select) {
     o.textContent = `${e.id}: ${e.geodesic_m.toFixed(1)} m${e.sound ? ', ' + e.sound : ''}`;
     sel.append(o);
   }
-  if (state.episodes.length) { sel.value = select; selectEpisode(); } else { state.task = null; clearRuns(); drawAll(); }
+  if (state.episodes.length) { sel.value = select; await selectEpisode(); } else { state.task = null; clearRuns(); drawAll(); }
 }
 
-function selectEpisode() {
+async function selectEpisode() {
   const e = state.episodes[Number($('episode').value)];
   if (!e) return;
   state.task = { ...e, shortestPath: state.world.shortest_path(e.index) };
+  await prepareSounds([e.sound, $('sound').value]);
   const s = state.sounds.find((x) => x.name === e.sound);
-  $('task-info').textContent = `${state.map.name}: ${state.map.floor_area_m2.toFixed(0)} m², geodesic ${e.geodesic_m.toFixed(2)} m, ${e.num_action} actions at best; sound ${e.sound ?? '(none)'}${s ? (s.heard ? ' (heard)' : ' (unheard)') : ''}`;
+  $('task-info').textContent = `${state.map.name}: ${state.map.floor_area_m2.toFixed(0)} m², geodesic ${e.geodesic_m.toFixed(2)} m, ${e.num_action} actions at best; sound ${e.sound ?? '(none)'}${s ? ` (${heardText(state.agents, s)})` : ''}`;
+  showSoundInfo();
   // Fresh runs at the start pose, so the panels show what each agent sees before its first step.
   startRuns();
 }
@@ -248,7 +296,7 @@ function selectEpisode() {
 $('family').onchange = guarded(loadDataset);
 $('split').onchange = guarded(loadDataset);
 $('scene').onchange = guarded(loadScene);
-$('episode').onchange = guarded(async () => selectEpisode());
+$('episode').onchange = guarded(selectEpisode);
 
 $('scene-file').onchange = guarded(async (e) => {
   const f = e.target.files[0];
@@ -256,7 +304,7 @@ $('scene-file').onchange = guarded(async (e) => {
   e.target.value = '';
   // Errors (malformed JSON, a bad field) are thrown here and shown; the current scene stays.
   const world = new wasm.World(new Uint8Array(await f.arrayBuffer()), f.name);
-  setWorld(world);
+  await setWorld(world);
   status(`loaded scene ${f.name}: place start and goal on the map`);
   state.placing = 'start';
 });
@@ -277,7 +325,7 @@ $('map').onclick = guarded(async (ev) => {
   }
   const index = state.world.place_episode(state.placing.startNode, 0, node, 1.2);
   state.placing = null;
-  refreshEpisodes(index);
+  await refreshEpisodes(index);
   status(`placed episode ${index}`);
 });
 
@@ -406,25 +454,40 @@ function currentSound() {
   return $('sound').value || state.task?.sound || null;
 }
 const RATE = 44100;
+/** What was played last, for the e2e test: {name, kind, rate, samples, rms}. */
+function notePlayed(name, kind, channels, rate) {
+  const all = channels.flatMap((c) => Array.from(c));
+  const rms = Math.sqrt(all.reduce((a, v) => a + v * v, 0) / Math.max(1, all.length));
+  state.lastPlayed = { name, kind, rate, samples: channels[0].length, channels: channels.length, rms };
+}
 $('play-dry').onclick = guarded(async () => {
   const name = currentSound();
   if (!name) throw new Error('this episode has no sound; pick one');
-  playBuffer([new Float32Array(state.world.dry_sound(name, 0, RATE))], RATE);
+  await prepareSounds([name]);
+  const dry = new Float32Array(state.world.dry_sound(name, 0, RATE));
+  notePlayed(name, 'dry', [dry], RATE);
+  playBuffer([dry], RATE);
   status(`playing ${name} (dry)`);
 });
 $('play-binaural').onclick = guarded(async () => {
   const name = currentSound();
   if (!name || !state.task) throw new Error('pick an episode and a sound first');
+  await prepareSounds([name]);
   const r = selectedRun();
   const node = r ? r.frame.node : state.task.start_node;
   const qt = r ? r.frame.quarter_turns : state.task.start_deg / 90;
   const both = state.world.binaural(state.task.index, name, 0, node, qt, RATE);
   const n = both.length / 2;
+  notePlayed(name, 'binaural', [both.slice(0, n), both.slice(n)], RATE);
   playBuffer([both.slice(0, n), both.slice(n)], RATE);
   status(`playing ${name} as heard at node ${node}, heading ${qt * 90}°`);
 });
 $('stop-audio').onclick = stopAudio;
-$('sound').onchange = guarded(async () => { if (state.task) startRuns(); });
+$('sound').onchange = guarded(async () => {
+  await prepareSounds([$('sound').value]);
+  showSoundInfo();
+  if (state.task) startRuns();
+});
 $('greedy').onchange = guarded(async () => { if (state.task) startRuns(); });
 $('seed').onchange = guarded(async () => { if (state.task) startRuns(); });
 
@@ -437,7 +500,7 @@ for (const b of document.querySelectorAll('.tabs button')) {
     showView3d(b.dataset.tab === 'view3d').catch((e) => showError(e?.message ?? e));
   };
 }
-const showView3d = setupView3d(wasm, state, params.get('gfx') || 'auto');
+const showView3d = setupView3d(state, params.get('gfx') || 'auto');
 const yieldToPage = () => new Promise((r) => setTimeout(r, 0));
 
 /** Runs one agent on one episode to the end, yielding to the page every few steps. */
@@ -460,6 +523,7 @@ $('across-run').onclick = guarded(async () => {
   if (!state.task) throw new Error('pick or place an episode first');
   let sounds = pickedSounds();
   if (sounds.length < 2) { $('pick-mixed').onclick(); sounds = pickedSounds(); }
+  await prepareSounds(sounds);
   const agents = state.agents.filter((a) => a.checked);
   const grid = $('across-grid');
   grid.innerHTML = '';
@@ -469,7 +533,7 @@ $('across-run').onclick = guarded(async () => {
     const info = state.sounds.find((x) => x.name === s);
     const h = document.createElement('div');
     h.className = 'rowhead';
-    h.innerHTML = `${s}<span class="tag ${info?.heard ? 'heard' : 'unheard'}">${info?.heard ? 'heard' : 'unheard'}</span>`;
+    h.innerHTML = `${esc(s)}${info ? heardTags(state.agents, info) : ''}`;
     grid.append(h);
   }
   grid.append(Object.assign(document.createElement('div'), { className: 'rowhead', textContent: 'cross-sound divergence' }));
@@ -536,7 +600,9 @@ $('batch-run').onclick = guarded(async () => {
       if (left <= 0) break;
       const w = await worldFor(family, split, s.scene_id);
       const take = Math.min(left, s.episodes);
-      for (let i = 0; i < take; i++) jobs.push({ split, world: w, episode: i });
+      const eps = JSON.parse(w.episodes_json());
+      await prepareSounds(eps.slice(0, take).map(episodeSound));
+      for (let i = 0; i < take; i++) jobs.push({ split, world: w, episode: i, sound: episodeSound(eps[i]) });
       left -= take;
     }
   }
@@ -549,7 +615,8 @@ $('batch-run').onclick = guarded(async () => {
       if (state.batchStop) { status('batch evaluation stopped'); renderBatch(results, agents, splits); return; }
       const res = await runToEnd(agent, job.world, job.episode, '');
       const key = `${agent.label}|${job.split}`;
-      (results[key] ??= []).push(res.frame.metrics);
+      const heard = agent.info?.train_sounds ? agent.info.train_sounds.includes(job.sound) : null;
+      (results[key] ??= []).push({ ...res.frame.metrics, heard_by_model: heard });
       done++;
       $('batch-bar').style.width = `${(100 * done) / total}%`;
       const eta = ((performance.now() - t) / done) * (total - done) / 1000;
@@ -564,13 +631,17 @@ $('batch-run').onclick = guarded(async () => {
 
 function renderBatch(results, agents, splits) {
   const mean = (list, k) => list.reduce((s, m) => s + m[k], 0) / list.length;
-  let html = '<tr><th rowspan="2">method</th>' + splits.map((s) => `<th colspan="3">${s.replace('test_', '')}</th>`).join('') + '</tr><tr>' +
-    splits.map(() => '<th>SR</th><th>SPL</th><th>SNA</th>').join('') + '</tr>';
+  // "heard" / "unheard" are the dataset's splits; the last column of each says how many of
+  // those episodes' sounds are in that model's own training sounds (its card).
+  let html = '<tr><th rowspan="2">method</th>' + splits.map((s) => `<th colspan="4">${s.replace('test_', '')}</th>`).join('') + '</tr><tr>' +
+    splits.map(() => '<th>SR</th><th>SPL</th><th>SNA</th><th title="episodes whose sound is among the model card\'s training sounds">heard by model</th>').join('') + '</tr>';
   for (const a of agents) {
     html += `<tr><td>${a.label}</td>`;
     for (const s of splits) {
       const list = results[`${a.label}|${s}`];
-      html += list?.length ? `<td>${fmt(mean(list, 'success'), 3)}</td><td>${fmt(mean(list, 'spl'), 3)}</td><td>${fmt(mean(list, 'sna'), 3)}</td>` : '<td></td><td></td><td></td>';
+      const known = list?.filter((m) => m.heard_by_model !== null) ?? [];
+      const byModel = known.length ? `${known.filter((m) => m.heard_by_model).length}/${known.length}` : '—';
+      html += list?.length ? `<td>${fmt(mean(list, 'success'), 3)}</td><td>${fmt(mean(list, 'spl'), 3)}</td><td>${fmt(mean(list, 'sna'), 3)}</td><td>${byModel}</td>` : '<td></td><td></td><td></td><td></td>';
     }
     html += '</tr>';
   }
@@ -624,6 +695,8 @@ async function main() {
   $('version').textContent = wasm.version();
   state.sounds = JSON.parse(wasm.sounds_json());
   fillSounds();
+  // The real pack's index (small); its clips come when a sound is first used.
+  const packLoading = loadPack(wasm).catch((e) => ({ available: false, note: `the real sound pack is unusable: ${e?.message ?? e}`, error: true }));
   // Policies and the default task load side by side: the map (scene, start, goal, shortest
   // path) is the first frame; the agents join it when their files have arrived.
   status('loading scenes and policies…');
@@ -634,6 +707,11 @@ async function main() {
   ];
   state.agents = [...builtins];
   renderAgents();
+  // The pack's index first (one small file): episodes may name its sounds.
+  state.pack = await packLoading;
+  if (state.pack.error) showError(state.pack.note);
+  $('pack-note').textContent = state.pack.note;
+  if (state.pack.available) { state.sounds = JSON.parse(wasm.sounds_json()); fillSounds(); }
   await loadDataset(); // draws the first frame
   const policies = await policiesLoading;
   state.timings.policiesLoadedMs = performance.now();
@@ -642,7 +720,7 @@ async function main() {
   renderAgents();
   startRuns();
   state.timings.agentsReadyMs = performance.now();
-  status(`ready: ${policies.length} polic${policies.length === 1 ? 'y' : 'ies'} from ${MODELS_INDEX}, ${state.sounds.length} sounds`);
+  status(`ready: ${policies.length} polic${policies.length === 1 ? 'y' : 'ies'} from ${MODELS_INDEX}, ${state.sounds.length} sounds${state.pack.available ? ` (${state.pack.count} from the real pack)` : ''}`);
   document.body.dataset.ready = '1';
 }
 main().catch((e) => { showError(e?.message ?? e); status('failed to start'); });

@@ -1,23 +1,26 @@
-// The 3D tab: the current scene, start/goal, shortest path and every agent's trajectory,
-// drawn by the wasm module's View3d (wgpu: WebGPU first, WebGL2 when WebGPU is unavailable;
-// `?gfx=webgl2` forces WebGL2, `?gfx=webgpu` refuses the fallback). Orbit camera: drag to
-// rotate, wheel to zoom, double-click to reset. Redraws only when something changed.
+// The 3D tab: the current scene, start/goal, shortest path, every agent's trajectory and its
+// current pose, drawn by the 3D module's View3d (wgpu: WebGPU first, WebGL2 when WebGPU is
+// unavailable; `?gfx=webgl2` forces WebGL2, `?gfx=webgpu` refuses the fallback). The 3D module
+// (pkg/sasavan_web_3d.js, crate/web-3d) is a separate wasm file fetched the first time the tab
+// opens, so the rest of the page never waits for wgpu. Orbit camera: drag to rotate, wheel to
+// zoom, double-click to reset; the cut-away box lowers the walls. Redraws only on change.
 
 import { PALETTES } from './map.js';
 
 const DEFAULT_YAW = 0.6, DEFAULT_PITCH = 1.0;
 
 /** Wires the 3D tab to `state` (app.js's state). Returns `show(visible)` for the tab switcher. */
-export function setupView3d(wasm, state, prefer) {
+export function setupView3d(state, prefer) {
   const $ = (id) => document.getElementById(id);
   const canvas = $('view3d');
   const label = $('view3d-backend');
   const message = $('view3d-message');
   const cam = { yaw: DEFAULT_YAW, pitch: DEFAULT_PITCH, dist: null };
   let view = null, starting = null, visible = false, frame = 0;
-  let shown = { world: null, task: null, paths: '' };
+  let shown = { world: null, task: null, paths: '', poses: '' };
   let dirty = true;
   const frameMs = [];
+  let posesOn = true;
 
   const fail = (text) => {
     message.textContent = text;
@@ -27,20 +30,27 @@ export function setupView3d(wasm, state, prefer) {
   };
 
   async function start() {
-    if (typeof wasm.View3d !== 'function') {
-      fail('This bundle was built without the 3D view (cargo feature `view3d` of sasavan-web).');
+    let module;
+    try {
+      label.textContent = '3D view: loading the 3D module…';
+      module = await import('../pkg/sasavan_web_3d.js');
+      await module.default();
+    } catch (e) {
+      fail(`The 3D module (pkg/sasavan_web_3d.js) could not be loaded: this bundle may have been built without it (xtask web::VIEW3D). ${e?.message ?? e}`);
       return;
     }
     fitCanvas();
     try {
-      view = await wasm.View3d.create(canvas, prefer);
+      view = await module.View3d.create(canvas, prefer);
     } catch (e) {
       fail(`The 3D view needs WebGPU or WebGL2, and neither works in this browser: ${e?.message ?? e}`);
       return;
     }
     label.textContent = `3D view: ${view.backend()}`;
     window.sasavanView3d.backend = view.backend();
+    view.set_cutaway($('view3d-cutaway').checked);
   }
+  $('view3d-cutaway').onchange = () => { if (view) { view.set_cutaway($('view3d-cutaway').checked); dirty = true; } };
 
   function fitCanvas() {
     const dpr = window.devicePixelRatio || 1;
@@ -52,8 +62,8 @@ export function setupView3d(wasm, state, prefer) {
   function sync() {
     if (!view || !state.world) return;
     if (shown.world !== state.world) {
-      view.set_scene(state.world);
-      shown = { world: state.world, task: null, paths: '' };
+      view.set_scene_json(state.world.geometry_json());
+      shown = { world: state.world, task: null, paths: '', poses: '' };
       cam.dist = view.default_distance();
       dirty = true;
     }
@@ -62,6 +72,7 @@ export function setupView3d(wasm, state, prefer) {
       view.set_markers(task.start[0], task.start[1], task.goal[0], task.goal[1]);
       shown.task = task;
       shown.paths = '';
+      shown.poses = '';
     }
     const key = state.runs.map((r) => `${r.slot}:${r.trajectory.length}`).join(',') + `|${task?.index}`;
     if (key !== shown.paths) {
@@ -77,6 +88,15 @@ export function setupView3d(wasm, state, prefer) {
       });
       view.set_trajectories(flat, lengths, colours, task?.shortestPath ?? new Float32Array());
       shown.paths = key;
+      dirty = true;
+    }
+    // Each agent where it stands now (the frame's pose), in its palette's dark colour.
+    const poses = posesOn ? state.runs.map((r) => [r.frame.position?.[0], r.frame.position?.[1], r.frame.heading_deg]) : [];
+    const poseKey = JSON.stringify(poses);
+    if (poseKey !== shown.poses && poses.every((p) => p.every(Number.isFinite))) {
+      const rgb = (posesOn ? state.runs : []).flatMap((r) => PALETTES[r.slot % PALETTES.length][0].map((v) => v / 255));
+      view.set_agents(new Float32Array(poses.flat()), new Float32Array(rgb));
+      shown.poses = poseKey;
       dirty = true;
     }
   }
@@ -131,6 +151,9 @@ export function setupView3d(wasm, state, prefer) {
     backend: null,
     frameMs,
     ready: () => starting,
+    setCamera(yaw, pitch) { cam.yaw = yaw; cam.pitch = pitch; dirty = true; },
+    showPoses(on) { posesOn = on; shown.poses = ''; dirty = true; },
+    resetCamera() { cam.yaw = DEFAULT_YAW; cam.pitch = DEFAULT_PITCH; cam.dist = view?.default_distance() ?? null; dirty = true; },
     async readPixels() {
       await starting;
       if (!view) return null;

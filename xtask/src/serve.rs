@@ -3,7 +3,7 @@
 //! `scenes/`, `/models/` → `models/`, ...). A request path is resolved by [`resolve`], which
 //! rejects anything that could leave its mount: `..`, backslashes, NUL, percent-encoded
 //! separators, and (after canonicalising) symlinks that point outside. A file with an
-//! up-to-date `.gz` sibling (the wasm bundle) is sent compressed to clients that accept gzip.
+//! up-to-date `.gz` sibling (the wasm bundle) or copy in its mount's gzip folder (the models) is sent compressed to clients that accept gzip.
 
 use anyhow::{Context, Result};
 use std::io::{BufRead, BufReader, Read, Write};
@@ -17,11 +17,19 @@ use std::time::Duration;
 pub struct Mount {
     pub prefix: String,
     pub dir: PathBuf,
+    /// A folder of gzip copies (`<relative path>.gz`) of files under `dir`, for a committed
+    /// folder that should not get `.gz` siblings (the models).
+    pub gzip_copies: Option<PathBuf>,
 }
 
 impl Mount {
     pub fn new(prefix: &str, dir: impl Into<PathBuf>) -> Mount {
-        Mount { prefix: prefix.trim_matches('/').to_string(), dir: dir.into() }
+        Mount { prefix: prefix.trim_matches('/').to_string(), dir: dir.into(), gzip_copies: None }
+    }
+
+    pub fn with_gzip_copies(mut self, dir: impl Into<PathBuf>) -> Mount {
+        self.gzip_copies = Some(dir.into());
+        self
     }
 }
 
@@ -166,13 +174,29 @@ impl Server {
     }
 }
 
-/// The precompressed sibling `file.gz` of `path`, when it is at least as new as `path`.
-pub fn gzip_sibling(path: &Path) -> Option<PathBuf> {
+/// Whether `packed` exists and is at least as new as `plain`.
+pub fn is_fresh(plain: &Path, packed: &Path) -> bool {
+    let times =
+        || Some((std::fs::metadata(plain).ok()?.modified().ok()?, std::fs::metadata(packed).ok()?.modified().ok()?));
+    times().is_some_and(|(p, g)| g >= p)
+}
+
+/// The precompressed copy of `path` (a resolved file): its sibling `file.gz`, else the copy in
+/// its mount's [`Mount::gzip_copies`] folder; only when at least as new as `path`.
+pub fn gzip_copy(mounts: &[Mount], path: &Path) -> Option<PathBuf> {
     let mut name = path.file_name()?.to_os_string();
     name.push(".gz");
-    let gz = path.with_file_name(name);
-    let (plain, packed) = (std::fs::metadata(path).ok()?, std::fs::metadata(&gz).ok()?);
-    (packed.modified().ok()? >= plain.modified().ok()?).then_some(gz)
+    let sibling = path.with_file_name(&name);
+    if is_fresh(path, &sibling) {
+        return Some(sibling);
+    }
+    mounts.iter().find_map(|m| {
+        let rel = path.strip_prefix(m.dir.canonicalize().ok()?).ok()?;
+        let mut copy = m.gzip_copies.as_ref()?.join(rel).into_os_string();
+        copy.push(".gz");
+        let copy = PathBuf::from(copy);
+        is_fresh(path, &copy).then_some(copy)
+    })
 }
 
 fn respond(stream: &mut TcpStream, status: &str, kind: &str, body: &[u8], head_only: bool) -> std::io::Result<()> {
@@ -235,7 +259,7 @@ fn handle(mut stream: TcpStream, mounts: &[Mount], quiet: bool) -> std::io::Resu
     }
     match result {
         Ok(path) => {
-            if let Some(gz) = gzip_sibling(&path).filter(|_| accepts_gzip) {
+            if let Some(gz) = gzip_copy(mounts, &path).filter(|_| accepts_gzip) {
                 if let Ok(body) = std::fs::read(&gz) {
                     return respond_encoded(&mut stream, "200 OK", content_type(&path), Some("gzip"), &body, head_only);
                 }
@@ -332,6 +356,15 @@ mod tests {
         assert!(packed.contains("Content-Encoding: gzip") && packed.contains("application/wasm"), "{packed}");
         assert!(packed.ends_with("packed"));
         assert!(get("GET /b.wasm HTTP/1.1\r\n\r\n").ends_with("plain"));
+        // A copy in the mount's gzip folder counts as well (the committed models get no siblings).
+        std::fs::write(base.join("scenes/big.onnx"), "weights").unwrap();
+        std::fs::create_dir_all(base.join("gz")).unwrap();
+        std::fs::write(base.join("gz/big.onnx.gz"), "packed weights").unwrap();
+        let m2 = vec![Mount::new("scenes", base.join("scenes")).with_gzip_copies(base.join("gz"))];
+        let resolved = resolve(&m2, "/scenes/big.onnx").unwrap();
+        assert_eq!(gzip_copy(&m2, &resolved), Some(base.join("gz/big.onnx.gz")));
+        let plain = vec![Mount::new("scenes", base.join("scenes"))];
+        assert_eq!(gzip_copy(&plain, &resolved), None, "no copy folder, no sibling");
         let _ = std::fs::remove_dir_all(base);
     }
 }

@@ -68,7 +68,7 @@ pub const STEPS: &[Step] = &[
     },
     Step {
         name: "web-wasm",
-        about: "crate/web: fmt, clippy for wasm32, native policy fixture, wasm tests in headless Chromium",
+        about: "crate/web, crate/web-3d: fmt, clippy for wasm32, native tests, wasm tests in headless Chromium",
         wasm: true,
         preflight: Some(|_| tools::check_node().map(drop)),
         run: web_wasm,
@@ -87,11 +87,12 @@ pub const STEPS: &[Step] = &[
 ];
 
 /// The packages the native steps (fmt, clippy, test) check. `sasavan-web` is checked by the
-/// `web-wasm` step instead, for wasm32 and with its `view3d` feature.
-pub const TESTED_PACKAGES: [&str; 7] = [
+/// `web-wasm` step instead, for wasm32, and so is `sasavan-web-3d` (the 3D module).
+pub const TESTED_PACKAGES: [&str; 8] = [
     "sasavan-sim",
     "sasavan-vec-env",
     "sasavan-sound-pack",
+    "sasavan-results",
     "sasavan-cli",
     "sasavan-policy",
     "sasavan-trainer",
@@ -148,34 +149,41 @@ fn wasm_node(ctx: &mut Ctx) -> Result<()> {
         .run()
 }
 
-/// The browser tests of crate/web. Its native fmt check and tests run here too while it is not
-/// in [`TESTED_PACKAGES`]; clippy runs for wasm32 because that is the target the crate exists
-/// for (the `clippy` step lints the host build only).
+/// The browser tests of crate/web and crate/web-3d. Their native fmt check and tests run here
+/// too while they are not in [`TESTED_PACKAGES`]; clippy runs for wasm32 because that is the
+/// target they exist for (the `clippy` step lints the host build only). One cargo call per
+/// package, as for the bundle, so sasavan-web is checked without the 3D module's wgpu view.
 fn web_wasm(ctx: &mut Ctx) -> Result<()> {
     tools::ensure_wasm_target(ctx)?;
     tools::ensure_wasm_bindgen(ctx)?;
     tools::ensure_chromium(ctx)?;
-    let web = crate::web::WEB_PACKAGE;
-    let mut fmt = ctx.cargo().args(["fmt", "-p", web, "--check"]);
+    let (web, web_3d) = (crate::web::WEB_PACKAGE, crate::web::WEB_3D_PACKAGE);
+    let mut fmt = ctx.cargo().args(["fmt", "-p", web, "-p", web_3d, "--check"]);
     if !crate::sh::color() {
         fmt = fmt.args(["--", "--color", "never"]);
     }
     fmt.run()?;
-    ctx.cargo()
-        .args(["clippy", "--release", "-p", web, "--all-targets", "--target", tools::WASM_TARGET])
-        .args(crate::web::feature_args())
-        .args(["--", "-D", "warnings"])
-        .run()?;
-    ctx.cargo().args(["test", "--release", "-p", web]).run()?;
+    for package in [web, web_3d] {
+        ctx.cargo()
+            .args(["clippy", "--release", "-p", package, "--all-targets", "--target", tools::WASM_TARGET])
+            .args(["--", "-D", "warnings"])
+            .run()?;
+    }
+    ctx.cargo().args(["test", "--release", "-p", web, "-p", web_3d]).run()?;
     let webdriver = ctx.root.join("crate/web/webdriver.json");
-    ctx.cargo()
-        .args(["test", "--release", "-p", web, "--target", tools::WASM_TARGET, "--test", "browser"])
-        .args(if crate::web::VIEW3D { &["--test", "view3d_browser"][..] } else { &[] })
-        .args(crate::web::feature_args())
-        .env("CHROMEDRIVER", "/usr/bin/chromedriver")
-        .env("WASM_BINDGEN_TEST_WEBDRIVER_JSON", &webdriver)
-        .env("WASM_BINDGEN_TEST_TIMEOUT", "300")
-        .run()
+    let mut browser_tests = vec![(web, "browser")];
+    if crate::web::VIEW3D {
+        browser_tests.push((web_3d, "view3d_browser"));
+    }
+    for (package, test) in browser_tests {
+        ctx.cargo()
+            .args(["test", "--release", "-p", package, "--target", tools::WASM_TARGET, "--test", test])
+            .env("CHROMEDRIVER", "/usr/bin/chromedriver")
+            .env("WASM_BINDGEN_TEST_WEBDRIVER_JSON", &webdriver)
+            .env("WASM_BINDGEN_TEST_TIMEOUT", "300")
+            .run()?;
+    }
+    Ok(())
 }
 
 /// What the tests serve: the demo's mounts plus the viewer's test fixtures at `/fixtures/`.
@@ -207,6 +215,19 @@ fn e2e(ctx: &mut Ctx) -> Result<()> {
         .arg(&url)
         .env("E2E_ARTIFACTS", ctx.root.join("target/e2e-artifacts"))
         .run()?;
+    // The shipped models (and the real sound pack when fetched); skipped while models/ lists
+    // none, the fixture run above then being the only one.
+    let models = default_models_index(ctx);
+    if models == "models/index.json" {
+        crate::sh::Cmd::new("node")
+            .arg(dir.join("models.test.mjs"))
+            .arg(&url)
+            .args(["--models", &models])
+            .env("E2E_ARTIFACTS", ctx.root.join("target/e2e-artifacts"))
+            .run()?;
+    } else {
+        crate::sh::note("models/index.json lists no model: the shipped-models e2e is skipped");
+    }
     if crate::web::VIEW3D {
         crate::sh::Cmd::new("node")
             .arg(dir.join("view3d.test.mjs"))

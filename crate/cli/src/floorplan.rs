@@ -20,7 +20,8 @@ impl Rgba {
         Rgba(r, g, b, 255)
     }
 
-    fn paint(self) -> Paint<'static> {
+    /// A tiny-skia paint of this colour, anti-aliased.
+    pub fn paint(self) -> Paint<'static> {
         let mut paint = Paint::default();
         paint.set_color_rgba8(self.0, self.1, self.2, self.3);
         paint.anti_alias = true;
@@ -292,22 +293,10 @@ impl PlanCanvas {
         self.draw_text(x + length_px + 8.0, y - 3.0, &label, 2.0, TEXT_COLOUR);
     }
 
-    /// Writes text in the built-in 3 × 5 pixel font (upper case, digits, `. - _ : / ( ) %`),
+    /// Writes text in the built-in 3 × 5 pixel font (upper case, digits, `. - _ : / ( ) % + =`),
     /// each font pixel `scale` pixels wide, with its top-left corner at `(x_px, y_px)`.
     pub fn draw_text(&mut self, x_px: f32, y_px: f32, text: &str, scale: f32, colour: Rgba) {
-        let mut x = x_px.round();
-        let y = y_px.round();
-        for ch in text.chars() {
-            let rows = glyph(ch.to_ascii_uppercase());
-            for (r, bits) in rows.iter().enumerate() {
-                for c in 0..3 {
-                    if bits & (0b100 >> c) != 0 {
-                        self.rect_px(x + c as f32 * scale, y + r as f32 * scale, scale, scale, colour);
-                    }
-                }
-            }
-            x += 4.0 * scale;
-        }
+        draw_text_on(&mut self.pixmap, x_px, y_px, text, scale, colour);
     }
 
     /// Encodes the image as PNG and writes it to `path`.
@@ -317,6 +306,28 @@ impl PlanCanvas {
             std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         }
         std::fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))
+    }
+}
+
+/// Writes text in the built-in 3 × 5 pixel font on any pixmap (charts use it for tick labels):
+/// see [`PlanCanvas::draw_text`].
+pub fn draw_text_on(pixmap: &mut Pixmap, x_px: f32, y_px: f32, text: &str, scale: f32, colour: Rgba) {
+    let mut x = x_px.round();
+    let y = y_px.round();
+    let mut paint = colour.paint();
+    paint.anti_alias = false;
+    for ch in text.chars() {
+        let rows = glyph(ch.to_ascii_uppercase());
+        for (r, bits) in rows.iter().enumerate() {
+            for c in 0..3 {
+                if bits & (0b100 >> c) != 0 {
+                    if let Some(rect) = Rect::from_xywh(x + c as f32 * scale, y + r as f32 * scale, scale, scale) {
+                        pixmap.fill_rect(rect, &paint, Transform::identity(), None);
+                    }
+                }
+            }
+        }
+        x += 4.0 * scale;
     }
 }
 
@@ -374,6 +385,8 @@ fn glyph(ch: char) -> [u8; 5] {
         '(' => [0b001, 0b010, 0b010, 0b010, 0b001],
         ')' => [0b100, 0b010, 0b010, 0b010, 0b100],
         '%' => [0b101, 0b001, 0b010, 0b100, 0b101],
+        '+' => [0b000, 0b010, 0b111, 0b010, 0b000],
+        '=' => [0b000, 0b111, 0b000, 0b111, 0b000],
         ' ' => [0; 5],
         _ => [0b111, 0b101, 0b101, 0b101, 0b111],
     }

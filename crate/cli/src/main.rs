@@ -1,14 +1,18 @@
 //! `sasavan`: the command-line entry point of the lab.
 
+mod chart;
 mod cmd_audio;
 mod cmd_bench;
 mod cmd_episodes;
 mod cmd_eval;
+mod cmd_results;
 mod cmd_scenes;
 mod cmd_sounds;
 mod cmd_train;
 mod data;
 mod floorplan;
+mod results_doc;
+mod results_figures;
 
 use clap::{Parser, Subcommand};
 
@@ -45,6 +49,10 @@ enum Command {
     Listen(cmd_audio::ListenArgs),
     /// Plot a binaural room impulse response and its spectrogram to PNG.
     Rir(cmd_audio::RirArgs),
+    /// The results doc: `results collect` evaluates models, baselines and checkpoints into
+    /// docs/results/*.json (slow); `results render` writes docs/RESULTS.md and its figures from
+    /// them (fast; `--check` fails if the committed docs differ).
+    Results(cmd_results::ResultsArgs),
     /// Benchmarks that print figures and end with one JSON line (`sasavan bench train`: PPO
     /// training speed, run by `sasavan-train bench`).
     Bench(cmd_bench::BenchArgs),
@@ -69,5 +77,6 @@ fn main() -> anyhow::Result<()> {
         Command::Rir(args) => cmd_audio::rir(args),
         Command::Bench(args) => cmd_bench::run(args),
         Command::Train(args) => cmd_train::train(args),
+        Command::Results(args) => cmd_results::run(args),
     }
 }

@@ -4,7 +4,7 @@
 use crate::config::{DataConfig, DataSource};
 use sasavan_sim::agent::Rotation;
 use sasavan_sim::audio::bank::SoundSplit;
-use sasavan_sim::audio::library::{SoundLibrary, SoundSelection, USER_PREFIX};
+use sasavan_sim::audio::library::{SoundLibrary, SoundSelection, REAL_PREFIX, USER_PREFIX};
 use sasavan_sim::episode::{assign_sounds, generate_episodes, min_actions, Episode, EpisodeDataset, EpisodeInfo, Goal};
 use sasavan_sim::nav::{NodeId, UNREACHABLE};
 use sasavan_sim::rng::Pcg32;
@@ -123,15 +123,76 @@ fn read(path: &Path) -> Result<Vec<u8>, DataError> {
     std::fs::read(path).map_err(|e| DataError::Read { file: path.display().to_string(), reason: e.to_string() })
 }
 
+/// One sound bank, for evaluating a policy on the sounds of that bank alone
+/// (`sasavan-train eval --bank`): a policy trained on `data.sounds = "both"` has heard and
+/// unheard categories in each bank, and the issue asks for each bank's numbers separately.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EvalBank {
+    /// The embedded procedural bank: the committed episodes keep their own (embedded) sounds.
+    Embedded,
+    /// The recorded pack (`real/<name>`): every episode's sound is re-drawn (seeded) from the
+    /// pack's categories of the split's sound split.
+    Real,
+}
+
+impl EvalBank {
+    /// Whether library entry `name` belongs to this bank.
+    fn holds(self, name: &str) -> bool {
+        name.starts_with(REAL_PREFIX) == (self == EvalBank::Real)
+    }
+}
+
+impl core::str::FromStr for EvalBank {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "embedded" => Ok(EvalBank::Embedded),
+            "real" => Ok(EvalBank::Real),
+            other => Err(format!("unknown sound bank \"{other}\" (known: embedded, real)")),
+        }
+    }
+}
+
+/// The library an evaluation restricted to `bank` needs: the config's banks plus `bank`.
+fn selection_with(selection: SoundSelection, bank: Option<EvalBank>) -> SoundSelection {
+    match (selection, bank) {
+        (s, None) => s,
+        (SoundSelection::Embedded, Some(EvalBank::Embedded)) => SoundSelection::Embedded,
+        (SoundSelection::Real, Some(EvalBank::Real)) => SoundSelection::Real,
+        _ => SoundSelection::Both,
+    }
+}
+
 /// Loads one split as the config says. `seed` drives generated episodes.
 pub fn load_split(config: &DataConfig, split_name: &str, seed: u64) -> Result<Dataset, DataError> {
+    load_split_from_bank(config, split_name, seed, None)
+}
+
+/// [`load_split`], with every episode's sound from `bank` only when one is given (see
+/// [`EvalBank`]); the library then holds the config's banks and `bank`.
+pub fn load_split_from_bank(
+    config: &DataConfig,
+    split_name: &str,
+    seed: u64,
+    bank: Option<EvalBank>,
+) -> Result<Dataset, DataError> {
     let family: Family = config.family.parse().map_err(|e: sasavan_sim::scene_gen::ParseNameError| {
         DataError::Config { field: "family", reason: e.to_string() }
     })?;
     let split = SplitName::parse(split_name)?;
+    let config = &DataConfig { sounds: selection_with(config.sounds, bank), ..config.clone() };
     match config.source {
-        DataSource::Generated => generated(config, family, split, seed),
-        DataSource::Files => from_files(config, family, split_name, split, seed),
+        DataSource::Generated => generated(config, family, split, seed, bank),
+        DataSource::Files => from_files(config, family, split_name, split, seed, bank),
+    }
+}
+
+/// The ids of `library`'s entries in `split`, of `bank` only when one is given.
+fn split_sound_ids(library: &SoundLibrary, split: SoundSplit, bank: Option<EvalBank>) -> Vec<u32> {
+    let ids = library.in_split(split);
+    match bank {
+        None => ids,
+        Some(b) => ids.into_iter().filter(|&i| library.entry(i).is_some_and(|e| b.holds(&e.name))).collect(),
     }
 }
 
@@ -141,6 +202,7 @@ fn from_files(
     dataset_name: &str,
     split_name: SplitName,
     seed: u64,
+    bank: Option<EvalBank>,
 ) -> Result<Dataset, DataError> {
     let root = scenes_root();
     let dir = root.join(family.name()).join(split_name.scenes.name());
@@ -164,15 +226,28 @@ fn from_files(
         EpisodeDataset::from_bytes(&read(&ep_path)?, &name).map_err(|e| DataError::Invalid(e.to_string()))?.episodes;
     let library = sound_library_for(config)?;
     let mut source = name;
-    if config.sounds != SoundSelection::Embedded {
-        let sound_ids = library.in_split(split_name.sound_split());
+    // The committed episodes carry embedded sounds: kept as they are for the embedded bank (or
+    // an embedded-only library), re-drawn from the library (or the real bank) otherwise.
+    let redraw = match bank {
+        Some(b) => b == EvalBank::Real,
+        None => config.sounds != SoundSelection::Embedded,
+    };
+    if redraw {
+        let sound_ids = split_sound_ids(&library, split_name.sound_split(), bank);
         assign_sounds(&mut episodes, &library, &sound_ids, seed ^ RESOUND_SEED_SALT);
-        source = format!("{source} with {:?} sounds", config.sounds).to_lowercase();
+        let drawn_from = if bank.is_some() { SoundSelection::Real } else { config.sounds };
+        source = format!("{source} with {:?} sounds", drawn_from).to_lowercase();
     }
     Ok(Dataset { scenes, episodes, source, library })
 }
 
-fn generated(config: &DataConfig, family: Family, name: SplitName, seed: u64) -> Result<Dataset, DataError> {
+fn generated(
+    config: &DataConfig,
+    family: Family,
+    name: SplitName,
+    seed: u64,
+    bank: Option<EvalBank>,
+) -> Result<Dataset, DataError> {
     let split = name.scenes;
     let count = if config.generated_scenes == 0 { family.scene_count(split) } else { config.generated_scenes };
     let mut scenes = Vec::new();
@@ -197,7 +272,8 @@ fn generated(config: &DataConfig, family: Family, name: SplitName, seed: u64) ->
     }
     // Sounds as the committed datasets get them: training sounds, or the split's held-out ones.
     let library = sound_library_for(config)?;
-    let sound_ids = if config.generated_sounds { library.in_split(name.sound_split()) } else { Vec::new() };
+    let sound_ids =
+        if config.generated_sounds { split_sound_ids(&library, name.sound_split(), bank) } else { Vec::new() };
     assign_sounds(&mut episodes, &library, &sound_ids, seed ^ 0x50_0a_d5);
     let source = format!(
         "generated {family}/{split}: {count} scenes × {} episodes{}",
@@ -396,24 +472,43 @@ impl SoundChoice {
     }
 }
 
+/// The sounds of an evaluation: `--sounds` (heard, unheard or a folder) and `--bank`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct EvalSounds {
+    pub choice: SoundChoice,
+    /// Only the sounds of this bank (committed splits only).
+    pub bank: Option<EvalBank>,
+}
+
 /// The episodes an evaluation runs on: the committed (or generated) dataset `split` with
 /// `sounds`, or an episode file; with a sound folder, every episode gets one of the folder's
 /// sounds (deterministically from `seed`) unless the file already names folder sounds.
 pub fn load_eval_data(
     config: &DataConfig,
     split: &str,
-    sounds: &SoundChoice,
+    sounds: &EvalSounds,
     episodes_file: Option<&Path>,
     scenes_dir: Option<&Path>,
     sample_rate_hz: u32,
     seed: u64,
 ) -> Result<(Dataset, Vec<String>), DataError> {
+    let EvalSounds { choice: sounds, bank } = sounds;
+    let bank = *bank;
+    if bank.is_some() && (episodes_file.is_some() || matches!(sounds, SoundChoice::Folder(_))) {
+        return Err(DataError::Config {
+            field: "bank",
+            reason: "a sound bank applies to the committed splits only, not to --episodes or a sound folder".into(),
+        });
+    }
     let (library, problems) = match sounds {
         SoundChoice::Folder(dir) => {
             let (lib, problems) = library_with_sound_folder(dir, sample_rate_hz)?;
             (Arc::new(lib), problems)
         }
-        _ => (sound_library_for(config)?, Vec::new()),
+        _ => {
+            let config = DataConfig { sounds: selection_with(config.sounds, bank), ..config.clone() };
+            (sound_library_for(&config)?, Vec::new())
+        }
     };
     let mut data = match episodes_file {
         Some(file) => load_episode_file(file, scenes_dir, library.clone())?,
@@ -424,7 +519,7 @@ pub fn load_eval_data(
                 (s, SoundChoice::Unheard) => format!("{s}_unheard"),
                 (s, _) => format!("{s}_heard"),
             };
-            let mut d = load_split(config, &name, seed)?;
+            let mut d = load_split_from_bank(config, &name, seed, bank)?;
             d.library = library.clone();
             d
         }

@@ -8,13 +8,15 @@
 //! [`model`] (AV-Nav network) + [`sa2`] (auxiliary heads) → [`ppo`] (rollouts, losses) +
 //! [`optim`] (Adam, global clip) → [`train`] (the run, [`checkpoint`]s, [`plot`]) →
 //! [`eval`] / [`onnx_export`] / [`bench`] → [`publish`] (ONNX + model card + `models/index.json`).
-//! [`init`] holds the deterministic initialisers.
+//! [`init`] holds the deterministic initialisers. [`collect`] evaluates everything the results
+//! doc reports (`sasavan-train results collect`).
 //!
-//! The binary `sasavan-train` (`train`, `eval`, `export`, `bench`) is what `sasavan train`,
+//! The binary `sasavan-train` (`train`, `eval`, `export`, `bench`, `results collect`) is what `sasavan train`,
 //! `sasavan eval --model` and `sasavan bench train` run.
 
 pub mod bench;
 pub mod checkpoint;
+pub mod collect;
 pub mod config;
 pub mod data;
 pub mod eval;

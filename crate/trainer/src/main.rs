@@ -7,7 +7,7 @@ use sasavan_policy::{ModelCard, PolicyRunner, MODEL_CARD_METADATA_KEY};
 use sasavan_trainer::checkpoint::{apply_parameters, write_atomic, Checkpoint};
 use sasavan_trainer::eval::{self, BatchPolicy, BurnPolicy, EvalOptions, OnnxPolicy};
 use sasavan_trainer::train::{build_model, run_training, TrainOptions};
-use sasavan_trainer::{bench, data, publish, TrainConfig};
+use sasavan_trainer::{bench, collect, data, publish, TrainConfig};
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -68,6 +68,12 @@ enum Command {
         /// of WAV/OGG/FLAC recordings whose sounds replace the episodes' sounds.
         #[arg(long, default_value = "heard")]
         sounds: String,
+        /// Only the sounds of one bank: `embedded` (the committed episodes' own sounds) or `real`
+        /// (the recorded pack; each episode's sound re-drawn, seeded, from the pack's heard or
+        /// unheard categories). For models trained on both banks, whose heard and unheard
+        /// categories come from both. Default: the sounds the model's config selects.
+        #[arg(long)]
+        bank: Option<data::EvalBank>,
         /// An episode file (Habitat JSON, .json or .json.gz) instead of a committed split.
         #[arg(long)]
         episodes: Option<PathBuf>,
@@ -112,6 +118,12 @@ enum Command {
         #[arg(long, default_value = "")]
         notes: String,
     },
+    /// The results doc's data: `results collect` evaluates the models, baselines and checkpoints
+    /// and writes docs/results/*.json (`sasavan results render` turns them into docs/RESULTS.md).
+    Results {
+        #[command(subcommand)]
+        command: ResultsCommand,
+    },
     /// Env steps/s of full PPO training for the cpu and paper presets, GFLOP/s, 512³ matmul.
     Bench {
         /// Timed updates per preset (after one warm-up update).
@@ -123,6 +135,58 @@ enum Command {
         /// Benchmark these config files instead of the presets.
         #[arg(long, num_args = 1..)]
         config: Vec<PathBuf>,
+    },
+}
+
+#[derive(Subcommand)]
+enum ResultsCommand {
+    /// Evaluate everything docs/RESULTS.md reports and write docs/results/*.json (slow).
+    ///
+    /// For every model in the index (ONNX, run by tract as in the viewer): the first --episodes
+    /// episodes of test_heard and test_unheard, once with the embedded bank's sounds and once
+    /// with the recorded pack's (re-drawn, one seed for all models); the random, random with
+    /// oracle stop and shortest-path agents on the same episodes. For every --run folder: every
+    /// retained checkpoint (at most --curve-points) on --curve-episodes test_unheard episodes,
+    /// and the validation curve of its metrics.jsonl. The figures' trajectories (one task × four
+    /// sounds; one task per test scene) and the cross-sound consistency (--consistency-tasks
+    /// tasks × --consistency-sounds unheard sounds, plus as many action seeds with one sound as
+    /// the noise floor) for the first AV-Nav and SA²+AV-Nav models. Needs the recorded pack
+    /// (`sasavan sounds fetch`). Nothing here selects or tunes anything on test numbers.
+    #[command(verbatim_doc_comment)]
+    Collect {
+        /// The models index.
+        #[arg(long, default_value = "models/index.json")]
+        models: PathBuf,
+        /// Folder of the results files.
+        #[arg(long, default_value = "docs/results")]
+        out: PathBuf,
+        /// Only these parts (default: all; `curves` needs --run).
+        #[arg(long, value_enum, num_args = 1..)]
+        only: Vec<collect::Part>,
+        /// Test episodes per model, bank and heard/unheard split (the first N; the doc states N).
+        #[arg(long, default_value_t = 1000)]
+        episodes: u32,
+        /// Training run folders for the learning curves (each with checkpoints/ and metrics.jsonl).
+        #[arg(long = "run")]
+        runs: Vec<PathBuf>,
+        /// Test-unheard episodes per checkpoint on the learning curves.
+        #[arg(long, default_value_t = 100)]
+        curve_episodes: u32,
+        /// At most this many checkpoints per run, evenly spaced (first and last included).
+        #[arg(long, default_value_t = 25)]
+        curve_points: u32,
+        /// Tasks of the cross-sound consistency measure.
+        #[arg(long, default_value_t = 10)]
+        consistency_tasks: u32,
+        /// Unheard sound categories per task (and action seeds of the noise floor).
+        #[arg(long, default_value_t = 5)]
+        consistency_sounds: u32,
+        /// Seed of the sampled actions.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Episodes run side by side.
+        #[arg(long, default_value_t = 8)]
+        parallel: usize,
     },
 }
 
@@ -164,6 +228,7 @@ fn main() -> Result<()> {
             family,
             split,
             sounds,
+            bank,
             episodes,
             scenes,
             limit,
@@ -196,7 +261,7 @@ fn main() -> Result<()> {
             if let Some(f) = family {
                 cfg.data.family = f;
             }
-            let choice = data::SoundChoice::parse(&sounds);
+            let choice = data::EvalSounds { choice: data::SoundChoice::parse(&sounds), bank };
             let (dataset, problems) = data::load_eval_data(
                 &cfg.data,
                 &split,
@@ -251,6 +316,53 @@ fn main() -> Result<()> {
                 let idx = publish::add_to_index(index, &out, &card, bytes)?;
                 println!("{} lists {} models", index.display(), idx.models.len());
             }
+        }
+        Command::Results {
+            command:
+                ResultsCommand::Collect {
+                    models,
+                    out,
+                    only,
+                    episodes,
+                    runs,
+                    curve_episodes,
+                    curve_points,
+                    consistency_tasks,
+                    consistency_sounds,
+                    seed,
+                    parallel,
+                },
+        } => {
+            let parts = if only.is_empty() {
+                vec![
+                    collect::Part::Evaluations,
+                    collect::Part::Curves,
+                    collect::Part::Trajectories,
+                    collect::Part::Consistency,
+                ]
+            } else {
+                only
+            };
+            let options = collect::CollectOptions {
+                models_index: models,
+                out_dir: out,
+                parts,
+                episodes,
+                runs,
+                curve_episodes,
+                curve_points,
+                consistency_tasks,
+                consistency_sounds,
+                seed,
+                parallel,
+            };
+            let started = std::time::Instant::now();
+            let written = collect::collect(&options)?;
+            println!(
+                "wrote {} results files in {:.0} s; render them with `sasavan results render`",
+                written.len(),
+                started.elapsed().as_secs_f64()
+            );
         }
         Command::Bench { updates, preset, config } => {
             let threads = std::env::var("RAYON_NUM_THREADS")

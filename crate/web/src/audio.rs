@@ -5,7 +5,7 @@
 use sasavan_sim::acoustics::AcousticRenderer;
 use sasavan_sim::audio::bank::SoundSplit;
 use sasavan_sim::audio::hearing::Hearing;
-use sasavan_sim::audio::library::SoundLibrary;
+use sasavan_sim::audio::library::{SoundLibrary, SoundOrigin, REAL_PREFIX};
 use sasavan_sim::audio::noise::AudioNoise;
 use sasavan_sim::audio::spectrogram::PadMode;
 use sasavan_sim::rng::Pcg32;
@@ -20,27 +20,53 @@ pub fn split_name(split: SoundSplit) -> &'static str {
     }
 }
 
+/// Every sound the page can offer: the library's entries (`loaded: true`), then the real
+/// pack's categories not loaded yet (`loaded: false`). `origin` is `embedded`, `real` or
+/// `user`; `split` the category's split in its own bank or pack. Whether a sound is heard or
+/// unheard depends on the model (its card's training sounds), so the page decides that.
 pub fn sounds_json(library: &SoundLibrary) -> String {
-    let list: Vec<_> = library
+    let mut list: Vec<_> = library
         .entries()
         .iter()
         .enumerate()
         .map(|(i, e)| {
+            let (origin, source, licence) = match &e.origin {
+                SoundOrigin::Embedded { .. } => ("embedded", "sasavan embedded bank (procedural)", "MIT OR Apache-2.0"),
+                SoundOrigin::Recorded { source, licence, .. } => ("real", source.as_str(), licence.as_str()),
+                SoundOrigin::Clips { .. } => ("user", "loaded by the user", ""),
+            };
             json!({
-                "id": i,
                 "name": e.name,
                 "family": e.family,
                 "split": split_name(e.split),
-                "heard": e.split == SoundSplit::Train,
+                "origin": origin,
+                "source": source,
+                "licence": licence,
                 "variants": library.variant_count(i as u32),
+                "loaded": true,
             })
         })
         .collect();
+    for c in crate::pack::unloaded() {
+        list.push(json!({
+            "name": format!("{REAL_PREFIX}{}", c.name),
+            "family": c.group,
+            "split": c.split,
+            "origin": "real",
+            "source": c.source,
+            "licence": c.licence,
+            "variants": c.variants,
+            "loaded": false,
+        }));
+    }
     serde_json::Value::Array(list).to_string()
 }
 
 fn find(library: &SoundLibrary, name: &str) -> Result<u32, String> {
-    library.find(name).ok_or_else(|| format!("unknown sound \"{name}\" (not in the sound library)"))
+    match library.find(name) {
+        Some(id) => Ok(id),
+        None => crate::world::check_sound(name).and(Err(format!("unknown sound \"{name}\""))),
+    }
 }
 
 fn check_rate(sample_rate_hz: u32) -> Result<(), String> {

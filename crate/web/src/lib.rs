@@ -12,18 +12,16 @@
 
 pub mod audio;
 pub mod consistency;
-pub mod panic_hook;
+/// The panic hook, shared with the 3D module (both install it when they start).
+pub use sasavan_web_3d::panic_hook;
+pub mod pack;
 pub mod policy;
 pub mod run;
 pub mod timing;
-#[cfg(all(feature = "view3d", target_arch = "wasm32"))]
-pub mod view3d;
 pub mod world;
 
 pub use policy::WebPolicy;
 pub use run::Run;
-#[cfg(all(feature = "view3d", target_arch = "wasm32"))]
-pub use view3d::View3d;
 pub use world::World;
 
 use wasm_bindgen::prelude::*;
@@ -34,8 +32,8 @@ pub fn start() {
     panic_hook::install();
 }
 
-/// The sound library as JSON: `[{id, name, family, split, heard}]`, where `split` is the bank's
-/// split (`train`, `val`, `test`) and `heard` means "a training category of the embedded bank".
+/// The sounds as JSON: `[{name, family, split, origin, source, licence, variants, loaded}]`
+/// (see [`audio::sounds_json`]).
 #[wasm_bindgen]
 pub fn sounds_json() -> String {
     audio::sounds_json(&world::shared_library())

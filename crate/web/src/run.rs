@@ -50,6 +50,8 @@ pub struct Run {
     policy_ms_total: f64,
     env_ms_total: f64,
     steps: u32,
+    /// The sound this run's episode plays (a library name).
+    sound: Option<String>,
 }
 
 fn softmax(logits: &[f32]) -> [f32; 4] {
@@ -76,18 +78,19 @@ impl Run {
     ) -> Result<Run, JsError> {
         let mut ep = world.episode(episode)?.episode.clone();
         if let Some(name) = sound.filter(|s| !s.is_empty()) {
-            if world.library.find(&name).is_none() {
-                return Err(JsError::new(&format!("unknown sound \"{name}\" (not in the sound library)")));
-            }
             if ep.info.sound.as_deref() != Some(name.as_str()) {
                 ep.info.sound_variant = Some(0);
             }
             ep.info.sound = Some(name);
         }
+        if let Some(name) = &ep.info.sound {
+            crate::world::check_sound(name).map_err(|e| JsError::new(&e))?;
+        }
         let t = timing::now_ms();
-        let mut env =
-            AudioGoalEnv::with_library(vec![world.scene.clone()], world.library.clone(), &[ep], config, &world.file)
-                .map_err(js_error)?;
+        let library = crate::world::shared_library();
+        let sound = ep.info.sound.clone();
+        let mut env = AudioGoalEnv::with_library(vec![world.scene.clone()], library, &[ep], config, &world.file)
+            .map_err(js_error)?;
         let (observation, info) = env.reset_to(0);
         let reset_ms = timing::now_ms() - t;
         let start = world.scene.nav.position(info.pose.node);
@@ -106,6 +109,7 @@ impl Run {
             policy_ms_total: 0.0,
             env_ms_total: 0.0,
             steps: 0,
+            sound,
         };
         if let Driver::Builtin(agent) = &mut run.driver {
             agent.reset();
@@ -243,6 +247,7 @@ impl Run {
         json!({
             "step": self.steps,
             "position": [p.x, p.y],
+            "sound": self.sound,
             "node": self.info.pose.node.0,
             "quarter_turns": self.info.pose.rotation.quarter_turns(),
             "heading_deg": self.info.pose.rotation.degrees(),

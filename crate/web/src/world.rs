@@ -1,5 +1,5 @@
 //! [`World`]: one validated scene, the episodes loaded for it (from a dataset file or placed on
-//! the map), the shared sound library, and what the map and the audio panel need from them.
+//! the map), the page's sound library, and what the map and the audio panel need from them.
 
 use crate::audio;
 use crate::js_error;
@@ -11,20 +11,40 @@ use sasavan_sim::scene::SolidSource;
 use sasavan_sim::{NodeId, Pose, Rotation, Scene};
 use serde_json::json;
 use std::cell::RefCell;
-use std::sync::{Arc, OnceLock};
+use std::sync::Arc;
 use wasm_bindgen::prelude::*;
 
-/// The embedded sound library, built once per page (its clips are synthesised lazily).
+thread_local! {
+    /// The page's sound library: the embedded bank (clips synthesised lazily) plus the real
+    /// pack's categories loaded so far (`crate::pack`). wasm32 has one thread.
+    static LIBRARY: RefCell<Arc<SoundLibrary>> = RefCell::new(Arc::new(SoundLibrary::embedded()));
+}
+
+/// The current sound library. Envs keep the one they were built with.
 pub fn shared_library() -> Arc<SoundLibrary> {
-    // wasm32 has one thread; natively the tests share it too.
-    static LIBRARY: OnceLock<Arc<SoundLibrary>> = OnceLock::new();
-    LIBRARY.get_or_init(|| Arc::new(SoundLibrary::embedded())).clone()
+    LIBRARY.with(|l| l.borrow().clone())
+}
+
+/// Replaces the library (when a real-pack sound has been loaded).
+pub(crate) fn replace_library(library: SoundLibrary) {
+    LIBRARY.with(|l| *l.borrow_mut() = Arc::new(library));
+}
+
+/// Checks that `name` can be used now: in the library, or say why not (a pack sound whose
+/// clips the page has not fetched yet, or an unknown name).
+pub(crate) fn check_sound(name: &str) -> Result<(), String> {
+    if shared_library().find(name).is_some() {
+        Ok(())
+    } else if crate::pack::registered(name).is_some() {
+        Err(format!("sound \"{name}\" is listed by the real pack but its clips are not loaded yet"))
+    } else {
+        Err(format!("unknown sound \"{name}\" (not in the sound library)"))
+    }
 }
 
 #[wasm_bindgen]
 pub struct World {
     pub(crate) scene: Arc<Scene>,
-    pub(crate) library: Arc<SoundLibrary>,
     /// Episodes of this scene: dataset ones first, then placed ones.
     pub(crate) episodes: Vec<ResolvedEpisode>,
     /// Which file each episode came from (for error messages and the episode list).
@@ -42,7 +62,6 @@ impl World {
         let scene = Scene::from_json(bytes, file).map_err(js_error)?;
         Ok(World {
             scene: Arc::new(scene),
-            library: shared_library(),
             episodes: Vec::new(),
             sources: Vec::new(),
             file: file.to_string(),
@@ -98,6 +117,12 @@ impl World {
         .to_string()
     }
 
+    /// The scene as the 3D module draws it (`sasavan_web_3d::geometry::SceneGeometry` JSON): the
+    /// two wasm modules share no memory, so the scene crosses as text.
+    pub fn geometry_json(&self) -> String {
+        sasavan_web_3d::geometry::SceneGeometry::from_scene(&self.scene).to_json()
+    }
+
     /// Adds the episodes of a dataset file (Habitat JSON, gzip or not) that belong to this
     /// scene, validating each; returns how many were added. Errors name the file and the field.
     pub fn load_episodes(&mut self, bytes: &[u8], file: &str) -> Result<u32, JsError> {
@@ -109,7 +134,8 @@ impl World {
             }
             let resolved = resolve_episode(&self.scene, 0, e, file, &format!("episodes[{i}]")).map_err(js_error)?;
             if let Some(sound) = &e.info.sound {
-                if self.library.find(sound).is_none() {
+                // A real-pack sound counts when the pack lists it; its clips load on first use.
+                if shared_library().find(sound).is_none() && crate::pack::registered(sound).is_none() {
                     return Err(JsError::new(&format!(
                         "{file}: episodes[{i}].info.sound: unknown sound \"{sound}\" (not in the sound library)"
                     )));
@@ -237,7 +263,7 @@ impl World {
 
     /// The dry (anechoic) clip of sound `name`, mono, at `sample_rate_hz`.
     pub fn dry_sound(&self, name: &str, variant: u32, sample_rate_hz: u32) -> Result<Vec<f32>, JsError> {
-        audio::dry(&self.library, name, variant, sample_rate_hz).map_err(|e| JsError::new(&e))
+        audio::dry(&shared_library(), name, variant, sample_rate_hz).map_err(|e| JsError::new(&e))
     }
 
     /// The sound `name` as heard at (`node`, `quarter_turns`) with the source of episode
@@ -263,7 +289,7 @@ impl World {
         }
         let Some((_, renderer)) = cache.as_ref() else { unreachable!("just filled") };
         let pose = Pose { node: NodeId(node), rotation: Rotation::from_quarter_turns(quarter_turns) };
-        audio::binaural(&self.library, renderer, e.source_position, pose, name, variant, sample_rate_hz)
+        audio::binaural(&shared_library(), renderer, e.source_position, pose, name, variant, sample_rate_hz)
             .map_err(|e| JsError::new(&e))
     }
 }

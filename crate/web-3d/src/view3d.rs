@@ -7,10 +7,9 @@
 //! [`View3d::read_pixels`] renders the same frame into an offscreen texture and reads it back,
 //! so the browser tests and the page's self-check can look at real pixels on either backend.
 
+use crate::geometry::{SceneGeometry, SolidKind};
 use crate::js_error;
-use crate::world::World;
 use glam::{Mat4, Vec3, Vec4};
-use sasavan_sim::scene::SolidSource;
 use std::cell::Cell;
 use std::rc::Rc;
 use wasm_bindgen::prelude::*;
@@ -25,8 +24,12 @@ const WALL_TOP_RGB: [f32; 3] = [0.55, 0.47, 0.38];
 const FURNITURE_RGB: [f32; 3] = [0.55, 0.38, 0.24];
 const START_RGB: [f32; 3] = [1.0, 0.85, 0.1];
 const GOAL_RGB: [f32; 3] = [0.9, 0.1, 0.1];
+const NOSE_RGB: [f32; 3] = [0.95, 0.95, 0.95];
 const SHORTEST_RGB: [f32; 3] = [0.1, 0.75, 0.2];
 const RIBBON_WIDTH_M: f32 = 0.12;
+/// Wall height with the cut-away on: low enough to see every floor from any orbit pitch,
+/// high enough that the rooms stay readable.
+const CUTAWAY_HEIGHT_M: f32 = 0.5;
 /// The format of [`View3d::read_pixels`]'s offscreen target.
 const READBACK_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth24Plus;
@@ -231,9 +234,12 @@ pub struct View3d {
     config: wgpu::SurfaceConfiguration,
     surface_pipeline: wgpu::RenderPipeline,
     depth: wgpu::TextureView,
+    geometry: SceneGeometry,
+    cutaway: bool,
     scene: Mesh,
     markers: Mesh,
     paths: Mesh,
+    agents: Mesh,
     /// Orbit centre and a distance that shows the whole scene.
     centre: Vec3,
     radius: f32,
@@ -363,9 +369,12 @@ impl View3d {
             config,
             surface_pipeline,
             depth,
+            geometry: SceneGeometry::default(),
+            cutaway: false,
             scene: Mesh::default(),
             markers: Mesh::default(),
             paths: Mesh::default(),
+            agents: Mesh::default(),
             centre: Vec3::ZERO,
             radius: 5.0,
             vertices: None,
@@ -383,37 +392,33 @@ impl View3d {
         self.radius * 2.1
     }
 
-    /// The scene to draw: floors per room, walls and lintels (doors are the gaps between
-    /// them), furniture. Clears markers and paths.
-    pub fn set_scene(&mut self, world: &World) {
-        let s = &world.scene;
-        let mut mesh = Mesh::default();
-        for (i, room) in s.rooms.iter().enumerate() {
-            let (a, b) = (room.min, room.max);
-            let q = [
-                Vec3::new(a.x, 0.0, a.y),
-                Vec3::new(a.x, 0.0, b.y),
-                Vec3::new(b.x, 0.0, b.y),
-                Vec3::new(b.x, 0.0, a.y),
-            ];
-            mesh.quad(q, Vec3::Y, FLOOR_RGB[i % 2]);
-        }
-        for solid in &s.solids {
-            let c = solid.footprint.corners();
-            let footprint = [[c[0].x, c[0].y], [c[1].x, c[1].y], [c[2].x, c[2].y], [c[3].x, c[3].y]];
-            let (side, top) = match solid.source {
-                SolidSource::Wall { .. } | SolidSource::Lintel { .. } => (WALL_RGB, WALL_TOP_RGB),
-                SolidSource::Furniture { .. } => (FURNITURE_RGB, FURNITURE_RGB),
-            };
-            mesh.prism(&footprint, solid.y0, solid.y1, side, top);
-        }
-        let (min, max) = s.bounds();
+    /// The scene to draw (`SceneGeometry` JSON, from the main module's `World.geometry_json()`):
+    /// floors per room, walls and lintels (doors are the gaps between them), furniture. Clears
+    /// markers, paths and agents.
+    pub fn set_scene_json(&mut self, geometry_json: &str) -> Result<(), JsError> {
+        let g = SceneGeometry::from_json(geometry_json).map_err(|e| JsError::new(&e))?;
+        let (min, max) = (glam::Vec2::from(g.min), glam::Vec2::from(g.max));
         self.centre = Vec3::new((min.x + max.x) * 0.5, 0.0, (min.y + max.y) * 0.5);
         self.radius = ((max - min).length() * 0.5).max(1.0);
-        self.scene = mesh;
+        self.geometry = g;
+        self.rebuild_scene();
         self.markers = Mesh::default();
         self.paths = Mesh::default();
-        self.dirty = true;
+        self.agents = Mesh::default();
+        Ok(())
+    }
+
+    /// Wall cut-away: walls and lintels drawn only up to 0.5 m, so rooms seen from a low pitch
+    /// are not hidden behind the walls in front of them. Furniture keeps its height.
+    pub fn set_cutaway(&mut self, on: bool) {
+        if self.cutaway != on {
+            self.cutaway = on;
+            self.rebuild_scene();
+        }
+    }
+
+    pub fn cutaway(&self) -> bool {
+        self.cutaway
     }
 
     /// The start (yellow post) and goal (red post, the sound source) markers, scene x, z.
@@ -447,6 +452,35 @@ impl View3d {
             m.ribbon(&points, 0.04 + 0.004 * k as f32, RIBBON_WIDTH_M, shade);
         }
         self.paths = m;
+        self.dirty = true;
+    }
+
+    /// The agents' current poses: `poses` holds (x, z, heading in degrees counter-clockwise
+    /// from −Z, the sim's convention) per agent, `rgb` three floats (0–1) per agent. Each is
+    /// drawn as an unlit post in its colour with a white nose pointing where it faces.
+    pub fn set_agents(&mut self, poses: &[f32], rgb: &[f32]) {
+        let mut m = Mesh::default();
+        for (k, p) in poses.chunks_exact(3).enumerate() {
+            let colour = match rgb.get(3 * k..3 * k + 3) {
+                Some(c) => [c[0], c[1], c[2]],
+                None => [0.2, 0.4, 0.9],
+            };
+            let (x, z, heading) = (p[0], p[1], p[2].to_radians());
+            let r = 0.16;
+            m.prism(&[[x - r, z - r], [x + r, z - r], [x + r, z + r], [x - r, z + r]], 0.0, 0.9, colour, colour);
+            // Facing −Z at heading 0, turning counter-clockwise seen from above (+Y).
+            let forward = glam::Vec2::new(-heading.sin(), -heading.cos());
+            let side = glam::Vec2::new(-forward.y, forward.x);
+            let tip = glam::Vec2::new(x, z) + forward * 0.45;
+            let base = glam::Vec2::new(x, z) + forward * 0.1;
+            let (a, b) = (base + side * 0.1, base - side * 0.1);
+            m.prism(&[[a.x, a.y], [tip.x, tip.y], [tip.x, tip.y], [b.x, b.y]], 0.7, 0.9, NOSE_RGB, NOSE_RGB);
+        }
+        // Unlit (zero normals), so the post shows the agent's colour exactly, as on the map.
+        for v in m.floats.chunks_exact_mut(FLOATS_PER_VERTEX) {
+            v[3..6].fill(0.0);
+        }
+        self.agents = m;
         self.dirty = true;
     }
 
@@ -498,14 +532,46 @@ impl View3d {
 }
 
 impl View3d {
+    fn rebuild_scene(&mut self) {
+        let g = &self.geometry;
+        let mut mesh = Mesh::default();
+        for (i, f) in g.floors.iter().enumerate() {
+            let (a, b) = (f.min, f.max);
+            let q = [
+                Vec3::new(a[0], 0.0, a[1]),
+                Vec3::new(a[0], 0.0, b[1]),
+                Vec3::new(b[0], 0.0, b[1]),
+                Vec3::new(b[0], 0.0, a[1]),
+            ];
+            mesh.quad(q, Vec3::Y, FLOOR_RGB[i % 2]);
+        }
+        for solid in &g.solids {
+            let (side, top) = match solid.kind {
+                SolidKind::Wall | SolidKind::Lintel => (WALL_RGB, WALL_TOP_RGB),
+                SolidKind::Furniture => (FURNITURE_RGB, FURNITURE_RGB),
+            };
+            let (y0, mut y1) = (solid.y0, solid.y1);
+            if self.cutaway && solid.kind != SolidKind::Furniture {
+                if y0 >= CUTAWAY_HEIGHT_M {
+                    continue; // a lintel: entirely above the cut
+                }
+                y1 = y1.min(CUTAWAY_HEIGHT_M);
+            }
+            mesh.prism(&solid.corners, y0, y1, side, top);
+        }
+        self.scene = mesh;
+        self.dirty = true;
+    }
+
     /// Uploads the camera and, when changed, the geometry.
     fn upload(&mut self, yaw: f32, pitch: f32, dist: f32, width: u32, height: u32) {
         if self.dirty {
             let mut all = Vec::new();
-            for m in [&self.scene, &self.markers, &self.paths] {
+            let meshes = [&self.scene, &self.markers, &self.paths, &self.agents];
+            for m in meshes {
                 all.extend(m.bytes());
             }
-            let count = self.scene.vertices() + self.markers.vertices() + self.paths.vertices();
+            let count = meshes.iter().map(|m| m.vertices()).sum::<u32>();
             self.vertices = (count > 0).then(|| {
                 let buffer = self.gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                     label: Some("view3d vertices"),

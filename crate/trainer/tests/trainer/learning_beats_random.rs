@@ -10,7 +10,7 @@ use sasavan_trainer::eval::{evaluate, evaluate_builtin, BurnPolicy, EvalOptions}
 use sasavan_trainer::train::{run_training, TrainOptions, Trainer};
 use sasavan_trainer::TrainConfig;
 
-const CONFIG: &str = include_str!("../../../configs/learn_tiny.toml");
+const CONFIG: &str = include_str!("../../../../configs/learn_tiny.toml");
 
 #[test]
 fn ppo_beats_the_random_agent_on_a_small_apartment() {

@@ -13,7 +13,8 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 fn smoke() -> TrainConfig {
-    let mut c = TrainConfig::from_toml_str(include_str!("../../../configs/smoke.toml"), "configs/smoke.toml").unwrap();
+    let mut c =
+        TrainConfig::from_toml_str(include_str!("../../../../configs/smoke.toml"), "configs/smoke.toml").unwrap();
     c.run.num_updates = 4;
     c
 }

@@ -6,7 +6,7 @@
 use sasavan_sim::audio::bank::SoundSplit;
 use sasavan_sim::audio::library::SoundSelection;
 use sasavan_trainer::config::DataConfig;
-use sasavan_trainer::data::{load_split, sound_library};
+use sasavan_trainer::data::{load_split, load_split_from_bank, sound_library, EvalBank};
 
 #[test]
 fn both_libraries_redraw_episode_sounds_by_split_and_widen_the_classifier() {
@@ -33,5 +33,31 @@ fn both_libraries_redraw_episode_sounds_by_split_and_widen_the_classifier() {
     for e in &unheard.episodes {
         let id = unheard.library.find(e.info.sound.as_deref().unwrap_or_default()).expect("a library sound");
         assert!(val_ids.contains(&id) && unheard.library.train_class_id(id).is_none(), "held out: {:?}", e.info.sound);
+    }
+}
+
+#[test]
+fn an_eval_bank_restricts_the_sounds_of_a_both_banks_model_to_that_bank() {
+    let cache = sasavan_sound_pack::cache_dir(None);
+    if sasavan_sound_pack::library(SoundSelection::Real, &cache, 16_000).is_err() {
+        eprintln!("SKIPPED: the real sound pack is not in {} (run `sasavan sounds fetch`)", cache.display());
+        return;
+    }
+    let both = DataConfig { sounds: SoundSelection::Both, ..DataConfig::default() };
+    let committed = load_split(&DataConfig::default(), "test_unheard", 0).expect("committed test_unheard");
+    // Embedded bank: the committed episodes exactly as they are, also for a model trained on both.
+    let embedded = load_split_from_bank(&both, "test_unheard", 0, Some(EvalBank::Embedded)).expect("embedded bank");
+    assert_eq!(embedded.episodes, committed.episodes);
+    // Recorded pack: every sound re-drawn from the pack's held-out test categories, for a model
+    // trained on both banks and for one trained on the embedded bank only.
+    for config in [both, DataConfig::default()] {
+        let real = load_split_from_bank(&config, "test_unheard", 0, Some(EvalBank::Real)).expect("real bank");
+        let test_ids = real.library.in_split(SoundSplit::Test);
+        assert_eq!(real.episodes.len(), committed.episodes.len());
+        for e in &real.episodes {
+            let name = e.info.sound.as_deref().unwrap_or_default();
+            let id = real.library.find(name).unwrap_or_else(|| panic!("{name} is in the library"));
+            assert!(name.starts_with("real/") && test_ids.contains(&id), "a held-out real sound: {name}");
+        }
     }
 }

@@ -1,0 +1,107 @@
+//! `sasavan results render`: the doc's tables from a fixture, errors that name the file and
+//! field, `--check` catching drift, and the committed docs/RESULTS.md matching its JSON.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn fixture() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/results")
+}
+
+/// A fresh, empty temporary folder for one test.
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("sasavan-results-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn render(results: &Path, out: &Path, check: bool) -> Output {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_sasavan"));
+    cmd.current_dir(workspace()).args(["results", "render", "--results"]).arg(results);
+    cmd.arg("--doc").arg(out.join("RESULTS.md")).arg("--figures").arg(out.join("figures"));
+    if check {
+        cmd.arg("--check");
+    }
+    cmd.output().unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn the_fixture_renders_the_papers_table_rows() {
+    let out = temp_dir("rows");
+    let o = render(&fixture(), &out, false);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let doc = std::fs::read_to_string(out.join("RESULTS.md")).unwrap();
+    for expected in [
+        "| AV-Nav (ours, 1 seed) | 0.600 | 0.450 | 0.300 | 0.500 | 0.250 | 0.125 |",
+        "| SA²+AV-Nav (ours, 2 seeds, mean ± sd) | 0.600 ± 0.000 | 0.500 ± 0.000 | 0.300 ± 0.000 | 0.800 ± 0.141 | \
+         0.600 ± 0.141 | 0.300 ± 0.071 |",
+        "| SA² − AV-Nav (ours) | 0.000 | +0.050 | 0.000 | +0.300 | +0.350 | +0.175 |",
+        "| Random (oracle stop) | 0.100 | 0.020 | 0.010 | 0.100 | 0.020 | 0.010 |",
+        "| Oracle (shortest path) | 1.000 | 1.000 | 1.000 | 1.000 | 1.000 | 1.000 |",
+        "| *SA²+AV-Nav, paper (Replica)* | 0.898 | 0.689 | 0.400 | 0.823 | 0.606 | 0.330 |",
+        "| AV-Nav w/o AC (location predictor only) | not run | — | — | not run | — | — | 0.749 / 0.584 / 0.292 |",
+        "| `apartment/av_nav` | AV-Nav | both banks | 0 | 1,200,000 | 1000 | 2.0 h | `0123456789` | fixture |",
+        "**SA² beats AV-Nav** on unheard sounds here, beyond the noise",
+        "the first 100 episodes of the committed",
+    ] {
+        assert!(doc.contains(expected), "missing row:\n{expected}\nin:\n{doc}");
+    }
+    assert!(doc.contains("### house family (MP3D analogue)\n\n**Not run**"), "{doc}");
+    assert!(doc.contains("**Not collected**: no `docs/results/learning_curves.json`"), "{doc}");
+    assert!(!doc.contains('†'), "models trained on both banks have heard the pack's heard sounds");
+}
+
+#[test]
+fn check_passes_on_fresh_output_and_fails_naming_a_changed_doc() {
+    let out = temp_dir("check");
+    assert!(render(&fixture(), &out, false).status.success());
+    let o = render(&fixture(), &out, true);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let doc = out.join("RESULTS.md");
+    let text = std::fs::read_to_string(&doc).unwrap();
+    std::fs::write(&doc, text.replace("0.125", "0.126")).unwrap();
+    let o = render(&fixture(), &out, true);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("RESULTS.md"), "{}", stderr(&o));
+}
+
+#[test]
+fn a_malformed_results_file_is_an_error_naming_the_file_and_field() {
+    let dir = temp_dir("malformed");
+    let text = std::fs::read_to_string(fixture().join("evaluations.json")).unwrap();
+    let broken = text.replacen("\"hearing\": \"unheard\"", "\"hearing\": 7", 1);
+    assert_ne!(broken, text);
+    std::fs::write(dir.join("evaluations.json"), broken).unwrap();
+    let o = render(&dir, &dir, false);
+    assert_eq!(o.status.code(), Some(1), "an error, not a panic: {}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("evaluations.json") && err.contains("models[0].results[1].hearing"), "{err}");
+    std::fs::write(dir.join("evaluations.json"), "{ not json").unwrap();
+    let o = render(&dir, &dir, false);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("evaluations.json"), "{}", stderr(&o));
+}
+
+#[test]
+fn a_missing_results_file_is_an_error_naming_it() {
+    let dir = temp_dir("missing");
+    let o = render(&dir, &dir, false);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains(&dir.join("evaluations.json").display().to_string()), "{}", stderr(&o));
+}
+
+#[test]
+fn the_committed_results_doc_matches_its_json() {
+    let docs = workspace().join("docs");
+    let o = render(&docs.join("results"), &docs, true);
+    assert!(o.status.success(), "docs/RESULTS.md is out of date: {}", stderr(&o));
+}

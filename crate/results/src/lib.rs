@@ -1,0 +1,434 @@
+//! # sasavan-results
+//!
+//! The results files behind `docs/RESULTS.md`: what `sasavan results collect` (run by the
+//! trainer's binary, which can evaluate policies) writes to `docs/results/*.json`, and what
+//! `sasavan results render` (the CLI, which draws) reads back. The schema lives here, once, so
+//! the writer and the reader cannot disagree; the doc is a pure function of these files.
+//!
+//! Four files, each with `"format": 1`:
+//!
+//! - [`EVALUATIONS_FILE`] ([`Evaluations`]): SR / SPL / SNA / SoftSPL / DTG of every model in
+//!   `models/index.json` and of the built-in agents, per scene family, sound bank and heard /
+//!   unheard split (the Table I and II analogues);
+//! - [`LEARNING_CURVES_FILE`] ([`LearningCurves`]): test-unheard SPL of every retained checkpoint
+//!   of the training runs, and the runs' validation curve (Fig. 3);
+//! - [`TRAJECTORIES_FILE`] ([`Trajectories`]): the few trajectories the figures draw (Fig. 4, 5
+//!   and the cross-sound overlays), with consecutive repeated positions dropped;
+//! - [`CONSISTENCY_FILE`] ([`Consistency`]): cross-sound path divergence per task and method
+//!   (`sasavan_sim::consistency`).
+//!
+//! Reading never panics: a missing file, malformed JSON or a wrong field is a [`ResultsError`]
+//! naming the file and the field's path (`models[0].results[2].bank`).
+
+use sasavan_sim::metrics::EpisodeMetrics;
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// The `format` every results file carries; bumped when a field changes meaning.
+pub const FORMAT: u32 = 1;
+pub const EVALUATIONS_FILE: &str = "evaluations.json";
+pub const LEARNING_CURVES_FILE: &str = "learning_curves.json";
+pub const TRAJECTORIES_FILE: &str = "trajectories.json";
+pub const CONSISTENCY_FILE: &str = "consistency.json";
+
+#[derive(Debug, thiserror::Error)]
+pub enum ResultsError {
+    #[error("reading {file}: {reason} (run `sasavan results collect` to write it)")]
+    Read { file: String, reason: String },
+    #[error("{file}: field `{field}`: {reason}")]
+    Field { file: String, field: String, reason: String },
+    #[error("writing {file}: {reason}")]
+    Write { file: String, reason: String },
+}
+
+/// The sound bank an evaluation's episode sounds come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Bank {
+    /// The procedural bank built into the simulator (the committed episodes' own sounds).
+    Embedded,
+    /// The recorded pack (`sasavan sounds fetch`), `real/<name>`: sounds re-drawn per episode.
+    Real,
+}
+
+impl Bank {
+    pub const ALL: [Bank; 2] = [Bank::Embedded, Bank::Real];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Bank::Embedded => "embedded",
+            Bank::Real => "real",
+        }
+    }
+}
+
+/// Heard (training categories, SoundSpaces `test_multiple`) or unheard (held-out categories,
+/// `test_multiple_unheard`) sounds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Hearing {
+    Heard,
+    Unheard,
+}
+
+impl Hearing {
+    pub const ALL: [Hearing; 2] = [Hearing::Heard, Hearing::Unheard];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Hearing::Heard => "heard",
+            Hearing::Unheard => "unheard",
+        }
+    }
+
+    /// The committed test dataset with these sounds.
+    pub fn test_dataset(self) -> &'static str {
+        match self {
+            Hearing::Heard => "test_heard",
+            Hearing::Unheard => "test_unheard",
+        }
+    }
+}
+
+/// How `collect` ran, so the doc can say it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CollectSettings {
+    /// Episodes per (model, bank, split): the first N of the committed test dataset.
+    pub episodes: u32,
+    /// Seed of the sampled actions (each episode has its own stream of it).
+    pub seed: u64,
+    /// Greedy actions instead of sampling (the reference samples).
+    pub deterministic: bool,
+}
+
+/// Metrics of one (bank, heard/unheard) evaluation.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SplitResult {
+    pub bank: Bank,
+    pub hearing: Hearing,
+    pub episodes: u32,
+    /// Means over the episodes (SR = `success`, SPL, SoftSPL, SNA, DTG = `distance_to_goal`).
+    pub mean: EpisodeMetrics,
+}
+
+/// One model of `models/index.json`, with what its card says and how it scored.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ModelResults {
+    /// The index id, e.g. `apartment/av_nav`.
+    pub id: String,
+    pub family: String,
+    /// `av_nav`, `sa2_av_nav`, `av_nav_classifier_only` or `av_nav_location_only`.
+    pub method: String,
+    pub seed: u64,
+    pub env_steps: u64,
+    pub updates: u64,
+    pub wall_clock_s: f64,
+    pub git_commit: Option<String>,
+    /// The banks it trained on (`data.sounds` of its config: `embedded`, `real` or `both`).
+    pub trained_sounds: String,
+    /// The card's notes (e.g. "preliminary: …").
+    pub notes: String,
+    pub results: Vec<SplitResult>,
+}
+
+/// A built-in agent (random, random with oracle stop, shortest path) on the same episodes. Its
+/// actions ignore the sound, so one evaluation per family and heard/unheard split serves every
+/// bank.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BaselineResults {
+    pub agent: String,
+    pub family: String,
+    pub hearing: Hearing,
+    pub episodes: u32,
+    pub mean: EpisodeMetrics,
+}
+
+/// `docs/results/evaluations.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Evaluations {
+    pub format: u32,
+    pub settings: CollectSettings,
+    pub models: Vec<ModelResults>,
+    pub baselines: Vec<BaselineResults>,
+}
+
+/// One point of a learning curve.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CurvePoint {
+    pub update: u64,
+    pub env_steps: u64,
+    pub episodes: u32,
+    pub success: f32,
+    pub spl: f32,
+}
+
+/// The curves of one training run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunCurve {
+    /// The run folder's name, e.g. `sa2_av_nav_cpu_union`.
+    pub run: String,
+    pub method: String,
+    pub family: String,
+    pub seed: u64,
+    /// Test-unheard metrics of every retained checkpoint, by update.
+    pub test_unheard: Vec<CurvePoint>,
+    /// The validation curve the run logged in `metrics.jsonl` (what selected the checkpoint).
+    pub validation: Vec<CurvePoint>,
+}
+
+/// `docs/results/learning_curves.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LearningCurves {
+    pub format: u32,
+    /// Test-unheard episodes per checkpoint (the first N of `test_unheard`).
+    pub episodes_per_checkpoint: u32,
+    pub seed: u64,
+    pub runs: Vec<RunCurve>,
+}
+
+/// A task drawn on a floor plan: where it starts, where the sound is, the oracle's path.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TaskGeometry {
+    pub family: String,
+    pub scene_id: String,
+    pub episode_id: String,
+    /// The committed dataset it comes from, e.g. `test_unheard`.
+    pub dataset: String,
+    pub start: [f32; 2],
+    pub goal: [f32; 2],
+    /// The shortest-path agent's positions, start to goal.
+    pub shortest_path: Vec<[f32; 2]>,
+}
+
+/// One agent walk on a task.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PathRun {
+    pub method: String,
+    /// The model index id that walked it.
+    pub model_id: String,
+    pub sound: String,
+    /// Seed of the sampled actions.
+    pub seed: u64,
+    pub success: bool,
+    pub spl: f32,
+    /// Floor positions `[x, z]`, consecutive repeats (turns, bumps) dropped.
+    pub path: Vec<[f32; 2]>,
+}
+
+/// A task with the runs drawn on it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TaskRuns {
+    pub task: TaskGeometry,
+    pub runs: Vec<PathRun>,
+}
+
+/// `docs/results/trajectories.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Trajectories {
+    pub format: u32,
+    /// Fig. 4: one task, four sounds, each method.
+    pub same_task_four_sounds: Option<TaskRuns>,
+    /// Fig. 5: one task per test scene (its own sound), each method.
+    pub one_per_test_scene: Vec<TaskRuns>,
+    /// The first tasks of the consistency measurement with all their runs (overlay figure).
+    pub consistency_examples: Vec<TaskRuns>,
+}
+
+/// Cross-sound divergence of one method.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MethodConsistency {
+    pub method: String,
+    pub model_id: String,
+    /// Per task: mean path divergence (m) over all pairs of its sound runs; `None` where a
+    /// path was empty.
+    pub across_sounds_m: Vec<Option<f64>>,
+    /// Per task: the same measure over runs with one sound and different action seeds, i.e.
+    /// how much the paths differ from sampling alone (the noise floor).
+    pub across_seeds_m: Vec<Option<f64>>,
+    /// SR over all the runs across sounds.
+    pub success: f32,
+}
+
+/// `docs/results/consistency.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Consistency {
+    pub format: u32,
+    pub family: String,
+    /// The tasks (scene, episode id) of `test_unheard`, in order.
+    pub tasks: Vec<[String; 2]>,
+    /// The sound categories every task is run with.
+    pub sounds: Vec<String>,
+    /// Action seeds of the noise-floor runs (with `sounds[0]`).
+    pub seeds: Vec<u64>,
+    pub methods: Vec<MethodConsistency>,
+}
+
+/// Something with a `format` field to check after parsing.
+pub trait Versioned {
+    fn format(&self) -> u32;
+}
+
+macro_rules! versioned {
+    ($($t:ty),*) => {$(impl Versioned for $t { fn format(&self) -> u32 { self.format } })*};
+}
+versioned!(Evaluations, LearningCurves, Trajectories, Consistency);
+
+/// Parses a results file's text; `file` names it in errors, with the failing field's path.
+pub fn parse<T: DeserializeOwned + Versioned>(text: &str, file: &str) -> Result<T, ResultsError> {
+    let de = &mut serde_json::Deserializer::from_str(text);
+    let value: T = serde_path_to_error::deserialize(de).map_err(|e| {
+        let field = e.path().to_string();
+        ResultsError::Field {
+            file: file.to_string(),
+            field: if field == "." { "(top level)".into() } else { field },
+            reason: e.into_inner().to_string(),
+        }
+    })?;
+    if value.format() != FORMAT {
+        return Err(ResultsError::Field {
+            file: file.to_string(),
+            field: "format".into(),
+            reason: format!("format {} is not supported (this build reads {FORMAT})", value.format()),
+        });
+    }
+    Ok(value)
+}
+
+/// Reads and parses `dir/name`.
+pub fn read<T: DeserializeOwned + Versioned>(dir: &Path, name: &str) -> Result<T, ResultsError> {
+    let path = dir.join(name);
+    let file = path.display().to_string();
+    let text =
+        std::fs::read_to_string(&path).map_err(|e| ResultsError::Read { file: file.clone(), reason: e.to_string() })?;
+    parse(&text, &file)
+}
+
+/// Like [`read`], but `Ok(None)` when the file does not exist (that part was not collected).
+pub fn read_optional<T: DeserializeOwned + Versioned>(dir: &Path, name: &str) -> Result<Option<T>, ResultsError> {
+    if !dir.join(name).exists() {
+        return Ok(None);
+    }
+    read(dir, name).map(Some)
+}
+
+/// How a file is laid out: pretty for the small tables (readable diffs), compact for the
+/// trajectory file (thousands of coordinates).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Layout {
+    Pretty,
+    Compact,
+}
+
+/// Writes `value` to `dir/name` (temporary file + rename, creating `dir`). Returns the path.
+pub fn write<T: Serialize>(dir: &Path, name: &str, value: &T, layout: Layout) -> Result<PathBuf, ResultsError> {
+    let path = dir.join(name);
+    let file = path.display().to_string();
+    let err = |e: &dyn std::fmt::Display| ResultsError::Write { file: file.clone(), reason: e.to_string() };
+    let mut bytes = match layout {
+        Layout::Pretty => serde_json::to_vec_pretty(value),
+        Layout::Compact => serde_json::to_vec(value),
+    }
+    .map_err(|e| err(&e))?;
+    bytes.push(b'\n');
+    std::fs::create_dir_all(dir).map_err(|e| err(&e))?;
+    let tmp = path.with_extension("json.tmp-write");
+    std::fs::write(&tmp, &bytes).map_err(|e| err(&e))?;
+    std::fs::rename(&tmp, &path).map_err(|e| err(&e))?;
+    Ok(path)
+}
+
+/// A trajectory as the results files store it: positions rounded to the centimetre, consecutive
+/// repeats dropped (turning in place or bumping into a wall adds a step but no new point). The
+/// path divergence of `sasavan_sim::consistency` does not change under either.
+pub fn compact_path(points: impl IntoIterator<Item = [f32; 2]>) -> Vec<[f32; 2]> {
+    let round = |v: f32| (v * 100.0).round() / 100.0;
+    let mut out: Vec<[f32; 2]> = Vec::new();
+    for p in points {
+        let p = [round(p[0]), round(p[1])];
+        if out.last() != Some(&p) {
+            out.push(p);
+        }
+    }
+    out
+}
+
+/// A human-readable name of a method, as the paper writes it.
+pub fn method_label(method: &str) -> &str {
+    match method {
+        "av_nav" => "AV-Nav",
+        "sa2_av_nav" => "SA²+AV-Nav",
+        "av_nav_location_only" => "AV-Nav w/o AC (location predictor only)",
+        "av_nav_classifier_only" => "AV-Nav w/o LP (classifier only)",
+        other => other,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn evaluations() -> Evaluations {
+        Evaluations {
+            format: FORMAT,
+            settings: CollectSettings { episodes: 10, seed: 0, deterministic: false },
+            models: vec![ModelResults {
+                id: "apartment/av_nav".into(),
+                family: "apartment".into(),
+                method: "av_nav".into(),
+                seed: 0,
+                env_steps: 1000,
+                updates: 1,
+                wall_clock_s: 2.0,
+                git_commit: None,
+                trained_sounds: "embedded".into(),
+                notes: String::new(),
+                results: vec![SplitResult {
+                    bank: Bank::Embedded,
+                    hearing: Hearing::Unheard,
+                    episodes: 10,
+                    mean: EpisodeMetrics::default(),
+                }],
+            }],
+            baselines: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn evaluations_round_trip_through_json() {
+        let e = evaluations();
+        let text = serde_json::to_string(&e).unwrap();
+        assert_eq!(parse::<Evaluations>(&text, "e.json").unwrap(), e);
+    }
+
+    #[test]
+    fn a_wrong_field_is_named_with_its_path_and_the_file() {
+        let text = serde_json::to_string(&evaluations()).unwrap().replace("\"embedded\"", "\"vinyl\"");
+        let err = parse::<Evaluations>(&text, "docs/results/evaluations.json").unwrap_err().to_string();
+        assert!(err.contains("docs/results/evaluations.json"), "{err}");
+        assert!(err.contains("models[0].results[0].bank"), "{err}");
+    }
+
+    #[test]
+    fn a_missing_field_and_a_missing_file_are_errors_not_panics() {
+        let err = parse::<Evaluations>("{\"format\": 1, \"models\": []}", "e.json").unwrap_err().to_string();
+        assert!(err.contains("e.json") && err.contains("settings"), "{err}");
+        let err = read::<Evaluations>(Path::new("/nonexistent-dir"), EVALUATIONS_FILE).unwrap_err().to_string();
+        assert!(err.contains("/nonexistent-dir/evaluations.json"), "{err}");
+        assert!(read_optional::<Evaluations>(Path::new("/nonexistent-dir"), EVALUATIONS_FILE).unwrap().is_none());
+    }
+
+    #[test]
+    fn an_unknown_format_is_refused() {
+        let mut e = evaluations();
+        e.format = 99;
+        let err = parse::<Evaluations>(&serde_json::to_string(&e).unwrap(), "e.json").unwrap_err().to_string();
+        assert!(err.contains("format 99"), "{err}");
+    }
+
+    #[test]
+    fn compact_paths_drop_repeats_and_round_to_centimetres() {
+        let p = compact_path([[0.0, 0.0], [0.0, 0.0], [0.504, 1.0], [0.5, 1.0], [0.0, 0.0]]);
+        assert_eq!(p, vec![[0.0, 0.0], [0.5, 1.0], [0.0, 0.0]]);
+    }
+}

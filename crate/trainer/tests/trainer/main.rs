@@ -1,0 +1,7 @@
+//! The trainer's integration tests, in one test binary: each links burn and tract (about 30 MB
+//! of code), so one binary instead of four saves three large links in every `cargo xtask test`.
+
+mod learning_beats_random;
+mod onnx_parity;
+mod real_sound_selection;
+mod resume_is_bit_exact;

@@ -1,0 +1,193 @@
+// End-to-end test with the shipped models and the real sound pack, in Debian's Chromium:
+// `node models.test.mjs URL [--models INDEX]` (`cargo xtask test --only e2e` runs it after
+// viewer.test.mjs, with models/index.json when that lists models). The fixture test
+// (viewer.test.mjs) covers the page's controls quickly; this one checks what a visitor does with
+// the real files: both listed agents run on one task and are drawn (pixels), heard / unheard
+// marks follow each model's card, a real-pack sound (`real/…`, when the pack is served) is
+// listed, decoded in wasm, played dry and binaurally and used by both agents, a small batch
+// evaluation fills the table. Two more page loads replace sounds/pack.json (absent, then
+// broken) to check the page says so and keeps working with the embedded bank.
+import { e2eSetup, launch, pathPixels } from './browser.mjs';
+import path from 'node:path';
+
+const { base, artifacts, checks } = e2eSetup('models.test.mjs');
+const { check } = checks;
+const argIndex = process.argv.indexOf('--models');
+const MODELS = argIndex > 0 ? process.argv[argIndex + 1] : 'models/index.json';
+
+const errorShown = (page) => page.evaluate(() => !document.getElementById('error').hidden && document.getElementById('error-text').textContent);
+const shot = (page, name) => page.screenshot({ path: path.join(artifacts, `${name}.png`), fullPage: true });
+const ready = (page) => page.waitForFunction(() => document.body.dataset.ready === '1' || !document.getElementById('error').hidden, null, { timeout: 90000 });
+
+/** Runs every checked agent to the end with seeds 1, 11, … until each has walked (≤ 6 tries);
+ * returns {label: {pixelsBefore, pixelsAfter, nodes, steps}} of the try where it walked. */
+async function runUntilWalked(page, want) {
+  const walked = new Map();
+  for (let attempt = 0; attempt < 6 && walked.size < want; attempt++) {
+    await page.fill('#seed', String(1 + 10 * attempt));
+    await page.dispatchEvent('#seed', 'change');
+    await page.waitForFunction(() => window.sasavan.runs.length > 0);
+    const slots = await page.evaluate(() => window.sasavan.runs.map((r) => r.slot));
+    const before = {};
+    for (const k of slots) before[k] = await pathPixels(page, k);
+    await page.click('#run');
+    await page.waitForFunction((n) => window.sasavan.runs.length === n && window.sasavan.runs.every((r) => r.frame.done), slots.length, { timeout: 240000 });
+    const runs = await page.evaluate(() => window.sasavan.runs.map((r) => {
+      const pts = new Set();
+      for (let i = 0; i < r.trajectory.length; i += 2) pts.add(`${r.trajectory[i]},${r.trajectory[i + 1]}`);
+      return { label: r.agent.label, slot: r.slot, steps: r.frame.step, nodes: pts.size, success: r.frame.metrics.success };
+    }));
+    for (const r of runs) {
+      if (walked.has(r.label) || r.nodes < 2) continue;
+      walked.set(r.label, { ...r, pixelsBefore: before[r.slot], pixelsAfter: await pathPixels(page, r.slot), seed: 1 + 10 * attempt });
+    }
+  }
+  return walked;
+}
+
+const t0 = Date.now();
+const b = await launch();
+const { page } = b;
+try {
+  await page.goto(new URL(`?models=${encodeURIComponent(MODELS)}`, base).href);
+  await ready(page);
+  check(!(await errorShown(page)), `page loads ${MODELS} without an error`, await errorShown(page) || '');
+  const listed = await page.evaluate(async (index) => (await (await fetch(index)).json()).models.map((m) => m.name), MODELS);
+  const policies = await page.evaluate(() => window.sasavan.agents.filter((a) => a.kind === 'policy').map((a) => ({ label: a.label, model: a.info.model, classes: a.info.train_sounds?.length ?? null })));
+  check(policies.length === listed.length && listed.length >= 2 && listed.every((n) => policies.some((p) => p.label === n)),
+    'every model of the index is loaded as an agent, with its card', policies.map((p) => `${p.label} (${p.model}, ${p.classes} training sounds)`).join('; '));
+
+  // Heard / unheard per model, from the cards (no class count assumed).
+  const marks = await page.evaluate(() => {
+    const bad = [];
+    for (const l of document.querySelectorAll('#sound-list label')) {
+      for (const t of l.querySelectorAll('.tag[data-model]')) {
+        const a = window.sasavan.agents.find((x) => x.label === t.dataset.model);
+        const heard = a.info.train_sounds.includes(l.dataset.name);
+        if (t.classList.contains('heard') !== heard) bad.push(`${l.dataset.name}/${a.label}`);
+      }
+    }
+    return { labels: document.querySelectorAll('#sound-list label').length, bad };
+  });
+  check(marks.labels > 0 && marks.bad.length === 0, 'every sound carries a heard / unheard mark per model matching its card', `${marks.labels} sounds; mismatches: ${marks.bad.slice(0, 5).join(', ') || 'none'}`);
+
+  // Both shipped agents on one task (sampled actions, so they move), drawn on the map.
+  const scenes = await page.$$eval('#scene option', (os) => os.map((o) => o.value));
+  await page.selectOption('#scene', scenes[1] ?? scenes[0]);
+  await page.waitForFunction((s) => window.sasavan.map?.name === s && window.sasavan.task, scenes[1] ?? scenes[0]);
+  await page.uncheck('#greedy');
+  await page.evaluate(() => { document.getElementById('speed').value = 60; });
+  const walked = await runUntilWalked(page, policies.length);
+  for (const p of policies) {
+    const w = walked.get(p.label);
+    check(w && w.pixelsAfter > w.pixelsBefore + 40, `${p.label}: trajectory drawn on the map (pixels)`, w ? `seed ${w.seed}: ${w.pixelsBefore} → ${w.pixelsAfter} path pixels, ${w.steps} steps over ${w.nodes} nodes` : 'never left its start in 6 tries');
+  }
+  await shot(page, '7-models-both-agents');
+
+  // The real sound pack.
+  const packServed = await page.evaluate(async () => (await fetch('sounds/pack.json', { method: 'HEAD' })).ok);
+  const note = await page.textContent('#pack-note');
+  if (!packServed) {
+    check(/not served/.test(note), 'no real pack served: the page says so (embedded bank only)', note);
+  } else {
+    const real = await page.evaluate(() => {
+      const s = window.sasavan.sounds.filter((x) => x.origin === 'real');
+      return { count: s.length, loaded: s.filter((x) => x.loaded).length, train: s.find((x) => x.split === 'train')?.name, test: s.find((x) => x.split === 'test')?.name };
+    });
+    check(real.count > 0 && real.loaded === 0 && real.train && real.test, 'the real pack is listed (real/…, train and test splits), no clip fetched yet', `${real.count} sounds: ${real.train}, ${real.test}; note: ${note}`);
+    const options = await page.$$eval('#sound optgroup', (gs) => gs.map((g) => g.label));
+    check(options.some((l) => l.includes('real recorded pack')), 'the sound picker has a real-pack group', options.join(' | '));
+
+    await page.selectOption('#sound', real.train);
+    await page.waitForFunction((n) => window.sasavan.sounds.find((s) => s.name === n)?.loaded && window.sasavan.runs.length > 0, real.train, { timeout: 60000 });
+    const info = await page.textContent('#sound-info');
+    check(/licence/.test(info) && /source/.test(info) && (await page.$('#sound-info a[href$="CREDITS.md"]')) !== null, 'the real sound shows its source, licence and a credits link', info);
+    await page.click('#play-dry');
+    await page.waitForFunction(() => window.sasavan.lastPlayed?.kind === 'dry');
+    const dry = await page.evaluate(() => window.sasavan.lastPlayed);
+    check(dry.name === real.train && dry.rms > 1e-3 && dry.samples === dry.rate && !(await errorShown(page)), 'the real sound plays dry (decoded WAV, one second)', JSON.stringify(dry));
+    await page.click('#play-binaural');
+    await page.waitForFunction(() => window.sasavan.lastPlayed?.kind === 'binaural');
+    const bin = await page.evaluate(() => window.sasavan.lastPlayed);
+    check(bin.name === real.train && bin.channels === 2 && bin.rms > 1e-5 && !(await errorShown(page)), 'the real sound plays binaurally at the agent pose', JSON.stringify(bin));
+    const walkedReal = await runUntilWalked(page, policies.length);
+    const soundsRun = await page.evaluate(() => window.sasavan.runs.map((r) => r.frame.sound ?? null));
+    for (const p of policies) {
+      const w = walkedReal.get(p.label);
+      check(w && w.pixelsAfter > w.pixelsBefore + 40, `${p.label}: runs with ${real.train} and is drawn`, w ? `${w.steps} steps, ${w.pixelsBefore} → ${w.pixelsAfter} path pixels` : 'never moved');
+    }
+    check(!(await errorShown(page)) && soundsRun.every((s) => s === real.train), `every agent ran with ${real.train}, no error`, `${await errorShown(page) || ''} sounds run: ${soundsRun.join(', ')}`);
+    const unheardTags = await page.$$eval(`#sound-list label[data-name="${real.test}"] .tag[data-model]`, (ts) => ts.map((t) => t.className));
+    check(unheardTags.length === policies.length, 'the real test-split sound carries one mark per model', unheardTags.join(', '));
+    await shot(page, '8-models-real-sound');
+  }
+
+  // A small batch evaluation with both shipped models.
+  await page.click('.tabs button[data-tab=batch]');
+  await page.fill('#batch-n', '1');
+  await page.click('#batch-run');
+  await page.waitForFunction(() => /episodes in/.test(document.getElementById('batch-status').textContent), null, { timeout: 400000 });
+  const rows = await page.$$eval('#batch-table tr', (rs) => rs.slice(2).map((r) => [...r.querySelectorAll('td')].map((td) => td.textContent)));
+  check(rows.length === policies.length && rows.every((r) => r.length === 9 && /^\d\.\d{3}$/.test(r[1]) && /^\d\.\d{3}$/.test(r[5]) && /^\d+\/\d+$/.test(r[4])),
+    'batch evaluation: SR / SPL / SNA and heard-by-model for each shipped model, heard and unheard', rows.map((r) => r.join(' ')).join(' | '));
+  await shot(page, '9-models-batch');
+  const speed = await page.evaluate(() => window.sasavanSpeed());
+  console.log(`transfer after running both shipped policies (3D tab not opened): ${(speed.total_transfer_bytes / 1e6).toFixed(2)} MB`);
+} catch (e) {
+  checks.failures++;
+  console.log(`FAIL - ${e.message}`);
+  await shot(page, 'models-failure').catch(() => {});
+} finally {
+  if (checks.failures) console.log(b.logs.join('\n'));
+  await b.close();
+}
+
+// The pack absent, then malformed: the page says so and works with the embedded bank.
+for (const [name, reply] of [
+  ['absent', { status: 404, body: 'not found' }],
+  ['broken', { status: 200, contentType: 'application/json', body: '{"format": "sasavan-sound-pack-cache/1", "rates_hz": [16000], "categories": [{"name": "../etc", "group": "x", "split": "train", "variants": 1, "source": "", "licence": ""}]}' }],
+]) {
+  const c = await launch();
+  try {
+    await c.page.route('**/sounds/pack.json', (r) => r.fulfill(reply));
+    await c.page.goto(new URL('?models=fixtures/index.json', base).href);
+    await ready(c.page);
+    const err = await errorShown(c.page);
+    const state = await c.page.evaluate(() => ({ ready: document.body.dataset.ready, real: window.sasavan.sounds.filter((s) => s.origin === 'real').length, note: document.getElementById('pack-note').textContent }));
+    if (name === 'absent') {
+      check(!err && state.ready === '1' && state.real === 0 && /not served/.test(state.note), 'pack absent: the page says so and works with the embedded bank', state.note);
+    } else {
+      check(/sounds\/pack\.json/.test(err || '') && /categories\[0\]\.name/.test(err || '') && state.ready === '1' && state.real === 0,
+        'pack index broken: an error naming the file and field, the page still works', err || 'no error shown');
+    }
+  } catch (e) {
+    checks.failures++;
+    console.log(`FAIL - pack ${name}: ${e.message}`);
+  } finally {
+    await c.close();
+  }
+}
+// A corrupt clip of a real sound (when the pack is served): the error names the WAV file.
+{
+  const c = await launch();
+  try {
+    await c.page.route('**/sounds/clips/**', (r) => r.fulfill({ status: 200, contentType: 'audio/wav', body: 'RIFF\x10\x00\x00\x00WAVEnot really' }));
+    await c.page.goto(new URL('?models=fixtures/index.json', base).href);
+    await ready(c.page);
+    const name = await c.page.evaluate(() => window.sasavan.sounds.find((s) => s.origin === 'real')?.name);
+    if (name) {
+      await c.page.selectOption('#sound', name);
+      await c.page.waitForFunction(() => !document.getElementById('error').hidden, null, { timeout: 30000 });
+      const err = await errorShown(c.page);
+      const still = await c.page.evaluate(() => document.body.dataset.ready === '1' && window.sasavan.runs.length > 0);
+      check(/\/00\.wav/.test(err || '') && /decode/.test(err || '') && still, 'a corrupt real-pack clip: an error naming the WAV file, the page keeps working', err || 'no error shown');
+    }
+  } catch (e) {
+    checks.failures++;
+    console.log(`FAIL - corrupt clip: ${e.message}`);
+  } finally {
+    await c.close();
+  }
+}
+console.log(`${checks.failures ? 'FAILED' : 'passed'}: shipped-models e2e in ${((Date.now() - t0) / 1000).toFixed(1)} s; screenshots in ${artifacts}`);
+process.exit(checks.failures ? 1 : 0);
