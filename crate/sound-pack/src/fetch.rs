@@ -20,7 +20,8 @@
 
 use crate::manifest::{Manifest, Member};
 use crate::{
-    clip_path, io_error, IndexedCategory, PackError, PackIndex, CLIP_RATES_HZ, INDEX_FORMAT, MEASURED_HRTF_NAME,
+    clip_path, index_path, io_error, read_index, IndexedCategory, PackError, PackIndex, CLIP_RATES_HZ,
+    MEASURED_HRTF_NAME, PACK_INDEX_FORMAT,
 };
 use sasavan_sim::audio::decode::{decode_mono, one_second, resample};
 use sha2::{Digest, Sha256};
@@ -280,7 +281,7 @@ pub fn fetch(manifest: &Manifest, manifest_text: &str, options: &FetchOptions) -
     let hrtf = convert_hrtf(manifest, &extracted, cache, &mut skipped)?;
     write_credits(cache, manifest, &credits, hrtf.is_some())?;
     let index = PackIndex {
-        format: INDEX_FORMAT.into(),
+        format: PACK_INDEX_FORMAT.into(),
         manifest_sha256,
         rates_hz: CLIP_RATES_HZ.to_vec(),
         categories,
@@ -290,7 +291,7 @@ pub fn fetch(manifest: &Manifest, manifest_text: &str, options: &FetchOptions) -
     };
     let json = serde_json::to_vec_pretty(&index)
         .map_err(|e| PackError::Invalid { file: "pack.json".into(), reason: e.to_string() })?;
-    let path = PackIndex::path(cache);
+    let path = index_path(cache);
     std::fs::write(&path, json).map_err(io_error(&path))?;
     if !options.keep_debs {
         std::fs::remove_dir_all(&debs_dir).map_err(io_error(&debs_dir))?;
@@ -301,7 +302,7 @@ pub fn fetch(manifest: &Manifest, manifest_text: &str, options: &FetchOptions) -
 /// The cache's index if it was built completely from the manifest with this hash and every clip
 /// it lists is there.
 fn up_to_date(cache: &Path, manifest_sha256: &str) -> Option<PackIndex> {
-    let index = PackIndex::read(cache).ok()??;
+    let index = read_index(cache).ok()??;
     let complete = index
         .categories
         .iter()
@@ -664,7 +665,7 @@ mod tests {
             licence: "CC0-1.0".into(),
         };
         let mut index = PackIndex {
-            format: INDEX_FORMAT.into(),
+            format: PACK_INDEX_FORMAT.into(),
             manifest_sha256: sha256_hex(format!("{PIPELINE_VERSION}\n{text}").as_bytes()),
             rates_hz: CLIP_RATES_HZ.to_vec(),
             categories: vec![category],
@@ -675,7 +676,7 @@ mod tests {
         for rate in CLIP_RATES_HZ {
             write_wav_pcm16(&clip_path(&cache, rate, "cow", 0), &vec![0.1; rate as usize], rate).unwrap();
         }
-        let write = |index: &PackIndex| std::fs::write(PackIndex::path(&cache), serde_json::to_vec(index).unwrap());
+        let write = |index: &PackIndex| std::fs::write(index_path(&cache), serde_json::to_vec(index).unwrap());
         write(&index).unwrap();
         let options = FetchOptions { cache: cache.clone(), force: false, keep_debs: false, progress: false };
         assert!(matches!(fetch(&manifest, text, &options), Ok(FetchOutcome::UpToDate(_))));

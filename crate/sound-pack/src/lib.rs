@@ -26,10 +26,9 @@ pub mod mhr;
 pub use folder::load_sound_folder;
 
 use sasavan_sim::acoustics::{AcousticConfig, Hrtf, MeasuredHrtf, MeasuredHrtfData};
-use sasavan_sim::audio::bank::SoundSplit;
 use sasavan_sim::audio::decode::decode_clip;
 use sasavan_sim::audio::library::{RecordedSound, SoundLibrary, SoundSelection};
-use serde::{Deserialize, Serialize};
+pub use sasavan_sim::audio::pack_index::{parse_pack_index, IndexedCategory, PackIndex, PACK_INDEX_FORMAT};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -37,8 +36,6 @@ use std::sync::Arc;
 pub const CLIP_RATES_HZ: [u32; 2] = [16_000, 44_100];
 /// Name of the measured HRTF in configs and in the cache.
 pub const MEASURED_HRTF_NAME: &str = "kemar-openal-44100";
-/// Format tag of `pack.json`.
-pub const INDEX_FORMAT: &str = "sasavan-sound-pack-cache/1";
 
 /// Errors of reading or fetching the pack.
 #[derive(Debug, thiserror::Error)]
@@ -72,83 +69,36 @@ pub fn cache_dir(explicit: Option<&Path>) -> PathBuf {
     crate_dir.parent().and_then(Path::parent).unwrap_or(crate_dir).join(".cache").join("sound-pack")
 }
 
-/// `pack.json`: what a completed fetch left in the cache.
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct PackIndex {
-    pub format: String,
-    /// sha256 of the processing version and the manifest the pack was built from (a change of
-    /// either means a rebuild).
-    pub manifest_sha256: String,
-    pub rates_hz: Vec<u32>,
-    pub categories: Vec<IndexedCategory>,
-    /// The HRTF file, relative to the cache; `None` if its package was unavailable.
-    pub hrtf: Option<String>,
-    /// Members, variants or categories left out, with the reason.
-    pub skipped: Vec<String>,
-    /// A package could not be downloaded or extracted: the next fetch tries again.
-    #[serde(default)]
-    pub incomplete: bool,
+/// Where a cache keeps its `pack.json`.
+pub fn index_path(cache: &Path) -> PathBuf {
+    cache.join("pack.json")
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct IndexedCategory {
-    pub name: String,
-    pub group: String,
-    pub cluster: String,
-    pub split: String,
-    pub variants: u32,
-    /// Packages, `, `-separated.
-    pub source: String,
-    /// Licences, `; `-separated.
-    pub licence: String,
-}
-
-impl PackIndex {
-    pub fn path(cache: &Path) -> PathBuf {
-        cache.join("pack.json")
-    }
-
-    /// The index of a completed fetch, `None` if there is none.
-    pub fn read(cache: &Path) -> Result<Option<PackIndex>, PackError> {
-        let path = PackIndex::path(cache);
-        let bytes = match std::fs::read(&path) {
-            Ok(b) => b,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-            Err(e) => return Err(io_error(&path)(e)),
-        };
-        let index: PackIndex = serde_json::from_slice(&bytes)
-            .map_err(|e| PackError::Invalid { file: path.display().to_string(), reason: e.to_string() })?;
-        if index.format != INDEX_FORMAT {
-            return Err(PackError::Invalid {
-                file: path.display().to_string(),
-                reason: format!("format {:?}, expected {INDEX_FORMAT:?} (re-run `sasavan sounds fetch`)", index.format),
-            });
-        }
-        Ok(Some(index))
-    }
+/// The index of a completed fetch, `None` if there is none.
+pub fn read_index(cache: &Path) -> Result<Option<PackIndex>, PackError> {
+    let path = index_path(cache);
+    let bytes = match std::fs::read(&path) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(io_error(&path)(e)),
+    };
+    let file = path.display().to_string();
+    parse_pack_index(&bytes, &file).map(Some).map_err(|reason| PackError::Invalid { file, reason })
 }
 
 pub fn clip_path(cache: &Path, rate_hz: u32, category: &str, variant: u32) -> PathBuf {
     cache.join("clips").join(rate_hz.to_string()).join(category).join(format!("{variant:02}.wav"))
 }
 
-fn split_of(s: &str) -> SoundSplit {
-    match s {
-        "train" => SoundSplit::Train,
-        "val" => SoundSplit::Val,
-        _ => SoundSplit::Test,
-    }
-}
-
 /// The pack's categories with clips at `sample_rate_hz` (read from the nearest stored rate and
 /// resampled if needed); `None` when the cache holds no completed fetch.
 pub fn load_pack(cache: &Path, sample_rate_hz: u32) -> Result<Option<Vec<RecordedSound>>, PackError> {
-    let Some(index) = PackIndex::read(cache)? else { return Ok(None) };
+    let Some(index) = read_index(cache)? else { return Ok(None) };
     let stored = if index.rates_hz.contains(&sample_rate_hz) {
         sample_rate_hz
     } else {
         *index.rates_hz.iter().max().ok_or_else(|| PackError::Invalid {
-            file: PackIndex::path(cache).display().to_string(),
+            file: index_path(cache).display().to_string(),
             reason: "no clip rates".into(),
         })?
     };
@@ -165,7 +115,7 @@ pub fn load_pack(cache: &Path, sample_rate_hz: u32) -> Result<Option<Vec<Recorde
         out.push(RecordedSound {
             name: c.name.clone(),
             family: c.group.clone(),
-            split: split_of(&c.split),
+            split: c.sound_split(),
             sample_rate_hz,
             variants,
             source: c.source.clone(),

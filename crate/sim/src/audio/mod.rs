@@ -7,4 +7,5 @@ pub mod dsp;
 pub mod hearing;
 pub mod library;
 pub mod noise;
+pub mod pack_index;
 pub mod spectrogram;
