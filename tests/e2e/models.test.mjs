@@ -151,7 +151,8 @@ for (const [name, reply] of [
   try {
     await c.page.route('**/sounds/pack.json', (r) => r.fulfill(reply));
     await c.page.goto(new URL('?models=fixtures/index.json', base).href);
-    await ready(c.page);
+    // Not `ready`: a broken index shows its error early, and the page must still finish starting.
+    await c.page.waitForFunction(() => document.body.dataset.ready === '1', null, { timeout: 90000 }).catch(() => {});
     const err = await errorShown(c.page);
     const state = await c.page.evaluate(() => ({ ready: document.body.dataset.ready, real: window.sasavan.sounds.filter((s) => s.origin === 'real').length, note: document.getElementById('pack-note').textContent }));
     if (name === 'absent') {
