@@ -68,7 +68,7 @@ pub const STEPS: &[Step] = &[
     },
     Step {
         name: "web-wasm",
-        about: "crate/web, crate/web-3d: fmt, clippy for wasm32, native tests, wasm tests in headless Chromium",
+        about: "crate/web, crate/web-3d for wasm32: clippy, and the wasm tests in headless Chromium",
         wasm: true,
         preflight: Some(|_| tools::check_node().map(drop)),
         run: web_wasm,
@@ -86,9 +86,11 @@ pub const STEPS: &[Step] = &[
     },
 ];
 
-/// The packages the native steps (fmt, clippy, test) check. `sasavan-web` is checked by the
-/// `web-wasm` step instead, for wasm32, and so is `sasavan-web-3d` (the 3D module).
-pub const TESTED_PACKAGES: [&str; 8] = [
+/// The packages the native steps (fmt, clippy, test) check. The viewer's crates are here too
+/// (their pure parts and the native policy check run natively), so that their native build
+/// shares one feature set, and one build of tract, with the rest; the `web-wasm` step adds
+/// their wasm32 clippy and browser tests.
+pub const TESTED_PACKAGES: [&str; 10] = [
     "sasavan-sim",
     "sasavan-vec-env",
     "sasavan-sound-pack",
@@ -96,6 +98,8 @@ pub const TESTED_PACKAGES: [&str; 8] = [
     "sasavan-cli",
     "sasavan-policy",
     "sasavan-trainer",
+    "sasavan-web",
+    "sasavan-web-3d",
     "xtask",
 ];
 
@@ -149,27 +153,21 @@ fn wasm_node(ctx: &mut Ctx) -> Result<()> {
         .run()
 }
 
-/// The browser tests of crate/web and crate/web-3d. Their native fmt check and tests run here
-/// too while they are not in [`TESTED_PACKAGES`]; clippy runs for wasm32 because that is the
-/// target they exist for (the `clippy` step lints the host build only). One cargo call per
-/// package, as for the bundle, so sasavan-web is checked without the 3D module's wgpu view.
+/// The wasm32 side of crate/web and crate/web-3d (their native fmt, clippy and tests run in the
+/// native steps): clippy for wasm32, the target they exist for, and the browser tests. One
+/// cargo call per package, as for the bundle, so sasavan-web is checked without the 3D
+/// module's wgpu view.
 fn web_wasm(ctx: &mut Ctx) -> Result<()> {
     tools::ensure_wasm_target(ctx)?;
     tools::ensure_wasm_bindgen(ctx)?;
     tools::ensure_chromium(ctx)?;
     let (web, web_3d) = (crate::web::WEB_PACKAGE, crate::web::WEB_3D_PACKAGE);
-    let mut fmt = ctx.cargo().args(["fmt", "-p", web, "-p", web_3d, "--check"]);
-    if !crate::sh::color() {
-        fmt = fmt.args(["--", "--color", "never"]);
-    }
-    fmt.run()?;
     for package in [web, web_3d] {
         ctx.cargo()
             .args(["clippy", "--release", "-p", package, "--all-targets", "--target", tools::WASM_TARGET])
             .args(["--", "-D", "warnings"])
             .run()?;
     }
-    ctx.cargo().args(["test", "--release", "-p", web, "-p", web_3d]).run()?;
     let webdriver = ctx.root.join("crate/web/webdriver.json");
     let mut browser_tests = vec![(web, "browser")];
     if crate::web::VIEW3D {
