@@ -67,3 +67,30 @@ export async function pathPixels(page, slot, canvasSelector = '#map', nth = 0) {
   }, { slot, canvasSelector, nth });
 }
 
+/** Runs every checked agent to the end with seeds 1, 11, … until `want` agents have walked (left
+ * their start node; at most `attempts` tries); returns a Map label → {slot, steps, nodes, success,
+ * pixelsBefore, pixelsAfter, seed} of the try where each first walked, the pixels being its
+ * trajectory colour on the map before and after that run. */
+export async function runUntilWalked(page, want, { attempts = 6, timeout = 240000 } = {}) {
+  const walked = new Map();
+  for (let attempt = 0; attempt < attempts && walked.size < want; attempt++) {
+    await page.fill('#seed', String(1 + 10 * attempt));
+    await page.dispatchEvent('#seed', 'change');
+    await page.waitForFunction(() => window.sasavan.runs.length > 0);
+    const slots = await page.evaluate(() => window.sasavan.runs.map((r) => r.slot));
+    const before = {};
+    for (const k of slots) before[k] = await pathPixels(page, k);
+    await page.click('#run');
+    await page.waitForFunction((n) => window.sasavan.runs.length === n && window.sasavan.runs.every((r) => r.frame.done), slots.length, { timeout });
+    const runs = await page.evaluate(() => window.sasavan.runs.map((r) => {
+      const pts = new Set();
+      for (let i = 0; i < r.trajectory.length; i += 2) pts.add(`${r.trajectory[i]},${r.trajectory[i + 1]}`);
+      return { label: r.agent.label, slot: r.slot, steps: r.frame.step, nodes: pts.size, success: r.frame.metrics.success };
+    }));
+    for (const r of runs) {
+      if (walked.has(r.label) || r.nodes < 2) continue;
+      walked.set(r.label, { ...r, pixelsBefore: before[r.slot], pixelsAfter: await pathPixels(page, r.slot), seed: 1 + 10 * attempt });
+    }
+  }
+  return walked;
+}

@@ -7,7 +7,7 @@
 // listed, decoded in wasm, played dry and binaurally and used by both agents, a small batch
 // evaluation fills the table. Two more page loads replace sounds/pack.json (absent, then
 // broken) to check the page says so and keeps working with the embedded bank.
-import { e2eSetup, launch, pathPixels } from './browser.mjs';
+import { e2eSetup, launch, runUntilWalked } from './browser.mjs';
 import path from 'node:path';
 
 const { base, artifacts, checks } = e2eSetup('models.test.mjs');
@@ -19,31 +19,6 @@ const errorShown = (page) => page.evaluate(() => !document.getElementById('error
 const shot = (page, name) => page.screenshot({ path: path.join(artifacts, `${name}.png`), fullPage: true });
 const ready = (page) => page.waitForFunction(() => document.body.dataset.ready === '1' || !document.getElementById('error').hidden, null, { timeout: 90000 });
 
-/** Runs every checked agent to the end with seeds 1, 11, … until each has walked (≤ 6 tries);
- * returns {label: {pixelsBefore, pixelsAfter, nodes, steps}} of the try where it walked. */
-async function runUntilWalked(page, want) {
-  const walked = new Map();
-  for (let attempt = 0; attempt < 6 && walked.size < want; attempt++) {
-    await page.fill('#seed', String(1 + 10 * attempt));
-    await page.dispatchEvent('#seed', 'change');
-    await page.waitForFunction(() => window.sasavan.runs.length > 0);
-    const slots = await page.evaluate(() => window.sasavan.runs.map((r) => r.slot));
-    const before = {};
-    for (const k of slots) before[k] = await pathPixels(page, k);
-    await page.click('#run');
-    await page.waitForFunction((n) => window.sasavan.runs.length === n && window.sasavan.runs.every((r) => r.frame.done), slots.length, { timeout: 240000 });
-    const runs = await page.evaluate(() => window.sasavan.runs.map((r) => {
-      const pts = new Set();
-      for (let i = 0; i < r.trajectory.length; i += 2) pts.add(`${r.trajectory[i]},${r.trajectory[i + 1]}`);
-      return { label: r.agent.label, slot: r.slot, steps: r.frame.step, nodes: pts.size, success: r.frame.metrics.success };
-    }));
-    for (const r of runs) {
-      if (walked.has(r.label) || r.nodes < 2) continue;
-      walked.set(r.label, { ...r, pixelsBefore: before[r.slot], pixelsAfter: await pathPixels(page, r.slot), seed: 1 + 10 * attempt });
-    }
-  }
-  return walked;
-}
 
 const t0 = Date.now();
 const b = await launch();

@@ -4,7 +4,7 @@
 // trajectories are on the map canvas by reading its pixels, runs the across-sounds grid and a
 // small batch evaluation, loads a broken scene and a broken model and sees the errors while the
 // page stays usable. Screenshots go to $E2E_ARTIFACTS (default target/e2e-artifacts).
-import { e2eSetup, launch, pathPixels } from './browser.mjs';
+import { e2eSetup, launch, pathPixels, runUntilWalked } from './browser.mjs';
 import path from 'node:path';
 
 const { base, artifacts, checks } = e2eSetup('viewer.test.mjs');
@@ -58,31 +58,13 @@ try {
   await page.uncheck('#greedy');
   await page.check('#agents label:has-text("Oracle") input');
   await page.evaluate(() => { document.getElementById('speed').value = 60; });
-  const walked = new Map();
-  let moved = 0;
-  for (let attempt = 0; attempt < 8 && walked.size < 3; attempt++) {
-    await page.fill('#seed', String(1 + 10 * attempt));
-    await page.dispatchEvent('#seed', 'change');
-    const before = [];
-    for (const k of [0, 1, 2]) before.push(await pathPixels(page, k));
-    await page.click('#run');
-    await page.waitForFunction(() => window.sasavan.runs.length === 3 && window.sasavan.runs.every((r) => r.frame.done), null, { timeout: 120000 });
-    const runs = await page.evaluate(() => window.sasavan.runs.map((r) => {
-      const pts = new Set();
-      for (let i = 0; i < r.trajectory.length; i += 2) pts.add(`${r.trajectory[i]},${r.trajectory[i + 1]}`);
-      return { label: r.agent.label, slot: r.slot, steps: r.frame.step, nodes: pts.size, success: r.frame.metrics.success };
-    }));
-    for (const r of runs) {
-      if (walked.has(r.label) || r.nodes < 2) continue;
-      const after = await pathPixels(page, r.slot);
-      walked.set(r.label, true);
-      moved++;
-      check(after > before[r.slot] + 40, `${r.label}: trajectory drawn on the map (pixels)`, `seed ${1 + 10 * attempt}: ${before[r.slot]} → ${after} path-coloured pixels; ${r.steps} steps over ${r.nodes} nodes`);
-      if (r.label.startsWith('Oracle')) check(r.success === 1, 'the oracle reaches the goal');
-    }
-    if (walked.size === 3 || attempt === 7) await shot(page, '1-both-agents');
+  const walked = await runUntilWalked(page, 3, { attempts: 8, timeout: 120000 });
+  for (const [label, r] of walked) {
+    check(r.pixelsAfter > r.pixelsBefore + 40, `${label}: trajectory drawn on the map (pixels)`, `seed ${r.seed}: ${r.pixelsBefore} → ${r.pixelsAfter} path-coloured pixels; ${r.steps} steps over ${r.nodes} nodes`);
+    if (label.startsWith('Oracle')) check(r.success === 1, 'the oracle reaches the goal');
   }
-  check(moved === 3, 'both policies and the oracle walked and were drawn', [...walked.keys()].join(', '));
+  await shot(page, '1-both-agents');
+  check(walked.size === 3, 'both policies and the oracle walked and were drawn', [...walked.keys()].join(', '));
   const green = await page.evaluate(() => {
     const c = document.getElementById('map');
     const px = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;

@@ -145,11 +145,8 @@ pub fn run(args: EpisodesArgs) -> Result<()> {
             let _ = family;
             let mut ds = EpisodeDataset { episodes };
             if let Some(selection) = sounds {
-                let split = match sound_split.as_str() {
-                    "train" => SoundSplit::Train,
-                    "val" => SoundSplit::Val,
-                    "test" => SoundSplit::Test,
-                    other => bail!("--sound-split {other}: expected train, val or test"),
+                let Some(split) = SoundSplit::from_name(&sound_split) else {
+                    bail!("--sound-split {sound_split}: expected train, val or test")
                 };
                 let library = sasavan_sound_pack::library(selection, &sasavan_sound_pack::cache_dir(None), 16_000)?;
                 let ids = library.in_split(split);

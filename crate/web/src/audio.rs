@@ -3,7 +3,6 @@
 //! hears is what the agent's spectrogram is computed from.
 
 use sasavan_sim::acoustics::AcousticRenderer;
-use sasavan_sim::audio::bank::SoundSplit;
 use sasavan_sim::audio::hearing::Hearing;
 use sasavan_sim::audio::library::{SoundLibrary, SoundOrigin, REAL_PREFIX};
 use sasavan_sim::audio::noise::AudioNoise;
@@ -11,14 +10,6 @@ use sasavan_sim::audio::spectrogram::PadMode;
 use sasavan_sim::rng::Pcg32;
 use sasavan_sim::Pose;
 use serde_json::json;
-
-pub fn split_name(split: SoundSplit) -> &'static str {
-    match split {
-        SoundSplit::Train => "train",
-        SoundSplit::Val => "val",
-        SoundSplit::Test => "test",
-    }
-}
 
 /// Every sound the page can offer: the library's entries (`loaded: true`), then the real
 /// pack's categories not loaded yet (`loaded: false`). `origin` is `embedded`, `real` or
@@ -38,7 +29,7 @@ pub fn sounds_json(library: &SoundLibrary) -> String {
             json!({
                 "name": e.name,
                 "family": e.family,
-                "split": split_name(e.split),
+                "split": e.split.name(),
                 "origin": origin,
                 "source": source,
                 "licence": licence,

@@ -47,6 +47,22 @@ pub enum SoundSplit {
     Test,
 }
 
+impl SoundSplit {
+    /// The name used in files and on the command line (the serde name): `train`, `val`, `test`.
+    pub fn name(self) -> &'static str {
+        match self {
+            SoundSplit::Train => "train",
+            SoundSplit::Val => "val",
+            SoundSplit::Test => "test",
+        }
+    }
+
+    /// The split called `name` ([`SoundSplit::name`]), `None` for anything else.
+    pub fn from_name(name: &str) -> Option<SoundSplit> {
+        [SoundSplit::Train, SoundSplit::Val, SoundSplit::Test].into_iter().find(|s| s.name() == name)
+    }
+}
+
 /// Coarse kind of sound; every family has training categories.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]

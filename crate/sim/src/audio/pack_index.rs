@@ -55,16 +55,7 @@ pub struct IndexedCategory {
 impl IndexedCategory {
     /// The category's split (checked by [`parse_pack_index`]; `Test` for an unchecked unknown).
     pub fn sound_split(&self) -> SoundSplit {
-        split_named(&self.split).unwrap_or(SoundSplit::Test)
-    }
-}
-
-fn split_named(s: &str) -> Option<SoundSplit> {
-    match s {
-        "train" => Some(SoundSplit::Train),
-        "val" => Some(SoundSplit::Val),
-        "test" => Some(SoundSplit::Test),
-        _ => None,
+        SoundSplit::from_name(&self.split).unwrap_or(SoundSplit::Test)
     }
 }
 
@@ -90,7 +81,7 @@ pub fn parse_pack_index(bytes: &[u8], file: &str) -> Result<PackIndex, String> {
         if !safe(&c.name) {
             return Err(format!("{}: {:?} is not a category name (letters, digits, _ and - only)", at("name"), c.name));
         }
-        if split_named(&c.split).is_none() {
+        if SoundSplit::from_name(&c.split).is_none() {
             return Err(format!("{}: {:?} is not a split (train, val or test)", at("split"), c.split));
         }
         if !(1..=MAX_PACK_VARIANTS).contains(&c.variants) {
