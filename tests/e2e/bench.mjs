@@ -26,7 +26,7 @@ try {
     const s = window.sasavan;
     const median = (xs) => { const v = [...xs].sort((a, b) => a - b); return v[Math.floor(v.length / 2)]; };
     const out = [];
-    for (const a of s.agents.filter((x) => x.kind === 'policy')) {
+    for (const a of s.agents.filter((x) => x.kind === 'policy' && x.policy)) {
       const policy = [], env = [];
       let run = wasm.Run.with_policy(s.world, s.task.index, undefined, a.policy, true, 1n);
       policy.push(JSON.parse(run.frame_json()).policy_ms);

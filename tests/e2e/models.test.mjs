@@ -28,9 +28,10 @@ try {
   await ready(page);
   check(!(await errorShown(page)), `page loads ${MODELS} without an error`, await errorShown(page) || '');
   const listed = await page.evaluate(async (index) => (await (await fetch(index)).json()).models.map((m) => m.name), MODELS);
-  const policies = await page.evaluate(() => window.sasavan.agents.filter((a) => a.kind === 'policy').map((a) => ({ label: a.label, model: a.info.model, classes: a.info.train_sounds?.length ?? null })));
-  check(policies.length === listed.length && listed.length >= 2 && listed.every((n) => policies.some((p) => p.label === n)),
-    'every model of the index is loaded as an agent, with its card', policies.map((p) => `${p.label} (${p.model}, ${p.classes} training sounds)`).join('; '));
+  const policies = await page.evaluate(() => window.sasavan.agents.filter((a) => a.kind === 'policy').map((a) => ({ label: a.label, family: a.family, loaded: Boolean(a.policy), model: a.info?.card?.model, classes: a.info?.train_sounds?.length ?? null })));
+  check(policies.length === listed.length && listed.length >= 2 && listed.every((n) => policies.some((p) => p.label === n))
+    && policies.every((p) => p.model && p.loaded === (p.family === 'apartment')),
+    'every model of the index is listed with its card; the apartment ones (the family on screen) are loaded', policies.map((p) => `${p.label} (${p.model}, ${p.classes} training sounds, ${p.loaded ? 'loaded' : 'not fetched'})`).join('; '));
 
   // Heard / unheard per model, from the cards (no class count assumed).
   const marks = await page.evaluate(() => {

@@ -39,7 +39,7 @@ try {
     const l = document.querySelector(`#sound-list label[data-name="${CSS.escape(n)}"]`);
     const cls = (t) => ['heard', 'unheard', 'unknown'].find((c) => t.classList.contains(c));
     const tags = [...l.querySelectorAll('.tag[data-model]')].map((t) => `${t.dataset.model}=${cls(t)}`);
-    const cards = window.sasavan.agents.filter((a) => a.kind === 'policy').map((a) => {
+    const cards = window.sasavan.agents.filter((a) => a.kind === 'policy' && a.checked).map((a) => {
       const train = a.info.train_sounds ?? [];
       return `${a.label}=${train.length ? (train.includes(n) ? 'heard' : 'unheard') : 'unknown'}`;
     });
@@ -92,7 +92,8 @@ try {
   await page.click('#across-run');
   await page.waitForFunction(() => document.getElementById('across-bar').style.width === '100%' && (window.sasavan.across || []).filter((a) => 'divergence_m' in a).length === 3, null, { timeout: 180000 });
   const cells = await page.$$eval('canvas.across-map', (cs) => cs.length);
-  const oraclePixels = [await pathPixels(page, 2, 'canvas.across-map', 4), await pathPixels(page, 2, 'canvas.across-map', 5)];
+  const oracleSlot = await page.evaluate(() => window.sasavan.agents.find((a) => a.key === 'shortest-path').slot);
+  const oraclePixels = [await pathPixels(page, oracleSlot, 'canvas.across-map', 4), await pathPixels(page, oracleSlot, 'canvas.across-map', 5)];
   const divergence = await page.evaluate(() => window.sasavan.across.filter((a) => 'divergence_m' in a));
   await shot(page, '2-across-sounds');
   check(cells === 6 && oraclePixels.every((n) => n > 40), 'across-sounds grid: 3 agents × 2 sounds, trajectories drawn', `${cells} maps, oracle cells ${oraclePixels.join(', ')} pixels`);
@@ -109,6 +110,25 @@ try {
   check(oracleCells[1] === '1.000' && oracleCells[5] === '1.000' && oracleCells[2] === '1.000' && oracleCells[6] === '1.000', 'batch: the oracle scores SR 1 and SPL 1 on heard and unheard', oracleCells.join(' '));
   await shot(page, '3-batch');
   check(table.length === 2 + 3 && table.slice(2).every((r) => /\d\.\d{3}/.test(r)), 'batch table: SR/SPL/SNA heard and unheard per method', table.slice(2).join(' | '));
+
+  // Models per scene family: the house fixture was listed but not fetched while the apartment was
+  // on screen; picking the house family fetches and checks it and unchecks the apartment ones.
+  const fetchedHouse = () => page.evaluate(() => performance.getEntriesByType('resource').some((r) => r.name.includes('family=house')));
+  const houseAgent = () => page.evaluate(() => window.sasavan.agents.filter((a) => a.kind === 'policy').map((a) => `${a.label}:${a.checked}:${a.policy ? 'loaded' : 'not loaded'}`));
+  const before = await houseAgent();
+  check(!(await fetchedHouse()) && before.includes('AV-Nav (tiny fixture, house):false:not loaded'), 'another family\'s model is listed but not fetched', before.join(', '));
+  await page.click('.tabs button[data-tab=single]');
+  await page.selectOption('#family', 'house');
+  await page.waitForFunction(() => window.sasavan.map?.name?.startsWith('house') && window.sasavan.task, null, { timeout: 60000 });
+  const after = await houseAgent();
+  await page.click('#run');
+  await page.waitForFunction(() => window.sasavan.runs.some((r) => r.frame.step > 0), null, { timeout: 60000 });
+  const running = await page.evaluate(() => window.sasavan.runs.map((r) => r.agent.label));
+  check(await fetchedHouse() && after.join(',') === 'AV-Nav (tiny fixture):false:loaded,SA² + AV-Nav (tiny fixture):false:loaded,AV-Nav (tiny fixture, house):true:loaded' && running.includes('AV-Nav (tiny fixture, house)'),
+    'picking the house family fetches, checks and runs its model; the apartment ones are unchecked', `${after.join(', ')}; running ${running.join(', ')}`);
+  await page.click('#pause');
+  await page.selectOption('#family', 'apartment');
+  await page.waitForFunction(() => window.sasavan.map?.name?.startsWith('apartment') && window.sasavan.agents.filter((a) => a.checked && a.kind === 'policy').length === 2, null, { timeout: 60000 });
 
   // A broken scene file: an error naming the file; the page stays usable.
   await page.click('.tabs button[data-tab=single]');

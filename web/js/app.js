@@ -165,7 +165,18 @@ function renderAgents() {
     const title = card ? `${card.model}: ${card.env_steps} env steps, ${card.updates} updates, seed ${card.seed}, ${card.parameters} parameters` : a.kind;
     l.title = title;
     l.innerHTML = `<input type="checkbox" ${a.checked ? 'checked' : ''}> <span class="swatch" style="background:${agentSlotColour(i)}"></span>${a.label}`;
-    l.querySelector('input').onchange = (e) => { a.checked = e.target.checked; renderSelectedAgent(); };
+    l.querySelector('input').onchange = guarded(async (e) => {
+      const box = e.target;
+      if (box.checked && a.kind === 'policy' && !a.policy) {
+        box.disabled = true;
+        status(`loading ${a.label}…`);
+        try { await ensurePolicy(a); } catch (err) { box.checked = false; throw err; } finally { box.disabled = false; }
+        status(`loaded ${a.label}`);
+      }
+      a.checked = box.checked;
+      renderSelectedAgent();
+      fillSounds(); // heard / unheard marks follow the checked agents
+    });
     box.append(l);
     if (card) {
       const d = document.createElement('details');
@@ -199,7 +210,13 @@ async function loadPolicy(bytes, file, label, cardText) {
   return { key: file, label: label || info.model || file, kind: 'policy', policy, info, checked: true };
 }
 
-async function loadModelsIndex() {
+/**
+ * Agents for every entry of the models index. Each model's card (small) is fetched at once, so
+ * the agent list and its heard / unheard marks are complete; its ONNX file only when the agent is
+ * first checked: the models of the scene family on screen start checked, those of other families
+ * are fetched if the user checks them (e.g. to run an apartment policy in a house).
+ */
+async function loadModelsIndex(family) {
   let index;
   try {
     const res = await fetch(MODELS_INDEX);
@@ -211,24 +228,60 @@ async function loadModelsIndex() {
   }
   const base = MODELS_INDEX.replace(/[^/]*$/, '');
   const list = Array.isArray(index) ? index : (index.models || []);
-  // Fetch every file at once, then build the policies in index order.
-  const fetched = list.map((m) => {
+  const agents = [];
+  for (const m of list) {
     const file = m.onnx || m.file || m.path;
-    if (!file) return Promise.reject(new Error(`${MODELS_INDEX}: an entry has no "onnx" path: ${JSON.stringify(m)}`));
-    const card = m.card ? fetch(base + m.card).then((r) => (r.ok ? r.text() : null)) : Promise.resolve(null);
-    return Promise.all([fetchBytes(base + file), card]).then(([bytes, cardText]) => ({ m, file: base + file, bytes, cardText }));
-  });
-  const out = [];
-  for (const f of fetched) {
-    try {
-      const { m, file, bytes, cardText } = await f;
-      out.push(await loadPolicy(bytes, file, m.name, cardText));
-      state.datasets.delete(file); // the policy keeps what it needs
-    } catch (e) {
-      showError(e.message ?? e);
-    }
+    if (!file) { showError(`${MODELS_INDEX}: an entry has no "onnx" path: ${JSON.stringify(m)}`); continue; }
+    agents.push({
+      key: base + file, label: m.name || file, kind: 'policy', fromIndex: true, family: m.family ?? null, policy: null, checked: false,
+      cardFile: m.card ? base + m.card : null, cardText: null, info: null, loading: null,
+    });
   }
-  return out;
+  // Cards side by side; a missing card only loses the heard / unheard marks.
+  await Promise.all(agents.map(async (a) => {
+    if (!a.cardFile) return;
+    const res = await fetch(a.cardFile).catch(() => null);
+    if (!res?.ok) return;
+    a.cardText = await res.text();
+    try {
+      const card = JSON.parse(a.cardText);
+      a.info = { card, train_sounds: card?.sound_split?.train ?? null };
+    } catch (e) {
+      showError(`${a.cardFile}: not JSON: ${e.message}`);
+    }
+  }));
+  const mine = agents.filter((a) => familyMatches(a, family));
+  await Promise.all(mine.map((a) => ensurePolicy(a).then(() => { a.checked = true; }, (e) => showError(e.message ?? e))));
+  return agents;
+}
+
+function familyMatches(agent, family) { return agent.family === null || agent.family === family; }
+
+/** Fetches and builds an index agent's policy once; later calls share the first. */
+function ensurePolicy(agent) {
+  if (agent.policy || agent.kind !== 'policy') return Promise.resolve(agent);
+  if (!agent.loading) {
+    agent.loading = fetchBytes(agent.key).then(async (bytes) => {
+      const loaded = await loadPolicy(bytes, agent.key, agent.label, agent.cardText);
+      state.datasets.delete(agent.key); // the policy keeps what it needs
+      Object.assign(agent, { policy: loaded.policy, info: loaded.info });
+      return agent;
+    });
+    agent.loading.catch(() => { agent.loading = null; });
+  }
+  return agent.loading;
+}
+
+/** Checks the index models of `family` (loading them) and unchecks the other families' ones. */
+async function selectFamilyAgents(family) {
+  const fromIndex = state.agents.filter((a) => a.fromIndex);
+  if (!fromIndex.length) return;
+  const mine = fromIndex.filter((a) => familyMatches(a, family));
+  if (mine.some((a) => !a.policy)) status(`loading the ${family} policies…`);
+  await Promise.all(mine.map((a) => ensurePolicy(a).then(() => { a.checked = true; }, (e) => showError(e.message ?? e))));
+  for (const a of fromIndex) if (!familyMatches(a, family)) a.checked = false;
+  if (!state.agents.some((a) => a.checked)) state.agents.find((a) => a.key === 'shortest-path').checked = true;
+  renderAgents();
 }
 
 $('model-file').onchange = guarded(async (e) => {
@@ -293,7 +346,7 @@ async function selectEpisode() {
   startRuns();
 }
 
-$('family').onchange = guarded(loadDataset);
+$('family').onchange = guarded(async () => { await selectFamilyAgents($('family').value); await loadDataset(); });
 $('split').onchange = guarded(loadDataset);
 $('scene').onchange = guarded(loadScene);
 $('episode').onchange = guarded(selectEpisode);
@@ -700,7 +753,7 @@ async function main() {
   // Policies and the default task load side by side: the map (scene, start, goal, shortest
   // path) is the first frame; the agents join it when their files have arrived.
   status('loading scenes and policies…');
-  const policiesLoading = loadModelsIndex();
+  const policiesLoading = loadModelsIndex($('family').value);
   const builtins = [
     { key: 'shortest-path', label: 'Oracle (shortest path)', kind: 'builtin', checked: false },
     { key: 'random', label: 'Random', kind: 'builtin', checked: false },
@@ -715,12 +768,13 @@ async function main() {
   await loadDataset(); // draws the first frame
   const policies = await policiesLoading;
   state.timings.policiesLoadedMs = performance.now();
-  builtins[0].checked = policies.length === 0;
+  builtins[0].checked = !policies.some((a) => a.checked);
   state.agents = [...policies, ...builtins];
   renderAgents();
   startRuns();
   state.timings.agentsReadyMs = performance.now();
-  status(`ready: ${policies.length} polic${policies.length === 1 ? 'y' : 'ies'} from ${MODELS_INDEX}, ${state.sounds.length} sounds${state.pack.available ? ` (${state.pack.count} from the real pack)` : ''}`);
+  const loaded = policies.filter((a) => a.policy).length;
+  status(`ready: ${loaded} of ${policies.length} polic${policies.length === 1 ? 'y' : 'ies'} from ${MODELS_INDEX} loaded (the ${$('family').value} ones), ${state.sounds.length} sounds${state.pack.available ? ` (${state.pack.count} from the real pack)` : ''}`);
   document.body.dataset.ready = '1';
 }
 main().catch((e) => { showError(e?.message ?? e); status('failed to start'); });

@@ -69,10 +69,11 @@ async function loadOne(wasm, sound, envRateHz) {
   wasm.add_pack_sound(sound.name, all, new Uint32Array(files.map((f) => f.length)), rate, folder);
 }
 
-/** The policy agents' verdicts on sound `name`: [{agent, heard}] (heard null: the card lists
+/** The checked policy agents' verdicts on sound `name`: [{agent, heard}] (heard null: the card lists
  * no training sounds). */
 export function heardBy(agents, name) {
-  return agents.filter((a) => a.kind === 'policy').map((a) => {
+  // The checked policies: the marks describe the agents being run (other families' models stay quiet).
+  return agents.filter((a) => a.kind === 'policy' && a.checked).map((a) => {
     const train = a.info?.train_sounds;
     // An empty list (an old or tiny card) says nothing: unknown, not "unheard".
     return { agent: a, heard: Array.isArray(train) && train.length ? train.includes(name) : null };
