@@ -23,13 +23,14 @@ pub struct ResultsArgs {
 
 #[derive(Subcommand)]
 enum ResultsCommand {
-    /// Evaluate every model in models/index.json, the built-in agents and the --run folders'
-    /// checkpoints; write docs/results/*.json (slow: minutes to hours, with progress bars).
-    /// Runs `sasavan-train results collect`; see `sasavan results collect --help`.
+    /// Evaluate the --run folders' checkpoints (selected on validation within --budget-updates),
+    /// the built-in agents and the learning curves; write docs/results/*.json (slow: minutes to
+    /// hours, with progress lines; finished runs are cached in docs/results/cache/). Runs
+    /// `sasavan-train results collect`; see `sasavan results collect --help`.
     #[command(disable_help_flag = true, after_help = crate::cmd_train::DELEGATION_NOTE)]
     Collect {
-        /// Arguments for `sasavan-train results collect`, e.g. `--episodes 100 --run runs/av_nav_cpu
-        /// --run runs/sa2_av_nav_cpu`, `--only evaluations`, `--help`.
+        /// Arguments for `sasavan-train results collect`, e.g. `--episodes 100 --budget-updates 250
+        /// --run runs/av_nav_cpu_union --run runs/sa2_av_nav_cpu_union`, `--only evaluations`, `--help`.
         #[arg(trailing_var_arg = true, allow_hyphen_values = true, num_args = 0..)]
         args: Vec<OsString>,
     },

@@ -4,8 +4,8 @@
 //! paper's own figures, quoted for reference from `shared/reference/soundspaces-spec.md` §7.
 
 use sasavan_results::{
-    method_label, Bank, BaselineResults, Consistency, Evaluations, Hearing, LearningCurves, ModelResults, RunCurve,
-    TaskRuns, Trajectories,
+    method_label, Bank, BaselineResults, Consistency, Evaluations, Hearing, LearningCurves, RunCurve, RunResults,
+    Spread, TaskRuns, Trajectories,
 };
 use sasavan_sim::metrics::EpisodeMetrics;
 use std::fmt::Write;
@@ -21,12 +21,17 @@ pub struct ResultsData {
 /// The methods, in the paper's order, with the paper's name of the analogous benchmark.
 pub const MAIN_METHODS: [&str; 2] = ["av_nav", "sa2_av_nav"];
 pub const ABLATION_METHODS: [&str; 4] = ["av_nav", "av_nav_location_only", "av_nav_classifier_only", "sa2_av_nav"];
+/// The two ablations of Table II (one SA² head each).
+const ABLATIONS: [&str; 2] = ["av_nav_location_only", "av_nav_classifier_only"];
 /// Our scene families and the paper's dataset each stands in for.
 pub const FAMILIES: [(&str, &str); 2] = [("apartment", "Replica"), ("house", "MP3D")];
-/// Seeds the issue asks for per main method.
+/// Seeds the issue asks for per main method (one for the ablations and the house family).
 const WANTED_SEEDS: usize = 3;
 /// The reference's training budget (SoundSpaces / SA² train AV-Nav for 30 M+ env steps).
 const REFERENCE_ENV_STEPS: f64 = 30e6;
+/// How the doc writes a seed spread, for captions.
+const SPREAD_TEXT: &str = "mean ± sample standard deviation over seeds (n − 1 in the denominator), the range over \
+seeds (min–max) in brackets; with n = 1 no spread is known";
 
 /// SR / SPL / SNA the paper reports (Table I, II), from `soundspaces-spec.md` §7. `None` where
 /// the spec does not quote it.
@@ -64,53 +69,53 @@ fn triple(m: &EpisodeMetrics) -> [f64; 3] {
     [f64::from(m.success), f64::from(m.spl), f64::from(m.sna)]
 }
 
-/// The models of (family, method), one per seed.
-fn models_of<'a>(e: &'a Evaluations, family: &str, method: &str) -> Vec<&'a ModelResults> {
-    e.models.iter().filter(|m| m.family == family && m.method == method).collect()
-}
-
-/// Mean, sample standard deviation (0 for one value) and count.
-fn mean_sd(values: &[f64]) -> (f64, f64, usize) {
-    let n = values.len();
-    if n == 0 {
-        return (f64::NAN, 0.0, 0);
-    }
-    let mean = values.iter().sum::<f64>() / n as f64;
-    let sd = if n > 1 { (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt() } else { 0.0 };
-    (mean, sd, n)
+/// The evaluated runs of (family, method), by seed.
+fn runs_of<'a>(e: &'a Evaluations, family: &str, method: &str) -> Vec<&'a RunResults> {
+    let mut v: Vec<&RunResults> = e.runs.iter().filter(|r| r.family == family && r.method == method).collect();
+    v.sort_by_key(|r| r.seed);
+    v
 }
 
 /// One group's SR / SPL / SNA over seeds for (bank, hearing), with the episodes per seed.
-struct Cell {
-    mean: [f64; 3],
-    sd: [f64; 3],
-    seeds: usize,
-    episodes: u32,
+pub struct Cell {
+    pub spread: [Spread; 3],
+    pub episodes: u32,
 }
 
-fn cell(models: &[&ModelResults], bank: Bank, hearing: Hearing) -> Option<Cell> {
-    let rows: Vec<(&EpisodeMetrics, u32)> = models
+impl Cell {
+    fn mean(&self, k: usize) -> f64 {
+        self.spread[k].mean
+    }
+    fn seeds(&self) -> usize {
+        self.spread[0].n
+    }
+}
+
+/// The seed aggregate of `runs` for (bank, hearing); `None` when none has that cell.
+pub fn cell(runs: &[&RunResults], bank: Bank, hearing: Hearing) -> Option<Cell> {
+    let rows: Vec<(&EpisodeMetrics, u32)> = runs
         .iter()
         .filter_map(|m| m.results.iter().find(|r| r.bank == bank && r.hearing == hearing))
         .map(|r| (&r.mean, r.episodes))
         .collect();
-    if rows.is_empty() {
-        return None;
+    let per_metric = |k: usize| Spread::of(&rows.iter().map(|(m, _)| triple(m)[k]).collect::<Vec<_>>());
+    let spread = [per_metric(0)?, per_metric(1)?, per_metric(2)?];
+    Some(Cell { spread, episodes: rows.iter().map(|r| r.1).min().unwrap_or(0) })
+}
+
+/// `0.123 ± 0.010 [0.110–0.135]` over several seeds, `0.123` for one.
+pub fn spread_text(s: &Spread) -> String {
+    if s.n > 1 {
+        format!("{} ± {} [{}–{}]", f3(s.mean), f3(s.sd), f3(s.min), f3(s.max))
+    } else {
+        f3(s.mean)
     }
-    let mut mean = [0.0; 3];
-    let mut sd = [0.0; 3];
-    for k in 0..3 {
-        let v: Vec<f64> = rows.iter().map(|(m, _)| triple(m)[k]).collect();
-        (mean[k], sd[k], _) = mean_sd(&v);
-    }
-    Some(Cell { mean, sd, seeds: rows.len(), episodes: rows.iter().map(|r| r.1).min().unwrap_or(0) })
 }
 
 fn cell_text(c: &Option<Cell>) -> [String; 3] {
     match c {
         None => ["not run".into(), "—".into(), "—".into()],
-        Some(c) if c.seeds > 1 => [0, 1, 2].map(|k| format!("{} ± {}", f3(c.mean[k]), f3(c.sd[k]))),
-        Some(c) => c.mean.map(f3),
+        Some(c) => [0, 1, 2].map(|k| spread_text(&c.spread[k])),
     }
 }
 
@@ -157,38 +162,49 @@ fn thousands(n: u64) -> String {
     out
 }
 
-fn seeds_label(models: &[&ModelResults]) -> String {
-    match models.len() {
-        1 => "1 seed".into(),
-        n => format!("{n} seeds, mean ± sd"),
+fn seeds_label(n: usize) -> String {
+    match n {
+        1 => "n = 1 seed".into(),
+        n => format!("n = {n} seeds"),
     }
 }
 
-/// Whether a model trained on the recorded pack (so the pack's heard categories are heard).
-fn trained_on_real(m: &ModelResults) -> bool {
+/// Whether a run trained on the recorded pack (so the pack's heard categories are heard).
+fn trained_on_real(m: &RunResults) -> bool {
     m.trained_sounds == "real" || m.trained_sounds == "both"
+}
+
+fn bank_text(bank: Bank) -> &'static str {
+    match bank {
+        Bank::Embedded => "embedded bank (the committed episodes' own sounds)",
+        Bank::Real => "recorded pack (`real/…`, each episode's sound re-drawn with one seed for every run)",
+    }
+}
+
+/// "the budget of 250 updates" or "no budget".
+fn budget_text(e: &Evaluations) -> String {
+    match e.settings.budget_updates {
+        Some(b) => format!("{b} updates"),
+        None => "no budget (all validated updates)".into(),
+    }
 }
 
 /// Table I analogue for one family.
 fn table_one(out: &mut String, e: &Evaluations, family: &str, dataset: &str) {
-    let any = MAIN_METHODS.iter().any(|m| !models_of(e, family, m).is_empty());
+    let any = MAIN_METHODS.iter().any(|m| !runs_of(e, family, m).is_empty());
     let _ = writeln!(out, "### {family} family ({dataset} analogue)\n");
     if !any {
         let _ = writeln!(
             out,
-            "**Not run**: `models/index.json` lists no {family} model. The paper's {dataset} figures for reference \
-             (unheard SR / SPL / SNA): AV-Nav {}, SA²+AV-Nav {}.\n",
+            "**Not run**: no AV-Nav or SA²+AV-Nav run of the {family} family was evaluated{}. The paper's {dataset} \
+             figures for reference (unheard SR / SPL / SNA): AV-Nav {}, SA²+AV-Nav {}.\n",
+            pending_note(e, family),
             paper("av_nav", dataset, Hearing::Unheard).map_or("—".into(), |p| p.map(f3).join(" / ")),
             paper("sa2_av_nav", dataset, Hearing::Unheard).map_or("—".into(), |p| p.map(f3).join(" / ")),
         );
-        return;
     }
     for bank in Bank::ALL {
-        let bank_text = match bank {
-            Bank::Embedded => "embedded bank (the committed episodes' own sounds)",
-            Bank::Real => "recorded pack (`real/…`, each episode's sound re-drawn with one seed for every model)",
-        };
-        let _ = writeln!(out, "Sounds from the {bank_text}:\n");
+        let _ = writeln!(out, "Sounds from the {}:\n", bank_text(bank));
         let _ = writeln!(out, "| Method | Heard SR | Heard SPL | Heard SNA | Unheard SR | Unheard SPL | Unheard SNA |");
         let _ = writeln!(out, "|---|---|---|---|---|---|---|");
         let mut footnote = false;
@@ -203,27 +219,27 @@ fn table_one(out: &mut String, e: &Evaluations, family: &str, dataset: &str) {
             row(out, label, &cells);
         }
         for method in MAIN_METHODS {
-            let models = models_of(e, family, method);
-            let cells: Vec<String> = Hearing::ALL.iter().flat_map(|h| cell_text(&cell(&models, bank, *h))).collect();
-            let mark = if bank == Bank::Real && !models.is_empty() && !models.iter().all(|m| trained_on_real(m)) {
+            let runs = runs_of(e, family, method);
+            let cells: Vec<String> = Hearing::ALL.iter().flat_map(|h| cell_text(&cell(&runs, bank, *h))).collect();
+            let mark = if bank == Bank::Real && !runs.is_empty() && !runs.iter().all(|m| trained_on_real(m)) {
                 footnote = true;
                 " †"
             } else {
                 ""
             };
-            let seeds = if models.is_empty() { String::new() } else { format!(", {}", seeds_label(&models)) };
+            let seeds = if runs.is_empty() { String::new() } else { format!(", {}", seeds_label(runs.len())) };
             row(out, &format!("{} (ours{seeds}){mark}", method_label(method)), &cells);
         }
-        let (av, sa2) = (models_of(e, family, "av_nav"), models_of(e, family, "sa2_av_nav"));
+        let (av, sa2) = (runs_of(e, family, "av_nav"), runs_of(e, family, "sa2_av_nav"));
         if !av.is_empty() && !sa2.is_empty() {
             let cells: Vec<String> = Hearing::ALL
                 .iter()
                 .flat_map(|h| match (cell(&av, bank, *h), cell(&sa2, bank, *h)) {
-                    (Some(a), Some(s)) => [0, 1, 2].map(|k| signed(s.mean[k] - a.mean[k])),
+                    (Some(a), Some(s)) => [0, 1, 2].map(|k| signed(s.mean(k) - a.mean(k))),
                     _ => ["—".into(), "—".into(), "—".into()],
                 })
                 .collect();
-            row(out, "SA² − AV-Nav (ours)", &cells);
+            row(out, "SA² − AV-Nav (ours, difference of the means)", &cells);
         }
         let cells: Vec<String> = Hearing::ALL
             .iter()
@@ -247,56 +263,185 @@ fn table_one(out: &mut String, e: &Evaluations, family: &str, dataset: &str) {
             let _ = writeln!(
                 out,
                 "† Trained on the embedded bank only (`data.sounds = \"embedded\"`): every recorded-pack category is \
-                 new to it, so its \"heard\" columns here are the pack's training categories, which only models \
+                 new to it, so its \"heard\" columns here are the pack's training categories, which only runs \
                  trained with `data.sounds = \"both\"` or `\"real\"` have heard.\n"
             );
         }
     }
+    per_seed_table(out, e, family);
 }
 
-/// Table II analogue: the ablations, unheard sounds, per family and bank.
+/// Every evaluated run of `family`, one row per run and bank: the seeds behind Table I's spread
+/// and the ablations of Table II.
+fn per_seed_table(out: &mut String, e: &Evaluations, family: &str) {
+    let runs: Vec<&RunResults> = ABLATION_METHODS.iter().flat_map(|m| runs_of(e, family, m)).collect();
+    if runs.is_empty() {
+        return;
+    }
+    let _ = writeln!(out, "Per run ({family}; every evaluated run of the family, including the ablations):\n");
+    let _ = writeln!(
+        out,
+        "| Run | Method | Seed | Bank | Heard SR | Heard SPL | Heard SNA | Unheard SR | Unheard SPL | Unheard SNA |"
+    );
+    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|");
+    for r in runs {
+        for bank in Bank::ALL {
+            let mut cells = vec![method_label(&r.method).to_string(), r.seed.to_string(), bank.name().to_string()];
+            for hearing in Hearing::ALL {
+                match r.results.iter().find(|x| x.bank == bank && x.hearing == hearing) {
+                    Some(x) => cells.extend(triple(&x.mean).map(f3)),
+                    None => cells.extend(["—".to_string(), "—".into(), "—".into()]),
+                }
+            }
+            row(out, &format!("`{}`", r.run), &cells);
+        }
+    }
+    let _ = writeln!(out);
+}
+
+/// ", and `x` (update 120 of 250) is still training" for the family's pending runs.
+fn pending_note(e: &Evaluations, family: &str) -> String {
+    let p: Vec<String> = e
+        .pending
+        .iter()
+        .filter(|p| p.family == family)
+        .map(|p| {
+            format!(
+                "`{}` (update {} of {})",
+                p.run,
+                p.updates,
+                e.settings.budget_updates.map_or("—".into(), |b| b.to_string())
+            )
+        })
+        .collect();
+    if p.is_empty() {
+        String::new()
+    } else {
+        format!(" ({} still training when collected)", p.join(", "))
+    }
+}
+
+/// The seed the ablations of `family` ran with (their lowest), or the main runs' lowest.
+fn ablation_seed(e: &Evaluations, family: &str) -> Option<u64> {
+    let seeds =
+        |methods: &[&str]| -> Option<u64> { methods.iter().flat_map(|m| runs_of(e, family, m)).map(|r| r.seed).min() };
+    seeds(&ABLATIONS).or_else(|| seeds(&MAIN_METHODS))
+}
+
+/// Table II analogue: the ablations next to AV-Nav and full SA² of the same seed and budget,
+/// then the main rows' seed spread for scale; unheard sounds, per family and bank.
 fn table_two(out: &mut String, e: &Evaluations) {
     for (family, dataset) in FAMILIES {
         let _ = writeln!(out, "### {family} family ({dataset} analogue), unheard sounds\n");
+        let Some(seed) = ablation_seed(e, family) else {
+            let _ =
+                writeln!(out, "**Not run**: no run of the {family} family was evaluated{}.\n", pending_note(e, family));
+            continue;
+        };
         let _ = writeln!(
             out,
-            "| Method | embedded SR | embedded SPL | embedded SNA | recorded SR | recorded SPL | recorded SNA | paper \
-             ({dataset}) SR / SPL / SNA |"
+            "| Method | Seed | embedded SR | embedded SPL | embedded SNA | recorded SR | recorded SPL | recorded SNA | \
+             paper ({dataset}) SR / SPL / SNA |"
         );
-        let _ = writeln!(out, "|---|---|---|---|---|---|---|---|");
+        let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|");
         for method in ABLATION_METHODS {
-            let models = models_of(e, family, method);
-            let mut cells: Vec<String> =
-                Bank::ALL.iter().flat_map(|b| cell_text(&cell(&models, *b, Hearing::Unheard))).collect();
+            let runs: Vec<&RunResults> = runs_of(e, family, method).into_iter().filter(|r| r.seed == seed).collect();
+            let mut cells = vec![seed.to_string()];
+            cells.extend(Bank::ALL.iter().flat_map(|b| cell_text(&cell(&runs, *b, Hearing::Unheard))));
             cells.push(paper(method, dataset, Hearing::Unheard).map_or("—".into(), |p| p.map(f3).join(" / ")));
             row(out, method_label(method), &cells);
+        }
+        for method in MAIN_METHODS {
+            let runs = runs_of(e, family, method);
+            if runs.len() < 2 {
+                continue;
+            }
+            let mut cells = vec![format!("{} seeds", runs.len())];
+            cells.extend(Bank::ALL.iter().flat_map(|b| cell_text(&cell(&runs, *b, Hearing::Unheard))));
+            cells.push("—".into());
+            row(out, &format!("{}, all seeds (for scale)", method_label(method)), &cells);
         }
         let _ = writeln!(out);
     }
 }
 
-fn models_table(out: &mut String, e: &Evaluations) {
-    let _ = writeln!(out, "| Model | Method | Trained on | Seed | Env steps | Updates | Wall-clock | Commit | Notes |");
-    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|");
-    for m in &e.models {
-        let commit = m.git_commit.as_deref().map_or("—".to_string(), |c| format!("`{}`", &c[..c.len().min(10)]));
-        let notes = m.notes.split(['(', '.']).next().unwrap_or_default().trim().to_string();
+/// Every run: what it is, which checkpoint was selected and what training it took.
+fn runs_table(out: &mut String, e: &Evaluations) {
+    let _ = writeln!(
+        out,
+        "| Run | Family | Method | Seed | Trained on | Selected update (env steps) | Its validation SPL / SoftSPL | Env \
+         steps at the budget | Wall-clock at the budget | Commit |"
+    );
+    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|");
+    for r in &e.runs {
+        let commit = r.git_commit.as_deref().map_or("—".to_string(), |c| format!("`{}`", &c[..c.len().min(10)]));
         row(
             out,
-            &format!("`{}`", m.id),
+            &format!("`{}`", r.run),
             &[
-                method_label(&m.method).to_string(),
-                format!("{} bank{}", m.trained_sounds, if m.trained_sounds == "both" { "s" } else { "" }),
-                m.seed.to_string(),
-                thousands(m.env_steps),
-                m.updates.to_string(),
-                hours(m.wall_clock_s),
+                r.family.clone(),
+                method_label(&r.method).to_string(),
+                r.seed.to_string(),
+                format!("{} bank{}", r.trained_sounds, if r.trained_sounds == "both" { "s" } else { "" }),
+                format!("{} ({})", r.selected.update, thousands(r.selected.env_steps)),
+                format!(
+                    "{} / {} ({} episodes)",
+                    f3(f64::from(r.selected_val.spl)),
+                    f3(f64::from(r.selected_val.softspl)),
+                    r.validation_episodes
+                ),
+                thousands(r.at_budget.env_steps),
+                hours(r.at_budget.wall_clock_s),
                 commit,
-                notes,
+            ],
+        );
+    }
+    for p in &e.pending {
+        row(
+            out,
+            &format!("`{}`", p.run),
+            &[
+                p.family.clone(),
+                method_label(&p.method).to_string(),
+                p.seed.to_string(),
+                "—".into(),
+                format!("not evaluated: at update {} when collected", p.updates),
+                "—".into(),
+                "—".into(),
+                "—".into(),
+                "—".into(),
             ],
         );
     }
     let _ = writeln!(out);
+    let _ = writeln!(
+        out,
+        "*Wall-clock is the run's own training time up to the budget, summed over resumes, on a shared 2-core CPU \
+         machine with other jobs running (two trainings side by side at most times), so it says what a run cost here, \
+         not how fast the code is.*\n"
+    );
+    if !e.shipped.is_empty() {
+        let _ = writeln!(out, "The models shipped in `models/` (the browser viewer's):\n");
+        for m in &e.shipped {
+            let same = e.runs.iter().find(|r| {
+                r.family == m.family && r.method == m.method && r.seed == m.seed && r.selected.update == m.updates
+            });
+            let what = match same {
+                Some(r) => format!("the selected checkpoint of `{}` (the seed-{} row above)", r.run, r.seed),
+                None => "not the selected checkpoint of any run evaluated here".to_string(),
+            };
+            let _ = writeln!(
+                out,
+                "- `{}`: {}, seed {}, update {} ({} env steps): {what}.",
+                m.id,
+                method_label(&m.method),
+                m.seed,
+                m.updates,
+                thousands(m.env_steps)
+            );
+        }
+        let _ = writeln!(out);
+    }
 }
 
 /// The first run of each main method of `family`, AV-Nav first.
@@ -391,6 +536,15 @@ fn curves_section(out: &mut String, data: &ResultsData, figures: &[String]) {
                 " Vertical lines: where each method first reaches it — AV-Nav at {} steps, SA²+AV-Nav {}.",
                 thousands(at),
                 sa2_reach.map_or("never within the checkpoints".to_string(), |s| format!("at {} steps", thousands(s)))
+            );
+        }
+        if let Some(b) = [av, sa2].iter().flatten().find_map(|r| r.budget) {
+            let _ = write!(
+                caption,
+                " Solid dark grey vertical line: the budget, {} updates ({} env steps); the tables select among the \
+                 checkpoints up to it, the curves go on past it where the run did.",
+                b.update,
+                thousands(b.env_steps)
             );
         }
         let _ = writeln!(out, "{caption}*\n");
@@ -496,10 +650,10 @@ fn distinct(items: impl Iterator<Item = String>) -> Vec<String> {
     v
 }
 
-/// Mean and sd of the defined values.
+/// Mean, sd and count of the defined values (NaN, 0, 0 for none).
 fn defined_mean_sd(values: &[Option<f64>]) -> (f64, f64, usize) {
     let v: Vec<f64> = values.iter().flatten().copied().collect();
-    mean_sd(&v)
+    Spread::of(&v).map_or((f64::NAN, 0.0, 0), |s| (s.mean, s.sd, s.n))
 }
 
 fn consistency_section(out: &mut String, data: &ResultsData, figures: &[String]) {
@@ -580,27 +734,136 @@ fn consistency_section(out: &mut String, data: &ResultsData, figures: &[String])
     }
 }
 
+/// How many ways `a + b` seeds split into `a` and `b`: with no real difference, the chance that
+/// every one of `b` seeds lands above every one of `a` is 1 over this (ties aside).
+fn splits(a: usize, b: usize) -> f64 {
+    (1..=b).map(|k| (a + k) as f64 / k as f64).product()
+}
+
+/// Separate seed ranges count as beyond the seed noise only when chance alone would give them
+/// at most this often (3 seeds against 3: 0.05; 2 against 2: 0.17, not enough).
+const SEED_CHANCE: f64 = 0.05;
+
+/// `[0.010–0.030]`.
+fn range_text(s: &Spread) -> String {
+    format!("[{}–{}]", f3(s.min), f3(s.max))
+}
+
+/// The verdict on SA² vs AV-Nav for one cell: beyond two standard errors of the episode noise,
+/// and — with several seeds per method — only when the seeds' SR ranges do not overlap.
+fn main_verdict(a: &Cell, s: &Cell, se: f64) -> String {
+    let (d_sr, d_spl) = (s.mean(0) - a.mean(0), s.mean(1) - a.mean(1));
+    let (sa, ss) = (&a.spread[0], &s.spread[0]);
+    if a.seeds() >= 2 && s.seeds() >= 2 {
+        let chance = 1.0 / splits(a.seeds(), s.seeds());
+        if ss.min > sa.max && d_sr > 2.0 * se && d_spl > 0.0 && chance > SEED_CHANCE {
+            format!(
+                "**SA² is ahead on every seed** (SR {} vs {}) and beyond the episode noise, but {} and {} seeds are \
+                 too few to call it beyond the seed noise: two methods that do not differ would be this far apart \
+                 with probability {:.2}",
+                range_text(ss),
+                range_text(sa),
+                a.seeds(),
+                s.seeds(),
+                chance
+            )
+        } else if ss.min > sa.max && d_sr > 2.0 * se && d_spl > 0.0 {
+            format!(
+                "**SA² beats AV-Nav** on unheard sounds here: ahead on every seed (SR {} vs {}) and beyond the episode \
+                 noise; with {} and {} seeds, ranges this far apart come about by chance with probability {:.2} when \
+                 the two methods do not differ",
+                range_text(ss),
+                range_text(sa),
+                a.seeds(),
+                s.seeds(),
+                chance
+            )
+        } else if ss.max < sa.min && d_sr < -2.0 * se && chance > SEED_CHANCE {
+            format!(
+                "**SA² is behind on every seed** (SR {} vs {}) and beyond the episode noise, but {} and {} seeds are \
+                 too few to call it beyond the seed noise (probability {:.2} with no real difference)",
+                range_text(ss),
+                range_text(sa),
+                a.seeds(),
+                s.seeds(),
+                chance
+            )
+        } else if ss.max < sa.min && d_sr < -2.0 * se {
+            format!(
+                "**SA² does worse than AV-Nav** on unheard sounds here: behind on every seed (SR {} vs {}) and beyond \
+                 the episode noise (chance {:.2} with no real difference)",
+                range_text(ss),
+                range_text(sa),
+                chance
+            )
+        } else {
+            format!(
+                "**Within the seed spread**: the seeds' SR ranges overlap (AV-Nav {}, SA² {}), so the difference is \
+                 not distinguishable from how much one method varies from seed to seed{}",
+                range_text(sa),
+                range_text(ss),
+                if d_sr.abs() > 2.0 * se { ", although it exceeds the episode noise" } else { "" }
+            )
+        }
+    } else {
+        let verdict = if d_sr > 2.0 * se && d_spl > 0.0 {
+            "**SA² beats AV-Nav** on unheard sounds here, beyond the episode noise"
+        } else if d_sr < -2.0 * se {
+            "**SA² does worse than AV-Nav** on unheard sounds here, beyond the episode noise"
+        } else if d_spl > 0.0 || d_sr > 0.0 {
+            "**SA² does not clearly beat AV-Nav** here: it is ahead, but within two standard errors"
+        } else {
+            "**SA² does not beat AV-Nav** here"
+        };
+        let single: Vec<&str> =
+            [("AV-Nav", a), ("SA²+AV-Nav", s)].iter().filter(|(_, c)| c.seeds() < 2).map(|(n, _)| *n).collect();
+        format!(
+            "{verdict} — but {} {} one seed only, so the seed-to-seed spread is unknown and this verdict covers the \
+             episode noise alone",
+            single.join(" and "),
+            if single.len() > 1 { "have" } else { "has" }
+        )
+    }
+}
+
+/// Where one value lies against a group of seeds: "above every AV-Nav seed [a–b]".
+fn against_seeds(v: f64, name: &str, c: &Cell, k: usize) -> String {
+    let s = &c.spread[k];
+    if s.n < 2 {
+        format!("{name} (one seed) {}", f3(s.mean))
+    } else if v > s.max {
+        format!("above every {name} seed {}", range_text(s))
+    } else if v < s.min {
+        format!("below every {name} seed {}", range_text(s))
+    } else {
+        format!("within {name}'s seed range {}", range_text(s))
+    }
+}
+
 /// The analysis: every number and verdict computed from the files.
 fn analysis(out: &mut String, data: &ResultsData) {
     let e = &data.evaluations;
     let _ = writeln!(out, "## Analysis\n");
     let _ = writeln!(
         out,
-        "*This section is generated from the numbers above: its verdicts are rules applied to them (a difference \
-         counts as real only beyond two standard errors of the success rates), not hand-written conclusions.*\n"
+        "*This section is generated from the numbers above: its verdicts are rules applied to them, not hand-written \
+         conclusions. A difference counts as real only beyond two standard errors of the success rates (the episode \
+         noise) and, where a method has several seeds, only when the seeds' ranges do not overlap and chance alone \
+         would keep them apart at most 1 time in 20 — 3 seeds against 3 at least (the seed noise; with 2–3 seeds a \
+         standard deviation is too uncertain to test against).*\n"
     );
-    // Scale of the runs.
-    if !e.models.is_empty() {
-        let steps: Vec<u64> = e.models.iter().map(|m| m.env_steps).collect();
+    if !e.runs.is_empty() {
+        let steps: Vec<u64> = e.runs.iter().map(|m| m.at_budget.env_steps).collect();
         let (lo, hi) = (steps.iter().min().copied().unwrap_or(0), steps.iter().max().copied().unwrap_or(0));
-        let wall = e.models.iter().map(|m| m.wall_clock_s).fold(0.0, f64::max);
+        let wall = e.runs.iter().map(|m| m.at_budget.wall_clock_s).fold(0.0, f64::max);
         let range = if lo == hi { thousands(lo) } else { format!("{} to {}", thousands(lo), thousands(hi)) };
         let _ = writeln!(
             out,
-            "- **Scale.** These are short CPU runs: {range} env steps per model (at most {} of wall-clock on a shared \
-             2-core machine), {:.1} % of the 30 M+ env steps the reference trains AV-Nav and SA² for. Every test \
-             number comes from the first {} episodes of each split; a success rate p from n episodes has a \
-             standard error of √(p(1−p)/n), up to {} here.",
+            "- **Scale.** These are short CPU runs with one budget, {}: {range} env steps per run (at most {} of \
+             wall-clock each on a shared 2-core machine), {:.1} % of the 30 M+ env steps the reference trains AV-Nav \
+             and SA² for. Every test number comes from the first {} episodes of each split; a success rate p from n \
+             episodes has a standard error of √(p(1−p)/n), up to {} here.",
+            budget_text(e),
             hours(wall),
             100.0 * hi as f64 / REFERENCE_ENV_STEPS,
             thousands(u64::from(e.settings.episodes)),
@@ -609,7 +872,7 @@ fn analysis(out: &mut String, data: &ResultsData) {
     }
     let mut early_training = false;
     for (family, dataset) in FAMILIES {
-        let (av, sa2) = (models_of(e, family, "av_nav"), models_of(e, family, "sa2_av_nav"));
+        let (av, sa2) = (runs_of(e, family, "av_nav"), runs_of(e, family, "sa2_av_nav"));
         if av.is_empty() || sa2.is_empty() {
             continue;
         }
@@ -617,18 +880,13 @@ fn analysis(out: &mut String, data: &ResultsData) {
             let (Some(a), Some(s)) = (cell(&av, bank, Hearing::Unheard), cell(&sa2, bank, Hearing::Unheard)) else {
                 continue;
             };
-            let d_sr = s.mean[0] - a.mean[0];
-            let d_spl = s.mean[1] - a.mean[1];
-            let se = difference_se(a.mean[0], a.episodes, s.mean[0], s.episodes);
-            let verdict = if d_sr > 2.0 * se && d_spl > 0.0 {
-                "**SA² beats AV-Nav** on unheard sounds here, beyond the noise"
-            } else if d_sr < -2.0 * se {
-                "**SA² does worse than AV-Nav** on unheard sounds here, beyond the noise"
-            } else if d_spl > 0.0 || d_sr > 0.0 {
-                "**SA² does not clearly beat AV-Nav** here: it is ahead, but within two standard errors"
-            } else {
-                "**SA² does not beat AV-Nav** here"
-            };
+            let d_sr = s.mean(0) - a.mean(0);
+            let d_spl = s.mean(1) - a.mean(1);
+            // The episodes of all seeds together: the noise of the means.
+            let na = a.episodes * a.seeds() as u32;
+            let ns = s.episodes * s.seeds() as u32;
+            let se = difference_se(a.mean(0), na, s.mean(0), ns);
+            let verdict = main_verdict(&a, &s, se);
             let p = match (paper("av_nav", dataset, Hearing::Unheard), paper("sa2_av_nav", dataset, Hearing::Unheard)) {
                 (Some(pa), Some(ps)) => format!(
                     " The paper reports {} → {} SR and {} → {} SPL on {dataset} ({} / {}).",
@@ -643,64 +901,67 @@ fn analysis(out: &mut String, data: &ResultsData) {
             };
             let _ = writeln!(
                 out,
-                "- **{family}, {} bank, unheard.** AV-Nav SR {} / SPL {}, SA²+AV-Nav SR {} / SPL {}: ΔSR {} (± {} \
-                 standard error of the difference), ΔSPL {}. {verdict}.{p}",
+                "- **{family}, {} bank, unheard.** AV-Nav SR {} / SPL {} ({}), SA²+AV-Nav SR {} / SPL {} ({}): ΔSR {} \
+                 (± {} standard error of the difference from the episodes), ΔSPL {}. {verdict}.{p}",
                 bank.name(),
-                f3(a.mean[0]),
-                f3(a.mean[1]),
-                f3(s.mean[0]),
-                f3(s.mean[1]),
+                f3(a.mean(0)),
+                f3(a.mean(1)),
+                seeds_label(a.seeds()),
+                f3(s.mean(0)),
+                f3(s.mean(1)),
+                seeds_label(s.seeds()),
                 signed(d_sr),
                 f3(se),
                 signed(d_spl)
             );
             if let (Some(ah), Some(sh)) = (cell(&av, bank, Hearing::Heard), cell(&sa2, bank, Hearing::Heard)) {
-                let gap_a = ah.mean[1] - a.mean[1];
-                let gap_s = sh.mean[1] - s.mean[1];
+                let gap_a = ah.mean(1) - a.mean(1);
+                let gap_s = sh.mean(1) - s.mean(1);
                 // SPL lies in [0, 1], so its variance is at most μ(1 − μ): a bound on the noise.
-                let gap_se = [(&ah, 1), (&a, 1), (&sh, 1), (&s, 1)]
+                let gap_se = [&ah, &a, &sh, &s]
                     .iter()
-                    .map(|(c, k)| rate_se(c.mean[*k], c.episodes).powi(2))
+                    .map(|c| rate_se(c.mean(1), c.episodes * c.seeds() as u32).powi(2))
                     .sum::<f64>()
                     .sqrt();
-                let gap_verdict = if (gap_a - gap_s).abs() < 2.0 * gap_se {
+                let gap_verdict = if (gap_a - gap_s).abs() <= 2.0 * gap_se {
                     format!(
-                        "here the two gaps do not differ beyond the noise (at most ± {} standard error)",
+                        "here the two gaps do not differ beyond the episode noise (at most ± {} standard error)",
                         f3(gap_se)
                     )
                 } else if gap_s < gap_a {
-                    "here its gap is smaller".to_string()
+                    "here its gap is smaller, beyond the episode noise".to_string()
                 } else {
-                    "here it does not".to_string()
+                    "here it does not: its gap is larger, beyond the episode noise".to_string()
                 };
                 let _ = writeln!(
                     out,
-                    "  Heard → unheard SPL: AV-Nav {} → {} (gap {}), SA²+AV-Nav {} → {} (gap {}). The paper's claim is \
-                     that SA² shrinks this gap; {}.",
-                    f3(ah.mean[1]),
-                    f3(a.mean[1]),
+                    "  Heard → unheard SPL (means over seeds): AV-Nav {} → {} (gap {}), SA²+AV-Nav {} → {} (gap {}). \
+                     The paper's claim is that SA² shrinks this gap; {}.",
+                    f3(ah.mean(1)),
+                    f3(a.mean(1)),
                     signed(gap_a),
-                    f3(sh.mean[1]),
-                    f3(s.mean[1]),
+                    f3(sh.mean(1)),
+                    f3(s.mean(1)),
                     signed(gap_s),
                     gap_verdict
                 );
             }
             if let Some(r) = baseline(e, family, "random-oracle-stop", Hearing::Unheard) {
-                let best = a.mean[0].max(s.mean[0]);
+                let best = a.mean(0).max(s.mean(0));
                 let _ = writeln!(
                     out,
                     "  For scale: the random walk with an oracle stop reaches SR {} (SPL {}), the shortest path 1.000; \
-                     the better learned policy {} it on SR.",
+                     the better learned method {} it on SR.",
                     f3(f64::from(r.mean.success)),
                     f3(f64::from(r.mean.spl)),
                     if best > f64::from(r.mean.success) { "beats" } else { "does not beat" }
                 );
             }
-            let heard_low = [&av, &sa2].iter().all(|m| cell(m, bank, Hearing::Heard).is_some_and(|h| h.mean[0] < 0.2));
-            early_training |= heard_low && a.mean[0] < 0.2 && s.mean[0] < 0.2;
+            let heard_low = [&av, &sa2].iter().all(|m| cell(m, bank, Hearing::Heard).is_some_and(|h| h.mean(0) < 0.2));
+            early_training |= heard_low && a.mean(0) < 0.2 && s.mean(0) < 0.2;
         }
     }
+    ablation_analysis(out, e);
     if early_training {
         let _ = writeln!(
             out,
@@ -782,25 +1043,33 @@ fn analysis(out: &mut String, data: &ResultsData) {
     }
     // What was not run.
     let mut missing = Vec::new();
-    let mut models_missing = Vec::new();
-    let mut seeds_missing = Vec::new();
     for (family, dataset) in FAMILIES {
         for method in ABLATION_METHODS {
-            let n = models_of(e, family, method).len();
-            if n == 0 {
-                models_missing.push(format!("{} on {family} ({dataset} analogue)", method_label(method)));
-            } else if MAIN_METHODS.contains(&method) && n < WANTED_SEEDS {
-                seeds_missing.push(format!("{} on {family} has {n}", method_label(method)));
+            let wanted = wanted_seeds(family, method);
+            let n = runs_of(e, family, method).len();
+            if n < wanted {
+                let asked = format!("{wanted} seed{} asked for", if wanted == 1 { "" } else { "s" });
+                missing.push(if n == 0 {
+                    format!("{} on {family} ({dataset} analogue): not run ({asked})", method_label(method))
+                } else {
+                    format!("{} on {family} ({dataset} analogue): n = {n} of the {asked}", method_label(method))
+                });
             }
         }
     }
-    if !models_missing.is_empty() {
-        missing.push(format!("no model for {}", models_missing.join(", ")));
-    }
-    if !seeds_missing.is_empty() {
+    if !e.pending.is_empty() {
         missing.push(format!(
-            "seeds: the issue asks for {WANTED_SEEDS} per main method, {} (so no spread is reported there)",
-            seeds_missing.join(", ")
+            "still training when collected, so not evaluated: {}",
+            e.pending
+                .iter()
+                .map(|p| format!(
+                    "`{}` (update {} of {})",
+                    p.run,
+                    p.updates,
+                    e.settings.budget_updates.map_or("—".into(), |b| b.to_string())
+                ))
+                .collect::<Vec<_>>()
+                .join(", ")
         ));
     }
     if data.curves.is_none() {
@@ -819,6 +1088,79 @@ fn analysis(out: &mut String, data: &ResultsData) {
         let _ = writeln!(out, "- **Not run.** {}.", missing.join("; "));
     }
     let _ = writeln!(out);
+}
+
+/// Seeds the issue asks for: three for the two main methods on the apartment family, one for
+/// the ablations and for the house family's main methods, none for the house ablations.
+fn wanted_seeds(family: &str, method: &str) -> usize {
+    match (family, MAIN_METHODS.contains(&method)) {
+        ("apartment", true) => WANTED_SEEDS,
+        ("apartment", false) | (_, true) => 1,
+        _ => 0,
+    }
+}
+
+/// Table II in words: each ablation against AV-Nav and SA² of its seed, and against the main
+/// rows' seed ranges.
+fn ablation_analysis(out: &mut String, e: &Evaluations) {
+    for (family, dataset) in FAMILIES {
+        let Some(seed) = ablation_seed(e, family) else { continue };
+        let of_seed =
+            |m: &str| -> Vec<&RunResults> { runs_of(e, family, m).into_iter().filter(|r| r.seed == seed).collect() };
+        for ablation in ABLATIONS {
+            let ab = of_seed(ablation);
+            if ab.is_empty() {
+                continue;
+            }
+            let mut parts = Vec::new();
+            for bank in Bank::ALL {
+                let Some(x) = cell(&ab, bank, Hearing::Unheard) else { continue };
+                let mut text = format!("{} bank SR {} / SPL {}", bank.name(), f3(x.mean(0)), f3(x.mean(1)));
+                let same = |m: &str| cell(&of_seed(m), bank, Hearing::Unheard);
+                if let (Some(a), Some(s)) = (same("av_nav"), same("sa2_av_nav")) {
+                    let se = difference_se(x.mean(0), x.episodes, a.mean(0), a.episodes);
+                    let _ = write!(
+                        text,
+                        " against seed-{seed} AV-Nav {} and SA²+AV-Nav {} (± {} episode noise on a difference)",
+                        f3(a.mean(0)),
+                        f3(s.mean(0)),
+                        f3(se)
+                    );
+                }
+                let all = |m: &str| cell(&runs_of(e, family, m), bank, Hearing::Unheard);
+                let ranges: Vec<String> = [("AV-Nav", all("av_nav")), ("SA²+AV-Nav", all("sa2_av_nav"))]
+                    .iter()
+                    .filter_map(|(n, c)| {
+                        c.as_ref().filter(|c| c.seeds() >= 2).map(|c| against_seeds(x.mean(0), n, c, 0))
+                    })
+                    .collect();
+                if !ranges.is_empty() {
+                    let _ = write!(text, "; its SR is {}", ranges.join(" and "));
+                }
+                parts.push(text);
+            }
+            if parts.is_empty() {
+                continue;
+            }
+            let claim = match (
+                paper(ablation, dataset, Hearing::Unheard),
+                paper("av_nav", dataset, Hearing::Unheard),
+                paper("sa2_av_nav", dataset, Hearing::Unheard),
+            ) {
+                (Some(x), Some(a), Some(s)) => {
+                    format!(" The paper has it between the two ({} SR, vs {} and {}).", f3(x[0]), f3(a[0]), f3(s[0]))
+                }
+                _ => String::new(),
+            };
+            let _ = writeln!(
+                out,
+                "- **{family}, {} (seed {seed}), unheard.** {}. One seed: a difference from the seed-{seed} main runs \
+                 counts only beyond the episode noise, and only where it also leaves the main rows' seed ranges.{claim}",
+                method_label(ablation),
+                parts.join("; "),
+            );
+        }
+    }
 }
 
 fn ratio_words(sounds: f64, seeds: f64) -> String {
@@ -849,29 +1191,39 @@ pub fn markdown(data: &ResultsData, figures: &[String]) -> String {
     let _ = writeln!(out, "## Setup\n");
     let _ = writeln!(
         out,
-        "- **Episodes**: the first {} episodes of the committed `test_heard` and `test_unheard` splits \
-         (`scenes/episodes/<family>/`) per model, sound bank and split; actions sampled from the policy (seed {}) as \
-         the reference evaluates, each episode with its own random stream, so every model meets the same episodes.\n\
+        "- **Runs**: every configuration trains with the same binary, settings and budget ({}: the schedules of lr \
+         and PPO clip decay as for a 5,000-update run, so every run's first updates are comparable); the sound set \
+         is the union of the training categories of the embedded bank and the recorded pack (`data.sounds = \
+         \"both\"`). Each run's checkpoint is the one with the best validation-unheard SPL (SoftSPL breaking ties, \
+         while no episode succeeds yet) among its checkpoints up to the budget, chosen on validation only; test \
+         numbers never select, tune or stop anything.\n\
+         - **Episodes**: the first {} episodes of the committed `test_heard` and `test_unheard` splits \
+         (`scenes/episodes/<family>/`) per run, sound bank and split; actions sampled from the policy (seed {}) as \
+         the reference evaluates, each episode with its own random stream, so every run meets the same episodes.\n\
          - **Banks**: *embedded* uses the episodes' own sounds (the procedural bank); *recorded* re-draws every \
          episode's sound from the recorded pack's heard or unheard categories (`sasavan-train eval --bank real`), \
-         with one seed for all models.\n\
-         - **Policies**: the ONNX files in `models/` run by tract, as in the browser viewer; SR / SPL / SNA as \
-         defined in `sasavan_sim::metrics` (success distance 0.2 m, 500-step limit). Random, random with an oracle \
-         stop and the shortest-path oracle run on the same episodes.\n",
+         with one seed for all runs.\n\
+         - **Policies**: the selected checkpoints run by the burn network (the exported ONNX files in `models/` \
+         compute the same, as the trainer's ONNX parity test checks); SR / SPL / SNA as defined in \
+         `sasavan_sim::metrics` (success distance 0.2 m, 500-step limit). Random, random with an oracle stop and the \
+         shortest-path oracle run on the same episodes of each family.\n\
+         - **Seeds**: where a method has several seeds, a cell reads {SPREAD_TEXT}.\n",
+        budget_text(e),
         thousands(u64::from(e.settings.episodes)),
         e.settings.seed
     );
-    if e.models.is_empty() {
-        let _ = writeln!(out, "No models in `models/index.json`: nothing trained was evaluated.\n");
+    if e.runs.is_empty() && e.pending.is_empty() {
+        let _ =
+            writeln!(out, "No training run was given to `sasavan results collect`: nothing trained was evaluated.\n");
     } else {
-        models_table(&mut out, e);
+        runs_table(&mut out, e);
     }
     let _ = writeln!(out, "## Table I analogue: SR / SPL / SNA\n");
     let _ = writeln!(
         out,
-        "Ours on top (sampled actions, {} episodes per cell), the paper's figures in italics below for reference \
-         (its Replica / MP3D numbers; our families are procedural stand-ins, so only the direction of a difference \
-         is comparable, not the values).\n",
+        "Ours on top (sampled actions, {} episodes per cell and seed), the paper's figures in italics below for \
+         reference (its Replica / MP3D numbers; our families are procedural stand-ins, so only the direction of a \
+         difference is comparable, not the values). With several seeds a cell is {SPREAD_TEXT}.\n",
         thousands(u64::from(e.settings.episodes))
     );
     for (family, dataset) in FAMILIES {
@@ -881,7 +1233,9 @@ pub fn markdown(data: &ResultsData, figures: &[String]) -> String {
     let _ = writeln!(
         out,
         "AV-Nav without the audio classifier (AC, behind the gradient reversal) keeps only the location predictor \
-         (LP), and the other way round. Rows without a model in `models/index.json` say \"not run\".\n"
+         (LP), and the other way round. Each ablation sits next to AV-Nav and SA²+AV-Nav of the same seed and budget; \
+         the main rows' spread over all their seeds follows for scale (how much one configuration moves from seed \
+         to seed). Rows without an evaluated run say \"not run\".\n"
     );
     table_two(&mut out, e);
     curves_section(&mut out, data, figures);
@@ -890,11 +1244,14 @@ pub fn markdown(data: &ResultsData, figures: &[String]) -> String {
     analysis(&mut out, data);
     let _ = writeln!(out, "## Reproducing\n");
     let mut collect = format!("results collect --episodes {} --seed {}", e.settings.episodes, e.settings.seed);
+    if let Some(b) = e.settings.budget_updates {
+        let _ = write!(collect, " --budget-updates {b}");
+    }
+    for r in e.runs.iter().map(|r| &r.run).chain(e.pending.iter().map(|p| &p.run)) {
+        let _ = write!(collect, " --run runs/{r}");
+    }
     if let Some(c) = &data.curves {
         let _ = write!(collect, " --curve-episodes {}", c.episodes_per_checkpoint);
-        for r in &c.runs {
-            let _ = write!(collect, " --run runs/{}", r.run);
-        }
     }
     if let Some(c) = &data.consistency {
         let _ = write!(collect, " --consistency-tasks {} --consistency-sounds {}", c.tasks.len(), c.sounds.len());
@@ -906,8 +1263,83 @@ pub fn markdown(data: &ResultsData, figures: &[String]) -> String {
          cargo run --release -p sasavan-cli -- {collect}\n\
          cargo run --release -p sasavan-cli -- results render\n\
          ```\n\n\
-         `collect` needs the run folders (git-ignored `runs/`) for the learning curves; `render` needs only \
-         `docs/results/` and the committed scenes."
+         `collect` needs the run folders (git-ignored `runs/`) and reuses the evaluations cached in \
+         `docs/results/cache/` when a run's selected checkpoint, the episodes, the seeds and the budget are \
+         unchanged; `render` needs only `docs/results/` and the committed scenes."
     );
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sasavan_results::{SplitResult, TrainingPoint};
+
+    /// A run with only an embedded-bank unheard cell of success rate `sr` (SPL = SR / 2).
+    fn run(method: &str, seed: u64, sr: f32) -> RunResults {
+        let point = TrainingPoint { update: 250, env_steps: 300_000, wall_clock_s: 1.0 };
+        RunResults {
+            run: format!("{method}_seed{seed}"),
+            family: "apartment".into(),
+            method: method.into(),
+            seed,
+            trained_sounds: "both".into(),
+            git_commit: None,
+            checkpoint: String::new(),
+            selected: point,
+            selected_val: EpisodeMetrics::default(),
+            validation_episodes: 50,
+            at_budget: point,
+            results: vec![SplitResult {
+                bank: Bank::Embedded,
+                hearing: Hearing::Unheard,
+                episodes: 1000,
+                mean: EpisodeMetrics { success: sr, spl: sr / 2.0, ..EpisodeMetrics::default() },
+            }],
+        }
+    }
+
+    fn group(method: &str, srs: &[f32]) -> Vec<RunResults> {
+        srs.iter().enumerate().map(|(k, &sr)| run(method, k as u64, sr)).collect()
+    }
+
+    #[test]
+    fn a_cell_aggregates_the_seeds_with_mean_sample_sd_and_range() {
+        let runs = group("av_nav", &[0.25, 0.5, 0.75]);
+        let refs: Vec<&RunResults> = runs.iter().collect();
+        let c = cell(&refs, Bank::Embedded, Hearing::Unheard).unwrap();
+        assert_eq!((c.seeds(), c.episodes), (3, 1000));
+        let sr = c.spread[0];
+        assert_eq!((sr.mean, sr.min, sr.max), (0.5, 0.25, 0.75));
+        assert!((sr.sd - 0.25).abs() < 1e-12, "sample sd of 0.25, 0.5, 0.75 is 0.25: {sr:?}");
+        assert_eq!(spread_text(&sr), "0.500 ± 0.250 [0.250–0.750]");
+        assert_eq!(spread_text(&c.spread[1]), "0.250 ± 0.125 [0.125–0.375]", "SPL over the same seeds");
+        assert!(cell(&refs, Bank::Real, Hearing::Unheard).is_none(), "no such cell: not run, not zero");
+        let one = cell(&refs[..1], Bank::Embedded, Hearing::Unheard).unwrap();
+        assert_eq!(spread_text(&one.spread[0]), "0.250", "one seed: no spread printed");
+    }
+
+    #[test]
+    fn the_verdict_needs_separate_seed_ranges_and_says_when_there_is_one_seed() {
+        let verdict = |a: &[f32], s: &[f32]| {
+            let (a, s) = (group("av_nav", a), group("sa2_av_nav", s));
+            let (a, s): (Vec<&RunResults>, Vec<&RunResults>) = (a.iter().collect(), s.iter().collect());
+            let (a, s) = (
+                cell(&a, Bank::Embedded, Hearing::Unheard).unwrap(),
+                cell(&s, Bank::Embedded, Hearing::Unheard).unwrap(),
+            );
+            main_verdict(&a, &s, 0.01)
+        };
+        let v = verdict(&[0.1, 0.2, 0.3], &[0.4, 0.5, 0.6]);
+        assert!(v.starts_with("**SA² beats AV-Nav**") && v.contains("probability 0.05"), "{v}");
+        let v = verdict(&[0.1, 0.2, 0.5], &[0.4, 0.5, 0.6]);
+        assert!(v.starts_with("**Within the seed spread**") && v.contains("exceeds the episode noise"), "{v}");
+        let v = verdict(&[0.6, 0.5, 0.4], &[0.1, 0.2, 0.3]);
+        assert!(v.starts_with("**SA² does worse than AV-Nav**"), "{v}");
+        let v = verdict(&[0.1, 0.2], &[0.4, 0.5]);
+        assert!(v.starts_with("**SA² is ahead on every seed**") && v.contains("too few"), "2 vs 2 seeds: {v}");
+        let v = verdict(&[0.1], &[0.4, 0.5, 0.6]);
+        assert!(v.contains("AV-Nav has one seed only") && v.contains("episode noise alone"), "{v}");
+        assert_eq!(splits(3, 3), 20.0);
+    }
 }

@@ -23,6 +23,8 @@ const AV_NAV_LIGHT: Rgba = Rgba::rgb(150, 190, 225);
 const SA2: Rgba = Rgba::rgb(230, 85, 13);
 const SA2_LIGHT: Rgba = Rgba::rgb(245, 180, 140);
 const REFERENCE: Rgba = Rgba::rgb(110, 110, 110);
+/// The training budget's vertical line on the learning curves.
+const BUDGET: Rgba = Rgba::rgb(40, 40, 40);
 /// Colours of the sounds in the overlay figure, and their names for the caption.
 const SOUND_COLOURS: [Rgba; 6] = [
     Rgba::rgb(31, 119, 180),
@@ -258,6 +260,9 @@ fn learning_curves(c: &LearningCurves, family: &str) -> Result<Option<Pixmap>> {
             }
         }
     }
+    if let Some(b) = runs.iter().find_map(|r| r.budget) {
+        vlines.push(RefLine { at: b.env_steps as f64, colour: BUDGET, dashed: false });
+    }
     let chart = Chart {
         width_px: 900,
         height_px: 420,
@@ -334,6 +339,7 @@ pub fn draw_all(data: &ResultsData, scenes: &mut SceneCache) -> Result<Vec<(Stri
                     ("SA2 TEST", SA2),
                     ("SA2 VAL", SA2_LIGHT),
                     ("AV-NAV BEST", REFERENCE),
+                    ("BUDGET", BUDGET),
                 ];
                 push(figure_names::learning_curves(family), with_legend(p, &legend)?)?;
             }

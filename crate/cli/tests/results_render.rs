@@ -41,23 +41,43 @@ fn the_fixture_renders_the_papers_table_rows() {
     assert!(o.status.success(), "{}", stderr(&o));
     let doc = std::fs::read_to_string(out.join("RESULTS.md")).unwrap();
     for expected in [
-        "| AV-Nav (ours, 1 seed) | 0.600 | 0.450 | 0.300 | 0.500 | 0.250 | 0.125 |",
-        "| SA²+AV-Nav (ours, 2 seeds, mean ± sd) | 0.600 ± 0.000 | 0.500 ± 0.000 | 0.300 ± 0.000 | 0.800 ± 0.141 | \
-         0.600 ± 0.141 | 0.300 ± 0.071 |",
-        "| SA² − AV-Nav (ours) | 0.000 | +0.050 | 0.000 | +0.300 | +0.350 | +0.175 |",
+        // Three seeds each: mean ± sample sd [min–max].
+        "| AV-Nav (ours, n = 3 seeds) | 0.600 ± 0.000 [0.600–0.600] | 0.450 ± 0.000 [0.450–0.450] | 0.300 ± 0.000 \
+         [0.300–0.300] | 0.400 ± 0.100 [0.300–0.500] | 0.200 ± 0.050 [0.150–0.250] | 0.100 ± 0.025 [0.075–0.125] |",
+        "| SA²+AV-Nav (ours, n = 3 seeds) | 0.600 ± 0.000 [0.600–0.600] | 0.500 ± 0.000 [0.500–0.500] | 0.300 ± 0.000 \
+         [0.300–0.300] | 0.800 ± 0.100 [0.700–0.900] | 0.600 ± 0.100 [0.500–0.700] | 0.300 ± 0.050 [0.250–0.350] |",
+        "| SA² − AV-Nav (ours, difference of the means) | 0.000 | +0.050 | 0.000 | +0.400 | +0.400 | +0.200 |",
         "| Random (oracle stop) | 0.100 | 0.020 | 0.010 | 0.100 | 0.020 | 0.010 |",
         "| Oracle (shortest path) | 1.000 | 1.000 | 1.000 | 1.000 | 1.000 | 1.000 |",
         "| *SA²+AV-Nav, paper (Replica)* | 0.898 | 0.689 | 0.400 | 0.823 | 0.606 | 0.330 |",
-        "| AV-Nav w/o AC (location predictor only) | not run | — | — | not run | — | — | 0.749 / 0.584 / 0.292 |",
-        "| `apartment/av_nav` | AV-Nav | both banks | 0 | 1,200,000 | 1000 | 2.0 h | `0123456789` | fixture |",
-        "**SA² beats AV-Nav** on unheard sounds here, beyond the noise",
+        // The per-seed table.
+        "| `av_nav_cpu_union_seed2` | AV-Nav | 2 | embedded | 0.600 | 0.450 | 0.300 | 0.300 | 0.150 | 0.075 |",
+        // Table II: the ablation beside the main runs of its seed, the missing one "not run".
+        "| AV-Nav w/o AC (location predictor only) | 0 | 0.650 | 0.400 | 0.200 | 0.450 | 0.300 | 0.200 | 0.749 / 0.584 / \
+         0.292 |",
+        "| AV-Nav w/o LP (classifier only) | 0 | not run | — | — | not run | — | — | 0.766 / 0.588 / 0.266 |",
+        "| AV-Nav, all seeds (for scale) | 3 seeds | 0.400 ± 0.100 [0.300–0.500] |",
+        // The runs table: selected update, budget cost; the pending run; the shipped model.
+        "| `av_nav_cpu_union` | apartment | AV-Nav | 0 | both banks | 200 (240,000) | 0.050 / 0.050 (50 episodes) | \
+         300,000 | 2.0 h | `0123456789` |",
+        "| `av_nav_cpu_house` | house | AV-Nav | 0 | — | not evaluated: at update 120 when collected |",
+        "- `apartment/av_nav`: AV-Nav, seed 0, update 200 (240,000 env steps): the selected checkpoint of \
+         `av_nav_cpu_union`",
+        // The verdicts: separate seed ranges on one bank, overlapping ones on the other.
+        "**SA² beats AV-Nav** on unheard sounds here: ahead on every seed (SR [0.700–0.900] vs [0.300–0.500])",
+        "with 3 and 3 seeds, ranges this far apart come about by chance with probability 0.05",
+        "**Within the seed spread**: the seeds' SR ranges overlap (AV-Nav [0.200–0.500], SA² [0.350–0.600])",
+        "AV-Nav w/o LP (classifier only) on apartment (Replica analogue): not run (1 seed asked for)",
+        "still training when collected, so not evaluated: `av_nav_cpu_house` (update 120 of 250)",
+        "--budget-updates 250 --run runs/av_nav_cpu_union",
         "the first 100 episodes of the committed",
     ] {
         assert!(doc.contains(expected), "missing row:\n{expected}\nin:\n{doc}");
     }
     assert!(doc.contains("### house family (MP3D analogue)\n\n**Not run**"), "{doc}");
     assert!(doc.contains("**Not collected**: no `docs/results/learning_curves.json`"), "{doc}");
-    assert!(!doc.contains('†'), "models trained on both banks have heard the pack's heard sounds");
+    assert!(!doc.contains('†'), "runs trained on both banks have heard the pack's heard sounds");
+    assert!(!doc.contains("cpu_house` | AV-Nav | 0 | embedded"), "a pending run has no numbers");
 }
 
 #[test]
@@ -84,7 +104,7 @@ fn a_malformed_results_file_is_an_error_naming_the_file_and_field() {
     let o = render(&dir, &dir, false);
     assert_eq!(o.status.code(), Some(1), "an error, not a panic: {}", stderr(&o));
     let err = stderr(&o);
-    assert!(err.contains("evaluations.json") && err.contains("models[0].results[1].hearing"), "{err}");
+    assert!(err.contains("evaluations.json") && err.contains("runs[0].results[1].hearing"), "{err}");
     std::fs::write(dir.join("evaluations.json"), "{ not json").unwrap();
     let o = render(&dir, &dir, false);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));

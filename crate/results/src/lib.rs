@@ -5,11 +5,12 @@
 //! `sasavan results render` (the CLI, which draws) reads back. The schema lives here, once, so
 //! the writer and the reader cannot disagree; the doc is a pure function of these files.
 //!
-//! Four files, each with `"format": 1`:
+//! Four files, each with `"format": 2`:
 //!
-//! - [`EVALUATIONS_FILE`] ([`Evaluations`]): SR / SPL / SNA / SoftSPL / DTG of every model in
-//!   `models/index.json` and of the built-in agents, per scene family, sound bank and heard /
-//!   unheard split (the Table I and II analogues);
+//! - [`EVALUATIONS_FILE`] ([`Evaluations`]): SR / SPL / SNA / SoftSPL / DTG of every training
+//!   run's selected checkpoint (best validation-unheard SPL within the update budget) and of the
+//!   built-in agents, per scene family, sound bank and heard / unheard split (the Table I and II
+//!   analogues), with each run's env steps and wall-clock at the budget;
 //! - [`LEARNING_CURVES_FILE`] ([`LearningCurves`]): test-unheard SPL of every retained checkpoint
 //!   of the training runs, and the runs' validation curve (Fig. 3);
 //! - [`TRAJECTORIES_FILE`] ([`Trajectories`]): the few trajectories the figures draw (Fig. 4, 5
@@ -25,8 +26,9 @@ use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
-/// The `format` every results file carries; bumped when a field changes meaning.
-pub const FORMAT: u32 = 1;
+/// The `format` every results file carries; bumped when a field changes meaning (2: the tables
+/// come from training runs selected within a budget, no longer from the shipped models).
+pub const FORMAT: u32 = 2;
 pub const EVALUATIONS_FILE: &str = "evaluations.json";
 pub const LEARNING_CURVES_FILE: &str = "learning_curves.json";
 pub const TRAJECTORIES_FILE: &str = "trajectories.json";
@@ -94,12 +96,15 @@ impl Hearing {
 /// How `collect` ran, so the doc can say it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CollectSettings {
-    /// Episodes per (model, bank, split): the first N of the committed test dataset.
+    /// Episodes per (run, bank, split): the first N of the committed test dataset.
     pub episodes: u32,
     /// Seed of the sampled actions (each episode has its own stream of it).
     pub seed: u64,
     /// Greedy actions instead of sampling (the reference samples).
     pub deterministic: bool,
+    /// Checkpoints were selected among updates ≤ this, so that every run is compared at the same
+    /// training budget; `None`: among all validated updates.
+    pub budget_updates: Option<u64>,
 }
 
 /// Metrics of one (bank, heard/unheard) evaluation.
@@ -112,24 +117,64 @@ pub struct SplitResult {
     pub mean: EpisodeMetrics,
 }
 
-/// One model of `models/index.json`, with what its card says and how it scored.
+/// Where a training run stood at one update (from its `metrics.jsonl`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrainingPoint {
+    pub update: u64,
+    pub env_steps: u64,
+    /// Wall-clock of training up to this update (summed over resumes).
+    pub wall_clock_s: f64,
+}
+
+/// One training run's selected checkpoint and how it scored on the test splits.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ModelResults {
+pub struct RunResults {
+    /// The run folder's name, e.g. `sa2_av_nav_cpu_union_seed1`.
+    pub run: String,
+    pub family: String,
+    /// `av_nav`, `sa2_av_nav`, `av_nav_classifier_only` or `av_nav_location_only` (from the
+    /// run's config: which SA² heads it trains).
+    pub method: String,
+    pub seed: u64,
+    /// The banks it trained on (`data.sounds` of its config: `embedded`, `real` or `both`).
+    pub trained_sounds: String,
+    pub git_commit: Option<String>,
+    /// The checkpoint file evaluated, relative to the run folder.
+    pub checkpoint: String,
+    /// The selected update: best validation-unheard SPL, SoftSPL breaking ties, among the
+    /// validated updates ≤ the budget that kept a checkpoint.
+    pub selected: TrainingPoint,
+    /// The validation metrics that selected it, and from how many episodes.
+    pub selected_val: EpisodeMetrics,
+    pub validation_episodes: u32,
+    /// The run at the budget (or at its last update when no budget was set): its training cost.
+    pub at_budget: TrainingPoint,
+    pub results: Vec<SplitResult>,
+}
+
+/// A run that was given to `collect` but has not reached the budget yet: not evaluated, so
+/// that no row mixes budgets. The doc lists it as in training.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PendingRun {
+    pub run: String,
+    pub family: String,
+    pub method: String,
+    pub seed: u64,
+    /// The last update in its `metrics.jsonl` (0 when none yet).
+    pub updates: u64,
+}
+
+/// A model of `models/index.json` (what the viewer ships), for the doc to say which run and
+/// update each one is; the tables evaluate the runs, not these files.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ShippedModel {
     /// The index id, e.g. `apartment/av_nav`.
     pub id: String,
     pub family: String,
-    /// `av_nav`, `sa2_av_nav`, `av_nav_classifier_only` or `av_nav_location_only`.
     pub method: String,
     pub seed: u64,
-    pub env_steps: u64,
     pub updates: u64,
-    pub wall_clock_s: f64,
-    pub git_commit: Option<String>,
-    /// The banks it trained on (`data.sounds` of its config: `embedded`, `real` or `both`).
-    pub trained_sounds: String,
-    /// The card's notes (e.g. "preliminary: …").
-    pub notes: String,
-    pub results: Vec<SplitResult>,
+    pub env_steps: u64,
 }
 
 /// A built-in agent (random, random with oracle stop, shortest path) on the same episodes. Its
@@ -149,7 +194,11 @@ pub struct BaselineResults {
 pub struct Evaluations {
     pub format: u32,
     pub settings: CollectSettings,
-    pub models: Vec<ModelResults>,
+    /// The evaluated runs, in the order given to `collect`.
+    pub runs: Vec<RunResults>,
+    /// Runs given that had not reached the budget.
+    pub pending: Vec<PendingRun>,
+    pub shipped: Vec<ShippedModel>,
     pub baselines: Vec<BaselineResults>,
 }
 
@@ -175,6 +224,9 @@ pub struct RunCurve {
     pub test_unheard: Vec<CurvePoint>,
     /// The validation curve the run logged in `metrics.jsonl` (what selected the checkpoint).
     pub validation: Vec<CurvePoint>,
+    /// The run at the selection budget (the figure marks it); `None` without a budget or
+    /// before the run reached it.
+    pub budget: Option<TrainingPoint>,
 }
 
 /// `docs/results/learning_curves.json`.
@@ -205,7 +257,7 @@ pub struct TaskGeometry {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PathRun {
     pub method: String,
-    /// The model index id that walked it.
+    /// What walked it: the training run's name (or a `models/index.json` id).
     pub model_id: String,
     pub sound: String,
     /// Seed of the sampled actions.
@@ -276,6 +328,23 @@ versioned!(Evaluations, LearningCurves, Trajectories, Consistency);
 
 /// Parses a results file's text; `file` names it in errors, with the failing field's path.
 pub fn parse<T: DeserializeOwned + Versioned>(text: &str, file: &str) -> Result<T, ResultsError> {
+    // The format first: a file of another format fails on its first changed field otherwise,
+    // which would hide the reason.
+    #[derive(Deserialize)]
+    struct FormatOnly {
+        format: u32,
+    }
+    if let Ok(FormatOnly { format }) = serde_json::from_str::<FormatOnly>(text) {
+        if format != FORMAT {
+            return Err(ResultsError::Field {
+                file: file.to_string(),
+                field: "format".into(),
+                reason: format!(
+                    "format {format} is not supported (this build reads {FORMAT}; run `sasavan results collect` again)"
+                ),
+            });
+        }
+    }
     let de = &mut serde_json::Deserializer::from_str(text);
     let value: T = serde_path_to_error::deserialize(de).map_err(|e| {
         let field = e.path().to_string();
@@ -353,6 +422,34 @@ pub fn compact_path(points: impl IntoIterator<Item = [f32; 2]>) -> Vec<[f32; 2]>
     out
 }
 
+/// A metric over seeds: mean, sample standard deviation (n − 1 in the denominator, the unbiased
+/// variance; 0 for one seed) and the range. With 2–3 seeds the sd is itself very uncertain,
+/// which is why the doc prints the range next to it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Spread {
+    pub n: usize,
+    pub mean: f64,
+    pub sd: f64,
+    pub min: f64,
+    pub max: f64,
+}
+
+impl Spread {
+    /// `None` for no values.
+    pub fn of(values: &[f64]) -> Option<Spread> {
+        let n = values.len();
+        if n == 0 {
+            return None;
+        }
+        let mean = values.iter().sum::<f64>() / n as f64;
+        let sd =
+            if n > 1 { (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt() } else { 0.0 };
+        let min = values.iter().copied().fold(f64::INFINITY, f64::min);
+        let max = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        Some(Spread { n, mean, sd, min, max })
+    }
+}
+
 /// A human-readable name of a method, as the paper writes it.
 pub fn method_label(method: &str) -> &str {
     match method {
@@ -369,20 +466,22 @@ mod tests {
     use super::*;
 
     fn evaluations() -> Evaluations {
+        let point = TrainingPoint { update: 250, env_steps: 300_000, wall_clock_s: 2.0 };
         Evaluations {
             format: FORMAT,
-            settings: CollectSettings { episodes: 10, seed: 0, deterministic: false },
-            models: vec![ModelResults {
-                id: "apartment/av_nav".into(),
+            settings: CollectSettings { episodes: 10, seed: 0, deterministic: false, budget_updates: Some(250) },
+            runs: vec![RunResults {
+                run: "av_nav_cpu_union".into(),
                 family: "apartment".into(),
                 method: "av_nav".into(),
                 seed: 0,
-                env_steps: 1000,
-                updates: 1,
-                wall_clock_s: 2.0,
+                trained_sounds: "both".into(),
                 git_commit: None,
-                trained_sounds: "embedded".into(),
-                notes: String::new(),
+                checkpoint: "checkpoints/ckpt-000250.ckpt".into(),
+                selected: point,
+                selected_val: EpisodeMetrics::default(),
+                validation_episodes: 50,
+                at_budget: point,
                 results: vec![SplitResult {
                     bank: Bank::Embedded,
                     hearing: Hearing::Unheard,
@@ -390,6 +489,8 @@ mod tests {
                     mean: EpisodeMetrics::default(),
                 }],
             }],
+            pending: Vec::new(),
+            shipped: Vec::new(),
             baselines: Vec::new(),
         }
     }
@@ -406,12 +507,12 @@ mod tests {
         let text = serde_json::to_string(&evaluations()).unwrap().replace("\"embedded\"", "\"vinyl\"");
         let err = parse::<Evaluations>(&text, "docs/results/evaluations.json").unwrap_err().to_string();
         assert!(err.contains("docs/results/evaluations.json"), "{err}");
-        assert!(err.contains("models[0].results[0].bank"), "{err}");
+        assert!(err.contains("runs[0].results[0].bank"), "{err}");
     }
 
     #[test]
     fn a_missing_field_and_a_missing_file_are_errors_not_panics() {
-        let err = parse::<Evaluations>("{\"format\": 1, \"models\": []}", "e.json").unwrap_err().to_string();
+        let err = parse::<Evaluations>("{\"format\": 2, \"runs\": []}", "e.json").unwrap_err().to_string();
         assert!(err.contains("e.json") && err.contains("settings"), "{err}");
         let err = read::<Evaluations>(Path::new("/nonexistent-dir"), EVALUATIONS_FILE).unwrap_err().to_string();
         assert!(err.contains("/nonexistent-dir/evaluations.json"), "{err}");
@@ -424,6 +525,19 @@ mod tests {
         e.format = 99;
         let err = parse::<Evaluations>(&serde_json::to_string(&e).unwrap(), "e.json").unwrap_err().to_string();
         assert!(err.contains("format 99"), "{err}");
+    }
+
+    #[test]
+    fn the_seed_spread_is_the_sample_sd_and_the_range() {
+        assert_eq!(Spread::of(&[]), None);
+        let one = Spread::of(&[0.25]).unwrap();
+        assert_eq!((one.n, one.mean, one.sd, one.min, one.max), (1, 0.25, 0.0, 0.25, 0.25), "one seed: no spread");
+        // 0.1, 0.2, 0.6: mean 0.3, squared deviations 0.04 + 0.01 + 0.09 = 0.14, / (3 − 1) = 0.07.
+        let s = Spread::of(&[0.2, 0.6, 0.1]).unwrap();
+        assert_eq!(s.n, 3);
+        assert!((s.mean - 0.3).abs() < 1e-12, "{s:?}");
+        assert!((s.sd - 0.07f64.sqrt()).abs() < 1e-12, "sample sd (n − 1): {s:?}");
+        assert_eq!((s.min, s.max), (0.1, 0.6));
     }
 
     #[test]

@@ -1,46 +1,63 @@
-//! `sasavan-train results collect` (what `sasavan results collect` runs): evaluates the shipped
-//! policies, the built-in agents and the training runs' checkpoints, and writes the results
-//! files of `sasavan_results` to `docs/results/`, from which `sasavan results render` writes
-//! `docs/RESULTS.md`. This is the slow half of the pipeline; rendering never evaluates.
+//! `sasavan-train results collect` (what `sasavan results collect` runs): evaluates the training
+//! runs' selected checkpoints, the built-in agents and the runs' learning curves, and writes the
+//! results files of `sasavan_results` to `docs/results/`, from which `sasavan results render`
+//! writes `docs/RESULTS.md`. This is the slow half of the pipeline; rendering never evaluates.
 //!
-//! Everything is a function of the committed data, the models, the run folders and the seeds:
-//! each model sees the same first N episodes of `test_heard` / `test_unheard`; the recorded
-//! pack's sounds are re-drawn with one fixed seed for every model; each episode samples its
-//! actions from its own stream (seed, episode index), so the cross-sound runs of a task share
-//! their random numbers and differ only by what the agent hears.
+//! Everything is a function of the committed data, the run folders and the seeds: each run's
+//! checkpoint is chosen on validation only (best validation-unheard SPL, SoftSPL breaking ties,
+//! among updates ≤ the budget: `publish::select_checkpoint`), every checkpoint sees the same
+//! first N episodes of `test_heard` / `test_unheard`; the recorded pack's sounds are re-drawn
+//! with one fixed seed for every run; each episode samples its actions from its own stream
+//! (seed, episode index), so the cross-sound runs of a task share their random numbers and
+//! differ only by what the agent hears.
+//!
+//! The slow evaluations are cached under `<out>/cache/` ([`Memo`]), keyed by everything that
+//! determines them (the checkpoint's digest, episodes, seeds, budget), so re-running `collect`
+//! as more runs finish evaluates only what is new.
 
 use crate::checkpoint::{apply_parameters, Checkpoint};
 use crate::data::{self, Dataset, EvalBank, EvalSounds, SoundChoice};
 use crate::eval::{self, BatchPolicy, BurnPolicy, EvalEpisode, EvalOptions, OnnxPolicy};
 use crate::publish::{self, ModelIndex};
-use crate::train::{build_model, read_metrics};
+use crate::train::{build_model, UpdateRecord};
 use crate::TrainConfig;
 use anyhow::{bail, Context, Result};
 use burn::tensor::Device;
 use sasavan_policy::{ModelCard, PolicyRunner};
 use sasavan_results::{
     compact_path, Bank, BaselineResults, CollectSettings, Consistency, CurvePoint, Evaluations, Hearing, Layout,
-    LearningCurves, MethodConsistency, ModelResults, PathRun, RunCurve, SplitResult, TaskGeometry, TaskRuns,
-    Trajectories, CONSISTENCY_FILE, EVALUATIONS_FILE, FORMAT, LEARNING_CURVES_FILE, TRAJECTORIES_FILE,
+    LearningCurves, MethodConsistency, PathRun, PendingRun, RunCurve, RunResults, ShippedModel, SplitResult,
+    TaskGeometry, TaskRuns, TrainingPoint, Trajectories, CONSISTENCY_FILE, EVALUATIONS_FILE, FORMAT,
+    LEARNING_CURVES_FILE, TRAJECTORIES_FILE,
 };
 use sasavan_sim::agents::{builtin_agent, run_episode, BUILTIN_AGENTS};
 use sasavan_sim::audio::bank::SoundSplit;
 use sasavan_sim::consistency::mean_pairwise_divergence;
+use sasavan_sim::digest::Fnv1a;
 use sasavan_sim::env::{AudioGoalEnv, EnvConfig};
 use sasavan_sim::episode::Episode;
+use sasavan_sim::scene_gen::Family;
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Seed of the re-drawn recorded-pack sounds: the one `sasavan-train eval` uses for a seed-0
-/// run (`run.seed + 1`), fixed here so that every model, whatever its seed, hears the same.
+/// run (`run.seed + 1`), fixed here so that every run, whatever its seed, hears the same.
 const RESOUND_SEED: u64 = 1;
+/// The cache folder under the results folder.
+pub const CACHE_DIR: &str = "cache";
+/// The main methods: the learning curves and the figures compare these two.
+const AV_NAV: &str = "av_nav";
+const SA2_AV_NAV: &str = "sa2_av_nav";
 
 /// The parts `collect` can write, one results file each.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Part {
-    /// Table I / II: every model and built-in agent, per bank and heard / unheard.
+    /// Table I / II: every run's selected checkpoint and the built-in agents, per bank and
+    /// heard / unheard.
     Evaluations,
-    /// Fig. 3: test-unheard SPL of every retained checkpoint of the `--run` folders.
+    /// Fig. 3: test-unheard SPL of every retained checkpoint of the lowest-seed main runs.
     Curves,
     /// Fig. 4 and 5 trajectories.
     Trajectories,
@@ -56,6 +73,8 @@ pub struct CollectOptions {
     pub parts: Vec<Part>,
     pub episodes: u32,
     pub runs: Vec<PathBuf>,
+    /// Checkpoints are selected among updates ≤ this; runs short of it are pending.
+    pub budget_updates: Option<u64>,
     pub curve_episodes: u32,
     /// At most this many checkpoints per run, evenly spaced (the first and the last included).
     pub curve_points: u32,
@@ -65,27 +84,60 @@ pub struct CollectOptions {
     pub parallel: usize,
 }
 
-/// A shipped model, loaded.
-struct Model {
+/// Where a policy's weights come from.
+#[derive(Clone, Debug)]
+enum Source {
+    /// An exported ONNX file, run by tract as in the viewer.
+    Onnx(PathBuf),
+    /// A training checkpoint, run by the burn network.
+    Checkpoint(PathBuf),
+}
+
+/// A policy the figures run: a run's selected checkpoint or a shipped model.
+#[derive(Clone, Debug)]
+struct Agent {
+    /// The run name or the index id.
     id: String,
     method: String,
     family: String,
-    card: ModelCard,
     config: TrainConfig,
-    runner_file: PathBuf,
+    source: Source,
 }
 
-impl Model {
-    fn policy(&self) -> Result<OnnxPolicy> {
-        let file = self.runner_file.display().to_string();
-        let bytes = std::fs::read(&self.runner_file).with_context(|| format!("reading {file}"))?;
-        Ok(OnnxPolicy { runner: PolicyRunner::from_bytes(&bytes, &file)? })
+impl Agent {
+    fn policy(&self) -> Result<Box<dyn BatchPolicy>> {
+        match &self.source {
+            Source::Onnx(path) => {
+                let file = path.display().to_string();
+                let bytes = std::fs::read(path).with_context(|| format!("reading {file}"))?;
+                Ok(Box::new(OnnxPolicy { runner: PolicyRunner::from_bytes(&bytes, &file)? }))
+            }
+            Source::Checkpoint(path) => {
+                let ckpt = Checkpoint::load(path)?;
+                Ok(Box::new(burn_policy(&ckpt, path)?))
+            }
+        }
     }
 }
 
-fn load_models(index_path: &Path) -> Result<Vec<Model>> {
+fn burn_policy(ckpt: &Checkpoint, path: &Path) -> Result<BurnPolicy> {
+    let cfg = &ckpt.header.config;
+    let net = apply_parameters(build_model(cfg, &Device::flex())?, &ckpt.parameters, &path.display().to_string())?;
+    Ok(BurnPolicy::new(&net))
+}
+
+/// The models of `models/index.json` with their cards: the doc's listing and, when no run is
+/// given, the figures' policies. No index file: none.
+fn load_models(index_path: &Path) -> Result<Vec<(Agent, ShippedModel)>> {
     let file = index_path.display().to_string();
-    let text = std::fs::read_to_string(index_path).with_context(|| format!("reading {file}"))?;
+    let text = match std::fs::read_to_string(index_path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            eprintln!("note: no {file}: no shipped models to list");
+            return Ok(Vec::new());
+        }
+        Err(e) => return Err(e).with_context(|| format!("reading {file}")),
+    };
     let index: ModelIndex = serde_json::from_str(&text).with_context(|| format!("{file}: not a models index"))?;
     let base = index_path.parent().unwrap_or(Path::new("."));
     let mut models = Vec::new();
@@ -97,16 +149,264 @@ fn load_models(index_path: &Path) -> Result<Vec<Model>> {
         let card = ModelCard::from_json(&card_text, &card_name)?;
         let config: TrainConfig = serde_json::from_value(card.config.clone())
             .with_context(|| format!("{card_name}: config: not a training config"))?;
-        models.push(Model {
+        let agent = Agent {
             id: entry.id.clone(),
             method: entry.method.clone(),
             family: entry.family.clone(),
-            card,
             config,
-            runner_file: base.join(&entry.onnx),
-        });
+            source: Source::Onnx(base.join(&entry.onnx)),
+        };
+        let listing = ShippedModel {
+            id: entry.id.clone(),
+            family: entry.family.clone(),
+            method: entry.method.clone(),
+            seed: card.seed,
+            updates: card.updates,
+            env_steps: card.env_steps,
+        };
+        models.push((agent, listing));
     }
     Ok(models)
+}
+
+/// A training run folder, read: its config, its metrics and where it stands against the budget.
+struct Run {
+    dir: PathBuf,
+    name: String,
+    config: TrainConfig,
+    method: &'static str,
+    records: Vec<UpdateRecord>,
+    /// The run at the budget; `None` while it has not reached it.
+    at_budget: Option<TrainingPoint>,
+}
+
+fn training_point(r: &UpdateRecord) -> TrainingPoint {
+    TrainingPoint { update: r.update, env_steps: r.env_steps, wall_clock_s: r.wall_clock_s }
+}
+
+/// Reads a run folder (`config.toml`, `metrics.jsonl`); errors name the file and field.
+fn load_run(dir: &Path, budget: Option<u64>) -> Result<Run> {
+    let name = dir
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .with_context(|| format!("{}: not a run folder", dir.display()))?;
+    let config = TrainConfig::from_file(&dir.join("config.toml"))
+        .with_context(|| format!("run {name}: the run folder's config.toml names its method, family and seed"))?;
+    let records = publish::read_run_metrics(dir)?;
+    let at_budget = at_budget(&records, budget);
+    Ok(Run { dir: dir.to_path_buf(), name, method: publish::method_name(&config), config, records, at_budget })
+}
+
+/// The run at update `budget` (the last record when there is no budget); `None` before the
+/// run logged it.
+fn at_budget(records: &[UpdateRecord], budget: Option<u64>) -> Option<TrainingPoint> {
+    match budget {
+        None => records.last().map(training_point),
+        Some(b) => records.iter().find(|r| r.update == b).map(training_point),
+    }
+}
+
+/// A run's selected checkpoint, loaded, with the digest that keys its cached evaluation.
+struct Chosen {
+    selection: publish::Selection,
+    checkpoint: Checkpoint,
+    digest: String,
+}
+
+fn file_digest(path: &Path) -> Result<(Vec<u8>, String)> {
+    let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut h = Fnv1a::default();
+    h.bytes(&bytes);
+    Ok((bytes, format!("{:016x}", h.finish())))
+}
+
+fn choose(run: &Run, budget: Option<u64>) -> Result<Chosen> {
+    let selection = publish::select_checkpoint(&run.dir, &run.records, budget)?;
+    let (bytes, digest) = file_digest(&selection.file)?;
+    let file = selection.file.display().to_string();
+    let checkpoint = Checkpoint::from_bytes(&bytes, &file)?;
+    let cfg = &checkpoint.header.config;
+    // The checkpoint's own config is what trained; config.toml only labels the run.
+    if publish::method_name(cfg) != run.method
+        || cfg.data.family != run.config.data.family
+        || cfg.run.seed != run.config.run.seed
+    {
+        bail!(
+            "{file}: its config (method {}, family {}, seed {}) is not the run folder's config.toml (method {}, family {}, \
+             seed {})",
+            publish::method_name(cfg),
+            cfg.data.family,
+            cfg.run.seed,
+            run.method,
+            run.config.data.family,
+            run.config.run.seed
+        );
+    }
+    Ok(Chosen { selection, checkpoint, digest })
+}
+
+fn relative(path: &Path, base: &Path) -> String {
+    path.strip_prefix(base).unwrap_or(path).to_string_lossy().replace('\\', "/")
+}
+
+/// One cached value and what determines it.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct MemoEntry<K, V> {
+    key: K,
+    value: V,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+struct MemoFile<K, V> {
+    format: u32,
+    entries: Vec<MemoEntry<K, V>>,
+}
+
+/// A cache file of slow evaluations (`<out>/cache/<name>.json`): values keyed by everything that
+/// determines them, reused when the key is unchanged. Saved after every new value, so an
+/// interrupted collect keeps what it finished; entries not asked for again are dropped on
+/// [`Memo::save`]. An unreadable file is a warning naming the file and field, and is
+/// re-evaluated: it is a cache, not a result.
+struct Memo<K, V> {
+    dir: PathBuf,
+    name: String,
+    old: Vec<MemoEntry<K, V>>,
+    kept: Vec<MemoEntry<K, V>>,
+}
+
+impl<K, V> Memo<K, V>
+where
+    K: Serialize + DeserializeOwned + PartialEq + Clone,
+    V: Serialize + DeserializeOwned + Clone,
+{
+    fn open(out_dir: &Path, name: &str) -> Memo<K, V> {
+        let dir = out_dir.join(CACHE_DIR);
+        let path = dir.join(name);
+        let old = match std::fs::read_to_string(&path) {
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Vec::new(),
+            Err(e) => {
+                eprintln!("warning: {}: {e}; evaluating again", path.display());
+                Vec::new()
+            }
+            Ok(text) => {
+                let de = &mut serde_json::Deserializer::from_str(&text);
+                match serde_path_to_error::deserialize::<_, MemoFile<K, V>>(de) {
+                    Ok(f) if f.format == FORMAT => f.entries,
+                    Ok(f) => {
+                        eprintln!(
+                            "note: {}: cache format {} (not {FORMAT}); evaluating again",
+                            path.display(),
+                            f.format
+                        );
+                        Vec::new()
+                    }
+                    Err(e) => {
+                        eprintln!("warning: {}: field `{}`: {}; evaluating again", path.display(), e.path(), e.inner());
+                        Vec::new()
+                    }
+                }
+            }
+        };
+        Memo { dir, name: name.to_string(), old, kept: Vec::new() }
+    }
+
+    fn get(&mut self, key: &K) -> Option<V> {
+        let value = self.old.iter().find(|e| &e.key == key)?.value.clone();
+        if self.kept.iter().all(|e| &e.key != key) {
+            self.kept.push(MemoEntry { key: key.clone(), value: value.clone() });
+        }
+        Some(value)
+    }
+
+    fn put(&mut self, key: K, value: V) -> Result<()> {
+        self.kept.retain(|e| e.key != key);
+        self.kept.push(MemoEntry { key, value });
+        self.save()
+    }
+
+    fn save(&self) -> Result<()> {
+        let file = MemoFile { format: FORMAT, entries: self.kept.clone() };
+        sasavan_results::write(&self.dir, &self.name, &file, Layout::Pretty)?;
+        Ok(())
+    }
+}
+
+/// What determines a run's evaluation: its cache key.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct RunKey {
+    /// The checkpoint file, relative to the run folder, and its FNV-1a digest.
+    checkpoint: String,
+    checkpoint_fnv1a: String,
+    budget_updates: Option<u64>,
+    episodes: u32,
+    seed: u64,
+    deterministic: bool,
+    resound_seed: u64,
+}
+
+/// What determines a family's built-in agent results.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct BaselineKey {
+    family: String,
+    episodes: u32,
+    seed: u64,
+}
+
+/// What determines one learning-curve point.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct CurveKey {
+    checkpoint: String,
+    checkpoint_fnv1a: String,
+    episodes: u32,
+    seed: u64,
+}
+
+/// Progress over a part's evaluations, printed as a line per finished piece (the per-episode bar
+/// of `eval::evaluate` shows only on a terminal): a bar, the time so far and an estimate of the
+/// time left from the episodes done so far (episodes differ in length, so it is rough).
+struct Progress {
+    label: &'static str,
+    total_episodes: u64,
+    done_episodes: u64,
+    started: Instant,
+}
+
+impl Progress {
+    fn new(label: &'static str, total_episodes: u64) -> Progress {
+        Progress { label, total_episodes, done_episodes: 0, started: Instant::now() }
+    }
+
+    fn advance(&mut self, episodes: u64, what: &str) {
+        self.done_episodes += episodes;
+        let elapsed = self.started.elapsed().as_secs_f64();
+        let fraction = self.done_episodes as f64 / self.total_episodes.max(1) as f64;
+        let width = 24;
+        let filled = ((fraction * width as f64).round() as usize).min(width);
+        let left = if self.done_episodes > 0 { elapsed / fraction - elapsed } else { f64::NAN };
+        eprintln!(
+            "{} [{}{}] {}/{} episodes, {} elapsed, ~{} left — {what}",
+            self.label,
+            "=".repeat(filled),
+            " ".repeat(width - filled),
+            self.done_episodes,
+            self.total_episodes,
+            duration(elapsed),
+            duration(left)
+        );
+    }
+}
+
+/// `1 h 05 min`, `4 min 10 s`, `12 s`.
+fn duration(s: f64) -> String {
+    if !s.is_finite() {
+        return "?".into();
+    }
+    let s = s.round() as u64;
+    match s {
+        0..60 => format!("{s} s"),
+        60..3600 => format!("{} min {:02} s", s / 60, s % 60),
+        _ => format!("{} h {:02} min", s / 3600, (s % 3600) / 60),
+    }
 }
 
 fn eval_options(seed: u64, parallel: usize, keep_trajectories: bool) -> EvalOptions {
@@ -151,31 +451,41 @@ fn first(n: u32, data: &Dataset) -> Vec<u32> {
 /// Runs every selected part and writes its file; returns the files written.
 pub fn collect(options: &CollectOptions) -> Result<Vec<PathBuf>> {
     let models = load_models(&options.models_index)?;
+    let runs: Vec<Run> = options.runs.iter().map(|d| load_run(d, options.budget_updates)).collect::<Result<_>>()?;
     let mut written = Vec::new();
     for part in &options.parts {
         let started = Instant::now();
         let path = match part {
             Part::Evaluations => {
-                let e = evaluations(&models, options)?;
+                let shipped = models.iter().map(|(_, s)| s.clone()).collect();
+                let e = evaluations(&runs, shipped, options)?;
                 sasavan_results::write(&options.out_dir, EVALUATIONS_FILE, &e, Layout::Pretty)?
             }
             Part::Curves => {
-                if options.runs.is_empty() {
+                if runs.is_empty() {
                     eprintln!(
-                        "curves: no --run folders given (the model cards do not name their runs); {} left as it is",
+                        "curves: no --run folders given; {} left as it is",
                         options.out_dir.join(LEARNING_CURVES_FILE).display()
                     );
                     continue;
                 }
-                let c = learning_curves(options)?;
+                let c = learning_curves(&runs, options)?;
                 sasavan_results::write(&options.out_dir, LEARNING_CURVES_FILE, &c, Layout::Pretty)?
             }
             Part::Trajectories => {
-                let t = trajectories(&models, options)?;
+                let Some(agents) = figure_agents(&runs, &models, options.budget_updates)? else {
+                    eprintln!("trajectories: {NO_FIGURE_PAIR}; {TRAJECTORIES_FILE} left as it is");
+                    continue;
+                };
+                let t = trajectories(&agents, options)?;
                 sasavan_results::write(&options.out_dir, TRAJECTORIES_FILE, &t, Layout::Compact)?
             }
             Part::Consistency => {
-                let (c, examples) = consistency(&models, options)?;
+                let Some(agents) = figure_agents(&runs, &models, options.budget_updates)? else {
+                    eprintln!("consistency: {NO_FIGURE_PAIR}; {CONSISTENCY_FILE} left as it is");
+                    continue;
+                };
+                let (c, examples) = consistency(&agents, options)?;
                 // The overlay figure's runs go with the other trajectories.
                 let mut t = sasavan_results::read_optional::<Trajectories>(&options.out_dir, TRAJECTORIES_FILE)?
                     .unwrap_or(Trajectories {
@@ -189,104 +499,237 @@ pub fn collect(options: &CollectOptions) -> Result<Vec<PathBuf>> {
                 sasavan_results::write(&options.out_dir, CONSISTENCY_FILE, &c, Layout::Pretty)?
             }
         };
-        eprintln!("{part:?}: wrote {} in {:.0} s", path.display(), started.elapsed().as_secs_f64());
+        eprintln!("{part:?}: wrote {} in {}", path.display(), duration(started.elapsed().as_secs_f64()));
         written.push(path);
     }
     Ok(written)
 }
 
-fn evaluations(models: &[Model], options: &CollectOptions) -> Result<Evaluations> {
-    let mut out = Vec::new();
-    let total = models.len() * Bank::ALL.len() * Hearing::ALL.len();
-    let mut done = 0;
-    for model in models {
-        let mut policy = model.policy()?;
-        let mut results = Vec::new();
-        for bank in Bank::ALL {
-            for hearing in Hearing::ALL {
-                done += 1;
-                eprintln!(
-                    "[{done}/{total}] {} on test_{} sounds from the {} bank",
-                    model.id,
-                    hearing.name(),
-                    bank.name()
-                );
-                let data = test_data(&model.config, hearing, Some(bank))
-                    .with_context(|| format!("{}: {} bank, {}", model.id, bank.name(), hearing.test_dataset()))?;
-                let indices = first(options.episodes, &data);
-                let report = eval::evaluate(
-                    &mut policy,
-                    &data,
-                    &model.config.env,
-                    &indices,
-                    &eval_options(options.seed, options.parallel, false),
-                )
-                .map_err(anyhow::Error::msg)?;
-                eprintln!("    SR {:.3} SPL {:.3} SNA {:.3}", report.mean.success, report.mean.spl, report.mean.sna);
-                results.push(SplitResult { bank, hearing, episodes: report.episodes, mean: report.mean });
-            }
-        }
-        out.push(ModelResults {
-            id: model.id.clone(),
-            family: model.family.clone(),
-            method: model.method.clone(),
-            seed: model.card.seed,
-            env_steps: model.card.env_steps,
-            updates: model.card.updates,
-            wall_clock_s: model.card.wall_clock_s,
-            git_commit: model.card.git_commit.clone(),
-            trained_sounds: format!("{:?}", model.config.data.sounds).to_lowercase(),
-            notes: model.card.notes.clone(),
-            results,
-        });
-    }
-    let mut baselines = Vec::new();
-    let mut families: Vec<&Model> = Vec::new();
-    for m in models {
-        if families.iter().all(|f| f.family != m.family) {
-            families.push(m);
-        }
-    }
-    for model in families {
-        // The built-in agents act on privileged information only: hearing would be wasted work.
-        let mut env = model.config.env.clone();
-        env.audio.enabled = false;
+/// Evaluates one checkpoint on the four test cells (bank × heard / unheard).
+fn evaluate_cells(
+    name: &str,
+    ckpt: &Checkpoint,
+    file: &Path,
+    options: &CollectOptions,
+    progress: &mut Progress,
+) -> Result<Vec<SplitResult>> {
+    let cfg = &ckpt.header.config;
+    let mut policy = burn_policy(ckpt, file)?;
+    let mut results = Vec::new();
+    for bank in Bank::ALL {
         for hearing in Hearing::ALL {
-            let data = test_data(&model.config, hearing, Some(Bank::Embedded))?;
+            let started = Instant::now();
+            let data = test_data(cfg, hearing, Some(bank))
+                .with_context(|| format!("{name}: {} bank, {}", bank.name(), hearing.test_dataset()))?;
+            let indices = first(options.episodes, &data);
+            let report = eval::evaluate(
+                &mut policy,
+                &data,
+                &cfg.env,
+                &indices,
+                &eval_options(options.seed, options.parallel, false),
+            )
+            .map_err(anyhow::Error::msg)?;
+            progress.advance(
+                u64::from(options.episodes),
+                &format!(
+                    "{name} {} {} bank: SR {:.3} SPL {:.3} SNA {:.3} ({})",
+                    hearing.test_dataset(),
+                    bank.name(),
+                    report.mean.success,
+                    report.mean.spl,
+                    report.mean.sna,
+                    duration(started.elapsed().as_secs_f64())
+                ),
+            );
+            results.push(SplitResult { bank, hearing, episodes: report.episodes, mean: report.mean });
+        }
+    }
+    Ok(results)
+}
+
+fn evaluations(runs: &[Run], shipped: Vec<ShippedModel>, options: &CollectOptions) -> Result<Evaluations> {
+    let budget = options.budget_updates;
+    let mut pending = Vec::new();
+    // Select every run's checkpoint and look up its cache first, so the progress can say how
+    // much is left.
+    let mut plan = Vec::new();
+    for run in runs {
+        if run.at_budget.is_none() {
+            let updates = run.records.last().map_or(0, |r| r.update);
+            eprintln!(
+                "{}: at update {updates} of the budget {}: pending, not evaluated",
+                run.name,
+                budget.map_or("—".into(), |b| b.to_string())
+            );
+            pending.push(PendingRun {
+                run: run.name.clone(),
+                family: run.config.data.family.clone(),
+                method: run.method.to_string(),
+                seed: run.config.run.seed,
+                updates,
+            });
+            continue;
+        }
+        let chosen = choose(run, budget)?;
+        let key = RunKey {
+            checkpoint: relative(&chosen.selection.file, &run.dir),
+            checkpoint_fnv1a: chosen.digest.clone(),
+            budget_updates: budget,
+            episodes: options.episodes,
+            seed: options.seed,
+            deterministic: false,
+            resound_seed: RESOUND_SEED,
+        };
+        let mut memo: Memo<RunKey, RunResults> = Memo::open(&options.out_dir, &format!("run-{}.json", run.name));
+        let cached = memo.get(&key);
+        plan.push((run, chosen, key, memo, cached));
+    }
+    let cells = Bank::ALL.len() * Hearing::ALL.len();
+    let to_do = plan.iter().filter(|p| p.4.is_none()).count();
+    eprintln!(
+        "evaluations: {} runs ({} cached, {to_do} to evaluate: {} cells × {} episodes each), {} pending",
+        plan.len(),
+        plan.len() - to_do,
+        cells,
+        options.episodes,
+        pending.len()
+    );
+    let mut progress = Progress::new("evaluations", (to_do * cells) as u64 * u64::from(options.episodes));
+    let mut out = Vec::new();
+    for (run, chosen, key, mut memo, cached) in plan {
+        let result = match cached {
+            Some(r) => {
+                eprintln!("{}: update {} from the cache", run.name, r.selected.update);
+                memo.save()?;
+                r
+            }
+            None => {
+                let ckpt = &chosen.checkpoint;
+                eprintln!(
+                    "{}: update {} (validation SPL {:.3}, SoftSPL {:.3}), {}",
+                    run.name,
+                    chosen.selection.update,
+                    chosen.selection.val.spl,
+                    chosen.selection.val.softspl,
+                    key.checkpoint
+                );
+                let results = evaluate_cells(&run.name, ckpt, &chosen.selection.file, options, &mut progress)?;
+                let p = &ckpt.header.progress;
+                let r = RunResults {
+                    run: run.name.clone(),
+                    family: run.config.data.family.clone(),
+                    method: run.method.to_string(),
+                    seed: run.config.run.seed,
+                    trained_sounds: format!("{:?}", run.config.data.sounds).to_lowercase(),
+                    git_commit: ckpt.header.git_commit.clone(),
+                    checkpoint: key.checkpoint.clone(),
+                    selected: TrainingPoint { update: p.updates, env_steps: p.env_steps, wall_clock_s: p.wall_clock_s },
+                    selected_val: chosen.selection.val,
+                    validation_episodes: ckpt.header.config.run.validation_episodes,
+                    at_budget: run.at_budget.context("a run past the budget has its budget point")?,
+                    results,
+                };
+                memo.put(key, r.clone())?;
+                r
+            }
+        };
+        out.push(result);
+    }
+    let baselines = baselines(runs, options)?;
+    Ok(Evaluations {
+        format: FORMAT,
+        settings: CollectSettings {
+            episodes: options.episodes,
+            seed: options.seed,
+            deterministic: false,
+            budget_updates: budget,
+        },
+        runs: out,
+        pending,
+        shipped,
+        baselines,
+    })
+}
+
+/// The built-in agents on every family's test splits (they need no run of that family: they act
+/// on privileged information only, not on what they hear).
+fn baselines(runs: &[Run], options: &CollectOptions) -> Result<Vec<BaselineResults>> {
+    let Some(base) = runs.first() else {
+        eprintln!("baselines: no --run given, so no config to run them with");
+        return Ok(Vec::new());
+    };
+    let mut out = Vec::new();
+    for family in Family::ALL {
+        let key = BaselineKey { family: family.name().to_string(), episodes: options.episodes, seed: options.seed };
+        let mut memo: Memo<BaselineKey, Vec<BaselineResults>> =
+            Memo::open(&options.out_dir, &format!("baselines-{}.json", family.name()));
+        if let Some(b) = memo.get(&key) {
+            eprintln!("baselines {}: from the cache", family.name());
+            memo.save()?;
+            out.extend(b);
+            continue;
+        }
+        let mut config = base.config.clone();
+        config.data.family = family.name().to_string();
+        // Hearing would be wasted work.
+        let mut env = config.env.clone();
+        env.audio.enabled = false;
+        let mut results = Vec::new();
+        let mut progress = Progress::new(
+            "baselines",
+            (Hearing::ALL.len() * BUILTIN_AGENTS.len()) as u64 * u64::from(options.episodes),
+        );
+        for hearing in Hearing::ALL {
+            let data = test_data(&config, hearing, Some(Bank::Embedded))?;
             let indices = first(options.episodes, &data);
             for agent in BUILTIN_AGENTS {
                 let mean =
                     eval::evaluate_builtin(agent, &data, &env, &indices, options.seed).map_err(anyhow::Error::msg)?;
-                eprintln!(
-                    "    [{agent}] {} {}: SR {:.3} SPL {:.3}",
-                    model.family,
-                    hearing.name(),
-                    mean.success,
-                    mean.spl
+                progress.advance(
+                    u64::from(options.episodes),
+                    &format!(
+                        "[{agent}] {} {}: SR {:.3} SPL {:.3}",
+                        family.name(),
+                        hearing.name(),
+                        mean.success,
+                        mean.spl
+                    ),
                 );
-                baselines.push(BaselineResults {
+                results.push(BaselineResults {
                     agent: agent.to_string(),
-                    family: model.family.clone(),
+                    family: family.name().to_string(),
                     hearing,
                     episodes: indices.len() as u32,
                     mean,
                 });
             }
         }
+        memo.put(key, results.clone())?;
+        out.extend(results);
     }
-    Ok(Evaluations {
-        format: FORMAT,
-        settings: CollectSettings { episodes: options.episodes, seed: options.seed, deterministic: false },
-        models: out,
-        baselines,
-    })
+    Ok(out)
 }
 
-fn learning_curves(options: &CollectOptions) -> Result<LearningCurves> {
-    let mut runs = Vec::new();
-    for run_dir in &options.runs {
-        let name = run_dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        let ckpt_dir = run_dir.join("checkpoints");
+/// The lowest-seed run of `method` in `family` among the runs that reached the budget.
+fn lowest_seed<'a>(runs: &'a [Run], family: &str, method: &str) -> Option<&'a Run> {
+    runs.iter()
+        .filter(|r| r.at_budget.is_some() && r.method == method && r.config.data.family == family)
+        .min_by_key(|r| r.config.run.seed)
+}
+
+fn learning_curves(runs: &[Run], options: &CollectOptions) -> Result<LearningCurves> {
+    let mut chosen = Vec::new();
+    for family in Family::ALL {
+        for method in [AV_NAV, SA2_AV_NAV] {
+            if let Some(r) = lowest_seed(runs, family.name(), method) {
+                chosen.push(r);
+            }
+        }
+    }
+    let mut plan = Vec::new();
+    for run in &chosen {
+        let ckpt_dir = run.dir.join("checkpoints");
         let mut files: Vec<PathBuf> = std::fs::read_dir(&ckpt_dir)
             .with_context(|| format!("listing {}", ckpt_dir.display()))?
             .filter_map(|e| e.ok().map(|e| e.path()))
@@ -297,29 +740,38 @@ fn learning_curves(options: &CollectOptions) -> Result<LearningCurves> {
             .collect();
         files.sort();
         if files.is_empty() {
-            bail!("{}: no checkpoints/ckpt-*.ckpt", run_dir.display());
+            bail!("{}: no checkpoints/ckpt-*.ckpt", run.dir.display());
         }
-        let files = evenly_spaced(files, options.curve_points as usize);
-        let mut test_unheard = Vec::new();
-        let mut config: Option<TrainConfig> = None;
+        plan.push((run, evenly_spaced(files, options.curve_points as usize)));
+    }
+    let total: usize = plan.iter().map(|(_, f)| f.len()).sum();
+    let mut progress = Progress::new("curves", total as u64 * u64::from(options.curve_episodes));
+    let mut out = Vec::new();
+    for (run, files) in plan {
+        let mut memo: Memo<CurveKey, CurvePoint> = Memo::open(&options.out_dir, &format!("curve-{}.json", run.name));
         let mut data: Option<Dataset> = None;
-        for (k, file) in files.iter().enumerate() {
-            let ckpt = Checkpoint::load(file)?;
-            let cfg = ckpt.header.config.clone();
+        let mut test_unheard = Vec::new();
+        for file in &files {
+            let (bytes, digest) = file_digest(file)?;
+            let key = CurveKey {
+                checkpoint: relative(file, &run.dir),
+                checkpoint_fnv1a: digest,
+                episodes: options.curve_episodes,
+                seed: options.seed,
+            };
+            if let Some(p) = memo.get(&key) {
+                progress
+                    .advance(u64::from(options.curve_episodes), &format!("{} update {}: cached", run.name, p.update));
+                test_unheard.push(p);
+                continue;
+            }
+            let ckpt = Checkpoint::from_bytes(&bytes, &file.display().to_string())?;
+            let cfg = &ckpt.header.config;
             if data.is_none() {
-                data = Some(test_data(&cfg, Hearing::Unheard, None)?);
+                data = Some(test_data(cfg, Hearing::Unheard, None)?);
             }
             let Some(dataset) = data.as_ref() else { continue };
-            let net =
-                apply_parameters(build_model(&cfg, &Device::flex())?, &ckpt.parameters, &file.display().to_string())?;
-            let mut policy = BurnPolicy::new(&net);
-            eprintln!(
-                "[{}/{}] {name} update {} ({} env steps) on test_unheard",
-                k + 1,
-                files.len(),
-                ckpt.header.progress.updates,
-                ckpt.header.progress.env_steps
-            );
+            let mut policy = burn_policy(&ckpt, file)?;
             let indices = first(options.curve_episodes, dataset);
             let report = eval::evaluate(
                 &mut policy,
@@ -329,38 +781,50 @@ fn learning_curves(options: &CollectOptions) -> Result<LearningCurves> {
                 &eval_options(options.seed, options.parallel, false),
             )
             .map_err(anyhow::Error::msg)?;
-            test_unheard.push(CurvePoint {
+            let point = CurvePoint {
                 update: ckpt.header.progress.updates,
                 env_steps: ckpt.header.progress.env_steps,
                 episodes: report.episodes,
                 success: report.mean.success,
                 spl: report.mean.spl,
-            });
-            config = Some(cfg);
+            };
+            progress.advance(
+                u64::from(options.curve_episodes),
+                &format!("{} update {} on test_unheard: SPL {:.3}", run.name, point.update, point.spl),
+            );
+            memo.put(key, point.clone())?;
+            test_unheard.push(point);
         }
-        let Some(cfg) = config else { continue };
-        let validation = read_metrics(&run_dir.join("metrics.jsonl"))
-            .into_iter()
+        memo.save()?;
+        let validation = run
+            .records
+            .iter()
             .filter_map(|r| {
-                r.val.map(|v| CurvePoint {
+                r.val.as_ref().map(|v| CurvePoint {
                     update: r.update,
                     env_steps: r.env_steps,
-                    episodes: cfg.run.validation_episodes,
+                    episodes: run.config.run.validation_episodes,
                     success: v.success,
                     spl: v.spl,
                 })
             })
             .collect();
-        runs.push(RunCurve {
-            run: name,
-            method: publish::method_name(&cfg).to_string(),
-            family: cfg.data.family.clone(),
-            seed: cfg.run.seed,
+        out.push(RunCurve {
+            run: run.name.clone(),
+            method: run.method.to_string(),
+            family: run.config.data.family.clone(),
+            seed: run.config.run.seed,
             test_unheard,
             validation,
+            budget: options.budget_updates.and(run.at_budget),
         });
     }
-    Ok(LearningCurves { format: FORMAT, episodes_per_checkpoint: options.curve_episodes, seed: options.seed, runs })
+    Ok(LearningCurves {
+        format: FORMAT,
+        episodes_per_checkpoint: options.curve_episodes,
+        seed: options.seed,
+        runs: out,
+    })
 }
 
 /// At most `count` of `items`, evenly spaced, the first and the last always included.
@@ -375,15 +839,38 @@ fn evenly_spaced<T: Clone>(items: Vec<T>, count: usize) -> Vec<T> {
     (0..count).map(|k| items[k * (n - 1) / (count - 1)].clone()).collect()
 }
 
-/// The models the figures compare: the first AV-Nav and the first SA²+AV-Nav of one family
-/// (the family of the first AV-Nav model).
-fn figure_models(models: &[Model]) -> Result<Vec<&Model>> {
-    let av = models.iter().find(|m| m.method == "av_nav").context("models/index.json lists no av_nav model")?;
-    let sa2 = models
-        .iter()
-        .find(|m| m.method == "sa2_av_nav" && m.family == av.family)
-        .with_context(|| format!("models/index.json lists no sa2_av_nav model of family {}", av.family))?;
-    Ok(vec![av, sa2])
+/// Why the figures were not drawn.
+const NO_FIGURE_PAIR: &str = "no AV-Nav and SA²+AV-Nav pair of one family (a run that reached the budget, or a \
+model in --models when no --run is given)";
+
+/// The figures' two policies: with runs, the lowest-seed AV-Nav and SA²+AV-Nav runs (their
+/// selected checkpoints, as in Table I) of the first family that has both; without runs, the
+/// first AV-Nav and SA²+AV-Nav models of one family in `models/index.json`. `None`: no pair.
+fn figure_agents(runs: &[Run], models: &[(Agent, ShippedModel)], budget: Option<u64>) -> Result<Option<Vec<Agent>>> {
+    if !runs.is_empty() {
+        let family = runs
+            .iter()
+            .map(|r| r.config.data.family.as_str())
+            .find(|f| lowest_seed(runs, f, AV_NAV).is_some() && lowest_seed(runs, f, SA2_AV_NAV).is_some());
+        let Some(family) = family else { return Ok(None) };
+        let mut agents = Vec::new();
+        for method in [AV_NAV, SA2_AV_NAV] {
+            let run = lowest_seed(runs, family, method).context("checked above")?;
+            let selection = publish::select_checkpoint(&run.dir, &run.records, budget)?;
+            agents.push(Agent {
+                id: run.name.clone(),
+                method: method.to_string(),
+                family: family.to_string(),
+                config: run.config.clone(),
+                source: Source::Checkpoint(selection.file),
+            });
+        }
+        return Ok(Some(agents));
+    }
+    let agents: Vec<&Agent> = models.iter().map(|(a, _)| a).collect();
+    let Some(av) = agents.iter().find(|m| m.method == AV_NAV) else { return Ok(None) };
+    let Some(sa2) = agents.iter().find(|m| m.method == SA2_AV_NAV && m.family == av.family) else { return Ok(None) };
+    Ok(Some(vec![(*av).clone(), (*sa2).clone()]))
 }
 
 /// `count` of the test split's unheard categories of `data`'s library, evenly spaced in
@@ -448,7 +935,7 @@ fn with_sound(data: &Dataset, tasks: &[Episode], sound: &str) -> Dataset {
 
 /// Evaluates `model` on every episode of `data` with action seed `seed`, keeping trajectories.
 fn walk(
-    model: &Model,
+    model: &Agent,
     policy: &mut dyn BatchPolicy,
     data: &Dataset,
     seed: u64,
@@ -491,9 +978,8 @@ fn first_per_scene(data: &Dataset) -> Vec<Episode> {
     data.scenes.iter().filter_map(|s| data.episodes.iter().find(|e| e.scene_id == s.name()).cloned()).collect()
 }
 
-fn trajectories(models: &[Model], options: &CollectOptions) -> Result<Trajectories> {
-    let chosen = figure_models(models)?;
-    let base = &chosen[0];
+fn trajectories(chosen: &[Agent], options: &CollectOptions) -> Result<Trajectories> {
+    let base = chosen.first().context("no policies for the figures")?;
     let data = test_data(&base.config, Hearing::Unheard, None)?;
     let family = base.family.clone();
     let task = long_task(&data, 20)?;
@@ -508,13 +994,13 @@ fn trajectories(models: &[Model], options: &CollectOptions) -> Result<Trajectori
             runs: Vec::new(),
         });
     }
-    for model in &chosen {
+    for model in chosen {
         let mut policy = model.policy()?;
         eprintln!("{}: one task × {} sounds, one task per test scene", model.id, sounds.len());
         for sound in &sounds {
             four.runs.extend(walk(
                 model,
-                &mut policy,
+                policy.as_mut(),
                 &with_sound(&data, std::slice::from_ref(&task), sound),
                 options.seed,
                 1,
@@ -522,7 +1008,7 @@ fn trajectories(models: &[Model], options: &CollectOptions) -> Result<Trajectori
         }
         let mut d = data.clone();
         d.episodes = scene_tasks.clone();
-        for (k, run) in walk(model, &mut policy, &d, options.seed, options.parallel)?.into_iter().enumerate() {
+        for (k, run) in walk(model, policy.as_mut(), &d, options.seed, options.parallel)?.into_iter().enumerate() {
             per_scene[k].runs.push(run);
         }
     }
@@ -539,9 +1025,8 @@ fn trajectories(models: &[Model], options: &CollectOptions) -> Result<Trajectori
 /// How many consistency tasks keep their trajectories for the overlay figure.
 const CONSISTENCY_EXAMPLES: usize = 3;
 
-fn consistency(models: &[Model], options: &CollectOptions) -> Result<(Consistency, Vec<TaskRuns>)> {
-    let chosen = figure_models(models)?;
-    let base = &chosen[0];
+fn consistency(chosen: &[Agent], options: &CollectOptions) -> Result<(Consistency, Vec<TaskRuns>)> {
+    let base = chosen.first().context("no policies for the figures")?;
     let data = test_data(&base.config, Hearing::Unheard, None)?;
     // Tasks round-robin over the test scenes, so no one scene dominates.
     let mut by_scene: Vec<Vec<&Episode>> =
@@ -571,7 +1056,7 @@ fn consistency(models: &[Model], options: &CollectOptions) -> Result<(Consistenc
         });
     }
     let mut methods = Vec::new();
-    for model in &chosen {
+    for model in chosen {
         let mut policy = model.policy()?;
         eprintln!(
             "{}: {} tasks × {} sounds, and × {} action seeds with {}",
@@ -584,11 +1069,17 @@ fn consistency(models: &[Model], options: &CollectOptions) -> Result<(Consistenc
         // runs[sound][task]; the first sound's run doubles as the first seed's.
         let mut by_sound: Vec<Vec<PathRun>> = Vec::new();
         for sound in &sounds {
-            by_sound.push(walk(model, &mut policy, &with_sound(&data, &tasks, sound), options.seed, options.parallel)?);
+            by_sound.push(walk(
+                model,
+                policy.as_mut(),
+                &with_sound(&data, &tasks, sound),
+                options.seed,
+                options.parallel,
+            )?);
         }
         let mut by_seed: Vec<Vec<PathRun>> = vec![by_sound[0].clone()];
         for &seed in &seeds[1..] {
-            by_seed.push(walk(model, &mut policy, &with_sound(&data, &tasks, &sounds[0]), seed, options.parallel)?);
+            by_seed.push(walk(model, policy.as_mut(), &with_sound(&data, &tasks, &sounds[0]), seed, options.parallel)?);
         }
         let divergence = |runs: &[Vec<PathRun>], task: usize| -> Option<f64> {
             let paths: Vec<Vec<[f32; 2]>> = runs.iter().map(|r| r[task].path.clone()).collect();
@@ -624,6 +1115,68 @@ fn consistency(models: &[Model], options: &CollectOptions) -> Result<(Consistenc
 #[cfg(test)]
 mod tests {
     use super::*;
+    use sasavan_sim::metrics::EpisodeMetrics;
+
+    fn temp_dir(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("sasavan-collect-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    fn record(update: u64) -> UpdateRecord {
+        UpdateRecord {
+            update,
+            env_steps: update * 1200,
+            episodes: 1,
+            wall_clock_s: update as f64 * 8.0,
+            steps_per_s: 1.0,
+            train: EpisodeMetrics::default(),
+            train_window: 1,
+            losses: Default::default(),
+            times: Default::default(),
+            val: None,
+        }
+    }
+
+    #[test]
+    fn a_run_folder_without_its_files_is_an_error_naming_them() {
+        let dir = temp_dir("run");
+        let err = format!("{:#}", load_run(&dir, Some(250)).err().expect("no config.toml"));
+        assert!(err.contains(&dir.join("config.toml").display().to_string()), "{err}");
+        std::fs::write(dir.join("config.toml"), TrainConfig::default().to_toml()).unwrap();
+        let err = format!("{:#}", load_run(&dir, Some(250)).err().expect("no metrics.jsonl"));
+        assert!(err.contains(&dir.join("metrics.jsonl").display().to_string()), "{err}");
+        std::fs::write(dir.join("metrics.jsonl"), "{\"update\": \"one\"}\n").unwrap();
+        let err = format!("{:#}", load_run(&dir, Some(250)).err().expect("a malformed line"));
+        assert!(err.contains("metrics.jsonl") && err.contains("line 1") && err.contains("update"), "{err}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn the_budget_point_is_the_update_at_the_budget_and_none_before_it() {
+        let records: Vec<UpdateRecord> = (1..=300).map(record).collect();
+        let p = at_budget(&records, Some(250)).unwrap();
+        assert_eq!((p.update, p.env_steps, p.wall_clock_s), (250, 300_000, 2000.0), "not the last update (300)");
+        assert_eq!(at_budget(&records[..249], Some(250)), None, "a run at update 249 has not reached 250");
+        assert_eq!(at_budget(&records, None).map(|p| p.update), Some(300), "no budget: the last update");
+    }
+
+    #[test]
+    fn the_cache_returns_a_value_only_for_its_exact_key_and_survives_a_bad_file() {
+        let dir = temp_dir("memo");
+        let key = |episodes| CurveKey { checkpoint: "c".into(), checkpoint_fnv1a: "00".into(), episodes, seed: 0 };
+        let mut memo: Memo<CurveKey, u32> = Memo::open(&dir, "m.json");
+        assert_eq!(memo.get(&key(10)), None);
+        memo.put(key(10), 7).unwrap();
+        let mut memo: Memo<CurveKey, u32> = Memo::open(&dir, "m.json");
+        assert_eq!(memo.get(&key(10)), Some(7));
+        assert_eq!(memo.get(&key(11)), None, "other episodes, another evaluation");
+        std::fs::write(dir.join(CACHE_DIR).join("m.json"), "{\"format\": 2, \"entries\": 5}").unwrap();
+        let mut memo: Memo<CurveKey, u32> = Memo::open(&dir, "m.json");
+        assert_eq!(memo.get(&key(10)), None, "an unreadable cache is evaluated again, not an error");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 
     #[test]
     fn evenly_spaced_keeps_the_first_and_the_last() {

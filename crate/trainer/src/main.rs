@@ -108,6 +108,10 @@ enum Command {
         /// e.g. while no episode succeeds yet, broken by SoftSPL), read from its metrics.jsonl.
         #[arg(long)]
         run: Option<PathBuf>,
+        /// With --run: choose only among updates ≤ N (the training budget the results compare at,
+        /// as `results collect --budget-updates`).
+        #[arg(long, requires = "run")]
+        budget_updates: Option<u64>,
         /// The ONNX file to write, e.g. models/apartment/av_nav.onnx.
         #[arg(long, short)]
         out: PathBuf,
@@ -142,19 +146,26 @@ enum Command {
 enum ResultsCommand {
     /// Evaluate everything docs/RESULTS.md reports and write docs/results/*.json (slow).
     ///
-    /// For every model in the index (ONNX, run by tract as in the viewer): the first --episodes
-    /// episodes of test_heard and test_unheard, once with the embedded bank's sounds and once
-    /// with the recorded pack's (re-drawn, one seed for all models); the random, random with
-    /// oracle stop and shortest-path agents on the same episodes. For every --run folder: every
-    /// retained checkpoint (at most --curve-points) on --curve-episodes test_unheard episodes,
-    /// and the validation curve of its metrics.jsonl. The figures' trajectories (one task × four
-    /// sounds; one task per test scene) and the cross-sound consistency (--consistency-tasks
-    /// tasks × --consistency-sounds unheard sounds, plus as many action seeds with one sound as
-    /// the noise floor) for the first AV-Nav and SA²+AV-Nav models. Needs the recorded pack
-    /// (`sasavan sounds fetch`). Nothing here selects or tunes anything on test numbers.
+    /// For every --run folder that reached --budget-updates: its checkpoint with the best
+    /// validation-unheard SPL (SoftSPL breaking ties) among updates ≤ the budget, on the first
+    /// --episodes episodes of test_heard and test_unheard, once with the embedded bank's sounds
+    /// and once with the recorded pack's (re-drawn, one seed for all runs); runs short of the
+    /// budget are listed as pending. Each run's evaluation is cached in <out>/cache/ under what
+    /// determines it (checkpoint digest, episodes, seed, budget), so re-running as runs finish
+    /// evaluates only the new ones. The random, random with oracle stop and shortest-path agents
+    /// on the same episodes of every family. Learning curves: every retained checkpoint (at
+    /// most --curve-points) of the lowest-seed AV-Nav and SA²+AV-Nav run of each family on
+    /// --curve-episodes test_unheard episodes, with the validation curve of its metrics.jsonl.
+    /// The figures' trajectories (one task × four sounds; one task per test scene) and the
+    /// cross-sound consistency (--consistency-tasks tasks × --consistency-sounds unheard
+    /// sounds, plus as many action seeds with one sound as the noise floor) for the
+    /// lowest-seed AV-Nav and SA²+AV-Nav runs (the models in --models when no run is given).
+    /// Needs the recorded pack (`sasavan sounds fetch`). Nothing here selects or tunes anything
+    /// on test numbers.
     #[command(verbatim_doc_comment)]
     Collect {
-        /// The models index.
+        /// The models index: listed in the doc (which run and update each shipped model is), and
+        /// the figures' policies when no --run is given.
         #[arg(long, default_value = "models/index.json")]
         models: PathBuf,
         /// Folder of the results files.
@@ -166,9 +177,14 @@ enum ResultsCommand {
         /// Test episodes per model, bank and heard/unheard split (the first N; the doc states N).
         #[arg(long, default_value_t = 1000)]
         episodes: u32,
-        /// Training run folders for the learning curves (each with checkpoints/ and metrics.jsonl).
+        /// Training run folders (each with config.toml, metrics.jsonl and checkpoints/): the rows
+        /// of Table I / II, the learning curves and the figures' policies.
         #[arg(long = "run")]
         runs: Vec<PathBuf>,
+        /// Select each run's checkpoint among updates ≤ N, and evaluate only runs that reached N
+        /// (so every row has the same training budget). Required with --run.
+        #[arg(long)]
+        budget_updates: Option<u64>,
         /// Test-unheard episodes per checkpoint on the learning curves.
         #[arg(long, default_value_t = 100)]
         curve_episodes: u32,
@@ -294,13 +310,19 @@ fn main() -> Result<()> {
                 println!("wrote the report and {} trajectories to {}", report.records.len(), out.display());
             }
         }
-        Command::Export { checkpoint, run, out, index, notes } => {
+        Command::Export { checkpoint, run, budget_updates, out, index, notes } => {
             let checkpoint = match (checkpoint, run) {
                 (Some(c), _) => c,
                 (None, Some(run)) => {
-                    let (file, update) = publish::select_checkpoint(&run)?;
-                    println!("selected {} (update {update}) by validation SPL, then SoftSPL", file.display());
-                    file
+                    let records = publish::read_run_metrics(&run)?;
+                    let chosen = publish::select_checkpoint(&run, &records, budget_updates)?;
+                    println!(
+                        "selected {} (update {}) by validation SPL, then SoftSPL{}",
+                        chosen.file.display(),
+                        chosen.update,
+                        budget_updates.map_or(String::new(), |b| format!(", among updates ≤ {b}"))
+                    );
+                    chosen.file
                 }
                 (None, None) => bail!("give --checkpoint or --run"),
             };
@@ -325,6 +347,7 @@ fn main() -> Result<()> {
                     only,
                     episodes,
                     runs,
+                    budget_updates,
                     curve_episodes,
                     curve_points,
                     consistency_tasks,
@@ -333,6 +356,9 @@ fn main() -> Result<()> {
                     parallel,
                 },
         } => {
+            if !runs.is_empty() && budget_updates.is_none() {
+                bail!("--budget-updates is required with --run: the runs are compared at one training budget");
+            }
             let parts = if only.is_empty() {
                 vec![
                     collect::Part::Evaluations,
@@ -349,6 +375,7 @@ fn main() -> Result<()> {
                 parts,
                 episodes,
                 runs,
+                budget_updates,
                 curve_episodes,
                 curve_points,
                 consistency_tasks,

@@ -14,7 +14,7 @@
 
 use crate::checkpoint::{apply_parameters, write_atomic, Checkpoint};
 use crate::data;
-use crate::train::{build_model, read_metrics, TrainError};
+use crate::train::{build_model, read_metrics, TrainError, UpdateRecord};
 use burn::module::Module;
 use burn::tensor::Device;
 use sasavan_policy::{ModelCard, SoundSplit};
@@ -33,16 +33,61 @@ pub fn better_validation(candidate: &EpisodeMetrics, best: Option<(f32, f32)>) -
     }
 }
 
+/// A run folder's `metrics.jsonl`, checked: a missing file or a malformed line is an error
+/// naming the file, the line and the field. Only an unterminated last line is skipped — a run
+/// still training may be halfway through writing it.
+pub fn read_run_metrics(run_dir: &Path) -> Result<Vec<UpdateRecord>, TrainError> {
+    let path = run_dir.join("metrics.jsonl");
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(&path).map_err(|e| TrainError::Io {
+        file: file.clone(),
+        reason: format!("{e} (a run folder holds the metrics.jsonl its training writes)"),
+    })?;
+    let lines: Vec<&str> = text.split_inclusive('\n').collect();
+    let mut records = Vec::with_capacity(lines.len());
+    for (k, line) in lines.iter().enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let de = &mut serde_json::Deserializer::from_str(line);
+        match serde_path_to_error::deserialize::<_, UpdateRecord>(de) {
+            Ok(r) => records.push(r),
+            Err(_) if k + 1 == lines.len() && !line.ends_with('\n') => {}
+            Err(e) => {
+                return Err(TrainError::Io {
+                    file,
+                    reason: format!("line {}: field `{}`: {}", k + 1, e.path(), e.inner()),
+                })
+            }
+        }
+    }
+    Ok(records)
+}
+
+/// The checkpoint [`select_checkpoint`] chose.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Selection {
+    pub file: PathBuf,
+    pub update: u64,
+    /// The validation metrics that chose it.
+    pub val: EpisodeMetrics,
+}
+
 /// The best retained checkpoint of a run folder by [`better_validation`] over the validations in
-/// its `metrics.jsonl`: `checkpoints/ckpt-NNNNNN.ckpt`, or `best.ckpt` / `latest.ckpt` when their
-/// update matches. Returns the file and the update it holds.
-pub fn select_checkpoint(run_dir: &Path) -> Result<(PathBuf, u64), TrainError> {
-    let records = read_metrics(&run_dir.join("metrics.jsonl"));
+/// its `metrics.jsonl` (`records`, from [`read_run_metrics`]), considering only updates ≤
+/// `max_update` when given (a training budget: a run trained further is still compared at the
+/// budget): `checkpoints/ckpt-NNNNNN.ckpt`, or `best.ckpt` / `latest.ckpt` when their update
+/// matches.
+pub fn select_checkpoint(
+    run_dir: &Path,
+    records: &[UpdateRecord],
+    max_update: Option<u64>,
+) -> Result<Selection, TrainError> {
     let update_of = |p: &Path| Checkpoint::load(p).ok().map(|c| c.header.progress.updates);
     let named: Vec<(PathBuf, Option<u64>)> =
         ["best.ckpt", "latest.ckpt"].iter().map(|n| run_dir.join(n)).map(|p| (p.clone(), update_of(&p))).collect();
-    let mut chosen: Option<(PathBuf, u64, (f32, f32))> = None;
-    for r in &records {
+    let mut chosen: Option<Selection> = None;
+    for r in records.iter().filter(|r| max_update.is_none_or(|m| r.update <= m)) {
         let Some(v) = &r.val else { continue };
         let periodic = run_dir.join("checkpoints").join(format!("ckpt-{:06}.ckpt", r.update));
         let file = if periodic.exists() {
@@ -51,17 +96,17 @@ pub fn select_checkpoint(run_dir: &Path) -> Result<(PathBuf, u64), TrainError> {
             named.iter().find(|(_, u)| *u == Some(r.update)).map(|(p, _)| p.clone())
         };
         let Some(file) = file else { continue };
-        if better_validation(v, chosen.as_ref().map(|c| c.2)) {
-            chosen = Some((file, r.update, (v.spl, v.softspl)));
+        if better_validation(v, chosen.as_ref().map(|c| (c.val.spl, c.val.softspl))) {
+            chosen = Some(Selection { file, update: r.update, val: *v });
         }
     }
-    match chosen {
-        Some((file, update, _)) => Ok((file, update)),
-        None => Err(TrainError::Io {
-            file: run_dir.join("metrics.jsonl").display().to_string(),
-            reason: "no validated update with a retained checkpoint".into(),
-        }),
-    }
+    chosen.ok_or_else(|| TrainError::Io {
+        file: run_dir.join("metrics.jsonl").display().to_string(),
+        reason: match max_update {
+            Some(m) => format!("no validated update ≤ {m} (the budget) with a retained checkpoint"),
+            None => "no validated update with a retained checkpoint".into(),
+        },
+    })
 }
 
 /// The method name of a config: `av_nav`, `sa2_av_nav`, or an ablation.
@@ -268,6 +313,72 @@ mod tests {
         assert!(!better_validation(&metrics(0.0, 0.9), Some((0.1, 0.0))));
         assert!(better_validation(&metrics(0.0, 0.2), Some((0.0, 0.1))), "SoftSPL breaks an SPL tie");
         assert!(!better_validation(&metrics(0.0, 0.1), Some((0.0, 0.1))), "a full tie keeps the earlier one");
+    }
+
+    /// A run folder with validations at `vals` (update, SPL, SoftSPL) and a periodic
+    /// checkpoint file (contents irrelevant to the selection) at each of them.
+    fn fake_run(name: &str, vals: &[(u64, f32, f32)]) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("sasavan-select-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(dir.join("checkpoints")).unwrap();
+        let mut text = String::new();
+        for &(update, spl, softspl) in vals {
+            let record = UpdateRecord {
+                update,
+                env_steps: update * 1200,
+                episodes: 1,
+                wall_clock_s: update as f64,
+                steps_per_s: 1.0,
+                train: EpisodeMetrics::default(),
+                train_window: 1,
+                losses: Default::default(),
+                times: Default::default(),
+                val: Some(metrics(spl, softspl)),
+            };
+            text.push_str(&serde_json::to_string(&record).unwrap());
+            text.push('\n');
+            std::fs::write(dir.join("checkpoints").join(format!("ckpt-{update:06}.ckpt")), b"x").unwrap();
+        }
+        std::fs::write(dir.join("metrics.jsonl"), text).unwrap();
+        dir
+    }
+
+    #[test]
+    fn a_checkpoint_past_the_budget_is_never_selected() {
+        let dir = fake_run("budget", &[(25, 0.0, 0.1), (50, 0.2, 0.3), (75, 0.9, 0.9), (100, 0.0, 0.2)]);
+        let records = read_run_metrics(&dir).unwrap();
+        assert_eq!(records.len(), 4);
+        let all = select_checkpoint(&dir, &records, None).unwrap();
+        assert_eq!(all.update, 75, "without a budget the best SPL wins");
+        let within = select_checkpoint(&dir, &records, Some(50)).unwrap();
+        assert_eq!((within.update, within.val.spl), (50, 0.2), "75 is past the budget of 50");
+        assert!(within.file.ends_with("checkpoints/ckpt-000050.ckpt"), "{}", within.file.display());
+        for budget in 25..=74 {
+            assert!(select_checkpoint(&dir, &records, Some(budget)).unwrap().update <= budget);
+        }
+        let err = select_checkpoint(&dir, &records, Some(10)).unwrap_err().to_string();
+        assert!(err.contains("metrics.jsonl") && err.contains("≤ 10"), "{err}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn bad_run_metrics_are_errors_naming_the_file_line_and_field() {
+        let dir = fake_run("bad", &[(25, 0.0, 0.1), (50, 0.2, 0.3)]);
+        let path = dir.join("metrics.jsonl");
+        let text = std::fs::read_to_string(&path).unwrap();
+        // An unterminated last line is a run writing it: skipped, not an error.
+        std::fs::write(&path, format!("{text}{{\"update\":7")).unwrap();
+        assert_eq!(read_run_metrics(&dir).unwrap().len(), 2);
+        std::fs::write(&path, text.replacen("\"env_steps\":60000", "\"env_steps\":\"many\"", 1)).unwrap();
+        let err = read_run_metrics(&dir).unwrap_err().to_string();
+        assert!(
+            err.contains(&path.display().to_string()) && err.contains("line 2") && err.contains("env_steps"),
+            "{err}"
+        );
+        std::fs::remove_file(&path).unwrap();
+        let err = read_run_metrics(&dir).unwrap_err().to_string();
+        assert!(err.contains(&path.display().to_string()), "a run folder without metrics.jsonl: {err}");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]
