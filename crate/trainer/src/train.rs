@@ -193,10 +193,9 @@ fn make_envs(config: &TrainConfig, data: &Dataset) -> Result<Vec<AudioGoalEnv>, 
         .collect()
 }
 
-/// `git rev-parse HEAD` of the working directory, when available.
+/// The commit this binary was built on (see build.rs), when it was built in a git checkout.
 pub fn git_commit() -> Option<String> {
-    let out = std::process::Command::new("git").args(["rev-parse", "HEAD"]).output().ok()?;
-    out.status.success().then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
+    Some(env!("SASAVAN_BUILD_COMMIT")).filter(|c| !c.is_empty()).map(str::to_string)
 }
 
 fn check_observation(shapes: &InputShapes, obs: &Observation) -> Result<(), TrainError> {
