@@ -180,8 +180,10 @@ impl ModelConfig {
     }
 
     /// Narrow enough for PPO on 2 CPU cores (with 64×64 depth). The first convolutions have 17
-    /// channels, not 16: burn-flex sends convs with ≤ 4 input and ≤ 16 output channels down a
-    /// direct (non-gemm) path that measured 1.3× slower for these 8×8 and 5×5 kernels.
+    /// channels, not 16, because burn-flex's conv2d ran convs with ≤ 4 input and ≤ 16 output
+    /// channels on a slower direct path. The encoders now run their own im2col + matmul
+    /// ([`crate::model::ConvEncoder::forward`]), which has no such cliff; 17 stays so that runs
+    /// remain comparable.
     pub fn cpu() -> Self {
         ModelConfig { depth_channels: [17, 32, 32], audio_channels: [17, 32, 32], hidden_size: 128, ..Self::paper() }
     }

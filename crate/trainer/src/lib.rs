@@ -14,6 +14,7 @@
 //! The binary `sasavan-train` (`train`, `eval`, `export`, `bench`, `results collect`) is what `sasavan train`,
 //! `sasavan eval --model` and `sasavan bench train` run.
 
+pub mod allocator;
 pub mod bench;
 pub mod checkpoint;
 pub mod collect;

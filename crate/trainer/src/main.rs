@@ -191,6 +191,7 @@ enum ResultsCommand {
 }
 
 fn main() -> Result<()> {
+    sasavan_trainer::allocator::keep_freed_memory();
     match Cli::parse().command {
         Command::Train { config, out, resume, stop_after, updates, env_threads } => {
             let mut cfg = match &config {

@@ -15,8 +15,7 @@ use burn::module::{Module, Param};
 use burn::nn::conv::Conv2d;
 use burn::nn::{Linear, PaddingConfig2d};
 use burn::tensor::activation::{relu, sigmoid, tanh};
-use burn::tensor::ops::ConvOptions;
-use burn::tensor::{Device, Tensor, TensorData};
+use burn::tensor::{Device, Int, Tensor, TensorData};
 use sasavan_sim::rng::Pcg32;
 
 /// One convolution's geometry.
@@ -199,24 +198,50 @@ impl ConvEncoder {
         e
     }
 
-    /// `x`: `[B, C, H, W]` → `[B, out]`.
+    /// `x`: channels-last `[B, H, W, C]` (the observations' own layout) → `[B, out]`.
+    ///
+    /// Each convolution runs as an explicit im2col (the whole batch's patches in one copy) and a
+    /// single `[B·P, K] × [K, C_out]` matmul, activations staying channels-last. burn-flex's own
+    /// conv2d runs one small gemm per sample (and its weight gradient a second conv over a
+    /// `[C_in, B, H, W]` swap), which reached ~10 GFLOP/s here against ~70–90 for a large matmul;
+    /// the arithmetic is the same up to summation order.
     pub fn forward(&self, x: Tensor<4>) -> Tensor<2> {
+        self.forward_patches(self.input_patches(x))
+    }
+
+    fn geometry(conv: &Conv2d) -> ConvGeometry {
+        ConvGeometry { kernel: conv.kernel_size[0], stride: conv.stride[0] }
+    }
+
+    /// The first convolution's im2col patches of `x` `[B, H, W, C]`. They do not depend on the
+    /// weights, so a batch seen several times (the PPO epochs) needs them once.
+    pub fn input_patches(&self, x: Tensor<4>) -> Patches {
+        let [batch, _, _, _] = x.dims();
+        let (cols, out_hw) = im2col(x, Self::geometry(&self.convs[0]));
+        Patches { cols, batch, out_hw }
+    }
+
+    /// [`Self::forward`] from the first convolution's [`Self::input_patches`].
+    pub fn forward_patches(&self, patches: Patches) -> Tensor<2> {
         let last = self.convs.len() - 1;
-        let mut x = x;
-        for (i, conv) in self.convs.iter().enumerate() {
-            x = if self.spectral_norm {
-                let options = ConvOptions::new(conv.stride, [0, 0], conv.dilation, conv.groups);
-                let bias = conv.bias.as_ref().map(|b| b.val());
-                burn::tensor::module::conv2d(x, normalized_conv_weight(conv.weight.val()), bias, options)
-            } else {
-                conv.forward(x)
-            };
-            if i < last || self.relu_after_last_conv {
-                x = relu(x);
+        let Patches { mut cols, batch: b, out_hw: (mut oh, mut ow) } = patches;
+        let mut i = 0;
+        let x = loop {
+            let conv = &self.convs[i];
+            let weight = if self.spectral_norm { normalized_conv_weight(conv.weight.val()) } else { conv.weight.val() };
+            let y = conv_patches(cols, weight, conv.bias.as_ref().map(|b| b.val()));
+            let y = if i < last || self.relu_after_last_conv { relu(y) } else { y };
+            let c = y.dims()[1];
+            let x = y.reshape([b, oh, ow, c]);
+            if i == last {
+                break x;
             }
-        }
-        let [b, _, _, _] = x.dims();
-        let x = x.reshape([b, self.flat_len]);
+            i += 1;
+            (cols, (oh, ow)) = im2col(x, Self::geometry(&self.convs[i]));
+        };
+        let [_, h, w, c] = x.dims();
+        // PyTorch flattens (C, H, W): channels-last (H, W, C) needs one small transpose.
+        let x = x.reshape([b, h * w, c]).swap_dims(1, 2).reshape([b, self.flat_len]);
         let y = if self.spectral_norm {
             let y = x.matmul(spectral_normalized(self.linear.weight.val()));
             match &self.linear.bias {
@@ -232,6 +257,89 @@ impl ConvEncoder {
             y
         }
     }
+}
+
+/// Input channels from which [`im2col`] gathers patches pixel by pixel (rows of `c` floats);
+/// below it a pixel is too short a copy and the patches come from an unfold view.
+const ROW_GATHER_MIN_CHANNELS: usize = 8;
+
+/// For an unpadded convolution over a channels-last batch `[b, h, w, c]` seen as `[b·h·w, c]`
+/// pixel rows, the pixel row each im2col row reads: row-major `[b, oh, ow, kernel, kernel]`, so
+/// the patches are `x.select(0, indices)` reshaped to `[b·oh·ow, kernel²·c]`.
+pub fn im2col_pixel_indices(b: usize, h: usize, w: usize, g: ConvGeometry) -> Vec<i64> {
+    let (oh, ow) = ((h - g.kernel) / g.stride + 1, (w - g.kernel) / g.stride + 1);
+    let mut indices = Vec::with_capacity(b * oh * ow * g.kernel * g.kernel);
+    for image in 0..b {
+        for y in 0..oh {
+            for x in 0..ow {
+                for ky in 0..g.kernel {
+                    let row = image * h * w + (y * g.stride + ky) * w + x * g.stride;
+                    indices.extend((row..row + g.kernel).map(|i| i as i64));
+                }
+            }
+        }
+    }
+    indices
+}
+
+/// The im2col patches of a batch for an encoder's first convolution, `[B·oh·ow, kernel²·C]`.
+#[derive(Clone, Debug)]
+pub struct Patches {
+    pub cols: Tensor<2>,
+    pub batch: usize,
+    /// The convolution's output height and width.
+    pub out_hw: (usize, usize),
+}
+
+/// The im2col patches of an unpadded convolution over channels-last `x` `[B, h, w, c]`:
+/// `[B·oh·ow, kernel²·c]`, columns in `(ky, kx, c)` order, and `(oh, ow)`.
+///
+/// With many channels the patches are one `select` of pixel rows (its backward is a single
+/// row-wise scatter-add); with few (the observations: 1 depth, 2 spectrogram channels) they come
+/// from burn's zero-copy `unfold` view, copied out in runs of `kernel·c`. Both are exact copies,
+/// and both differentiate.
+pub fn im2col(x: Tensor<4>, g: ConvGeometry) -> (Tensor<2>, (usize, usize)) {
+    let [b, h, w, c] = x.dims();
+    let (oh, ow) = ((h - g.kernel) / g.stride + 1, (w - g.kernel) / g.stride + 1);
+    let patch = g.kernel * g.kernel * c;
+    let cols = if c >= ROW_GATHER_MIN_CHANNELS {
+        let indices = im2col_pixel_indices(b, h, w, g);
+        let n = indices.len();
+        let indices = Tensor::<1, Int>::from_data(TensorData::new(indices, [n]), &x.device());
+        x.reshape([b * h * w, c]).select(0, indices).reshape([b * oh * ow, patch])
+    } else {
+        // [B, oh, w, c, kh] → [B, oh, ow, c, kh, kw] → [B, oh, ow, kh, kw, c].
+        x.unfold::<5, _>(1, g.kernel, g.stride)
+            .unfold::<6, _>(2, g.kernel, g.stride)
+            .permute([0, 1, 2, 4, 5, 3])
+            .reshape([b * oh * ow, patch])
+    };
+    (cols, (oh, ow))
+}
+
+/// A convolution applied to its im2col patches `[B·P, kernel²·c]`: `weight` is PyTorch's
+/// `[C_out, c, k, k]`; returns `[B·P, C_out]` (channels-last rows).
+pub fn conv_patches(cols: Tensor<2>, weight: Tensor<4>, bias: Option<Tensor<1>>) -> Tensor<2> {
+    let [c_out, c_in, kh, kw] = weight.dims();
+    // [C_out, c, k, k] → [k, k, c, C_out]: the im2col column order.
+    let weight = weight.permute([2, 3, 1, 0]).reshape([kh * kw * c_in, c_out]);
+    let y = cols.matmul(weight);
+    match bias {
+        Some(bias) => y + bias.unsqueeze::<2>(),
+        None => y,
+    }
+}
+
+/// One unpadded convolution as im2col + matmul. `x`: channels-last `[B, h, w, c]`; `weight`:
+/// PyTorch's `[C_out, c, k, k]`. Returns `[B·oh·ow, C_out]` (channels-last rows) and `(oh, ow)`.
+pub fn conv2d_channels_last(
+    x: Tensor<4>,
+    weight: Tensor<4>,
+    bias: Option<Tensor<1>>,
+    g: ConvGeometry,
+) -> (Tensor<2>, (usize, usize)) {
+    let (cols, out_hw) = im2col(x, g);
+    (conv_patches(cols, weight, bias), out_hw)
 }
 
 /// A conv weight `[out, in, kh, kw]` divided by the spectral norm of its `[out, in·kh·kw]`
@@ -273,6 +381,13 @@ impl FusedGru {
         // (1 − z) ⊙ n + z ⊙ h
         n.clone() + z * (h - n)
     }
+}
+
+/// The first-convolution patches of a batch of observations, for both encoders.
+#[derive(Clone, Debug)]
+pub struct ObservationPatches {
+    pub depth: Patches,
+    pub spectrogram: Patches,
 }
 
 /// Everything the network computes for a batch of steps.
@@ -373,13 +488,20 @@ impl AvNavNet {
             + self.critic.num_params()
     }
 
-    /// Encoders and the GRU input projection for a batch of observations: `depth` `[B, H, W, 1]`,
-    /// `spectrogram` `[B, F, T, 2]` (SoundSpaces layouts). Returns (audio embedding, `x_proj`).
-    fn encode(&self, depth: Tensor<4>, spectrogram: Tensor<4>) -> (Tensor<2>, Tensor<2>) {
-        let audio = self.audio_encoder.forward(spectrogram.permute([0, 3, 1, 2]));
-        // One channel: NHWC → NCHW is a reshape, not a copy (a permute would transpose the data).
-        let [b, h, w, _] = depth.dims();
-        let visual = self.depth_encoder.forward(depth.reshape([b, 1, h, w]));
+    /// The encoders' first-convolution patches of a batch of observations: `depth`
+    /// `[B, H, W, 1]`, `spectrogram` `[B, F, T, 2]` (SoundSpaces layouts).
+    pub fn observation_patches(&self, depth: Tensor<4>, spectrogram: Tensor<4>) -> ObservationPatches {
+        ObservationPatches {
+            depth: self.depth_encoder.input_patches(depth),
+            spectrogram: self.audio_encoder.input_patches(spectrogram),
+        }
+    }
+
+    /// Encoders and the GRU input projection for a batch of observations' patches. Returns
+    /// (audio embedding, `x_proj`).
+    fn encode(&self, patches: ObservationPatches) -> (Tensor<2>, Tensor<2>) {
+        let audio = self.audio_encoder.forward_patches(patches.spectrogram);
+        let visual = self.depth_encoder.forward_patches(patches.depth);
         let fused = Tensor::cat(vec![audio.clone(), visual], 1);
         (audio, self.gru.input.forward(fused))
     }
@@ -395,28 +517,26 @@ impl AvNavNet {
 
     /// One acting step for N envs: `h` `[N, H]` is multiplied by `mask` `[N, 1]` first.
     pub fn step(&self, depth: Tensor<4>, spectrogram: Tensor<4>, h: Tensor<2>, mask: Tensor<2>) -> PolicyForward {
-        let (audio, x_proj) = self.encode(depth, spectrogram);
+        let (audio, x_proj) = self.encode(self.observation_patches(depth, spectrogram));
         let h = self.gru.step(x_proj, h * mask);
         self.heads(h, audio)
     }
 
-    /// A whole rollout segment, step-major (`index = t · N + n`): `depth` `[T·N, H, W, 1]`,
-    /// `masks` `[T·N, 1]`, `h0` `[N, H]`. The GRU runs step by step, resetting by the masks.
+    /// A whole rollout segment, step-major (`index = t · N + n`): the observations' patches
+    /// ([`Self::observation_patches`] of `[T·N, …]` observations), `masks` `[T·N, 1]`, `h0`
+    /// `[N, H]`. The GRU runs step by step, resetting by the masks.
     pub fn evaluate_sequence(
         &self,
-        depth: Tensor<4>,
-        spectrogram: Tensor<4>,
+        patches: ObservationPatches,
         h0: Tensor<2>,
         masks: Tensor<2>,
         steps: usize,
         envs: usize,
     ) -> PolicyForward {
-        let (audio, x_proj) = self.encode(depth, spectrogram);
+        let (audio, x_proj) = self.encode(patches);
         let mut h = h0;
         let mut outputs = Vec::with_capacity(steps);
-        for t in 0..steps {
-            let x_t = x_proj.clone().narrow(0, t * envs, envs);
-            let m_t = masks.clone().narrow(0, t * envs, envs);
+        for (x_t, m_t) in split_steps(x_proj, steps, envs).into_iter().zip(split_steps(masks, steps, envs)) {
             h = self.gru.step(x_t, h * m_t);
             outputs.push(h.clone());
         }
@@ -456,6 +576,20 @@ impl AvNavNet {
         }
         2.0 * macs
     }
+}
+
+/// The `steps` step-major slices `[envs, F]` of `x` `[steps·envs, F]`, cut in blocks of about
+/// √steps steps: the backward of a slice writes a zero tensor the size of what it was cut from,
+/// so cutting every step straight from `x` costs `steps` full-size passes, blocks about 2√steps.
+fn split_steps(x: Tensor<2>, steps: usize, envs: usize) -> Vec<Tensor<2>> {
+    let block = (steps as f64).sqrt().ceil().max(1.0) as usize;
+    let mut out = Vec::with_capacity(steps);
+    for start in (0..steps).step_by(block) {
+        let len = block.min(steps - start);
+        let chunk = x.clone().narrow(0, start * envs, len * envs);
+        out.extend((0..len).map(|t| chunk.clone().narrow(0, t * envs, envs)));
+    }
+    out
 }
 
 /// Builds a `[B, H, W, C]` tensor from flat data.
@@ -502,6 +636,61 @@ mod tests {
         assert_eq!(conv_stack_output(65, 26, &audio_convs(65, 26)), Some((13, 3)));
         assert_eq!(depth_cnn_output(64, 64), Some((2, 2)));
         assert_eq!(depth_cnn_output(20, 20), None);
+    }
+
+    /// The im2col + matmul convolution equals burn's conv2d (NCHW), values and gradients, for
+    /// every geometry the network uses.
+    #[test]
+    fn channels_last_conv_matches_burns_conv2d() {
+        let device = Device::flex().autodiff();
+        let mut rng = Pcg32::new(9, 9);
+        let mut random = |n: usize| (0..n).map(|_| rng.next_u32() as f32 / u32::MAX as f32 - 0.5).collect::<Vec<f32>>();
+        // Channel counts on both sides of ROW_GATHER_MIN_CHANNELS: both im2col paths.
+        for (g, (h, w), c_in, c_out) in [
+            (DEPTH_CONVS[0], (20, 20), 1, 5),
+            (DEPTH_CONVS[1], (9, 11), 3, 4),
+            (DEPTH_CONVS[1], (9, 11), 9, 4),
+            (DEPTH_CONVS[2], (7, 6), 8, 3),
+            (AUDIO_CONVS_SMALL[0], (13, 12), 2, 5),
+            (AUDIO_CONVS_SMALL[2], (5, 4), 10, 2),
+        ] {
+            let b = 3;
+            let x = tensor4(random(b * h * w * c_in), [b, h, w, c_in], &device).require_grad();
+            let weight =
+                tensor4(random(c_out * c_in * g.kernel * g.kernel), [c_out, c_in, g.kernel, g.kernel], &device)
+                    .require_grad();
+            let bias = Tensor::<1>::from_data(TensorData::new(random(c_out), [c_out]), &device).require_grad();
+            let options = burn::tensor::ops::ConvOptions::new([g.stride; 2], [0, 0], [1, 1], 1);
+            let want = burn::tensor::module::conv2d(
+                x.clone().permute([0, 3, 1, 2]),
+                weight.clone(),
+                Some(bias.clone()),
+                options,
+            );
+            let [_, _, oh, ow] = want.dims();
+            let want = want.permute([0, 2, 3, 1]).reshape([b * oh * ow, c_out]);
+            let (got, shape) = conv2d_channels_last(x.clone(), weight.clone(), Some(bias.clone()), g);
+            assert_eq!(shape, (oh, ow));
+            let close = |a: Vec<f32>, b: Vec<f32>, what: &str| {
+                assert_eq!(a.len(), b.len(), "{what}");
+                for (x, y) in a.iter().zip(&b) {
+                    assert!((x - y).abs() < 1e-5, "{what} {g:?}: {x} vs {y}");
+                }
+            };
+            close(to_vec(got.clone()), to_vec(want.clone()), "output");
+            // Weighting each output differently makes every gradient element distinct.
+            let probe = tensor2(random(b * oh * ow * c_out), [b * oh * ow, c_out], &device);
+            let grads_want = (want * probe.clone()).sum().backward();
+            let grads_got = (got * probe).sum().backward();
+            let grad = |g: &burn::tensor::Gradients, t: &Tensor<4>| to_vec(t.grad(g).expect("gradient"));
+            close(grad(&grads_got, &x), grad(&grads_want, &x), "x gradient");
+            close(grad(&grads_got, &weight), grad(&grads_want, &weight), "weight gradient");
+            close(
+                to_vec(bias.grad(&grads_got).expect("gradient")),
+                to_vec(bias.grad(&grads_want).expect("gradient")),
+                "bias gradient",
+            );
+        }
     }
 
     #[test]

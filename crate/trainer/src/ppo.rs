@@ -4,7 +4,7 @@
 //! step per minibatch with a global gradient clip.
 
 use crate::config::TrainConfig;
-use crate::model::{tensor2, tensor4, AvNavNet, InputShapes};
+use crate::model::{tensor2, tensor4, AvNavNet, InputShapes, ObservationPatches};
 use crate::optim::Adam;
 use crate::sa2;
 use burn::tensor::activation::log_softmax;
@@ -160,8 +160,9 @@ fn gather_envs(data: &[f32], per_sample: usize, steps: usize, envs: usize, pick:
 /// Tensors of one minibatch (a subset of the envs, whole sequences).
 struct MiniBatch {
     envs: usize,
-    depth: Tensor<4>,
-    spectrogram: Tensor<4>,
+    /// The observations as the encoders' first-convolution patches (weight-independent, so one
+    /// minibatch's serve every epoch).
+    patches: ObservationPatches,
     h0: Tensor<2>,
     masks: Tensor<2>,
     actions: Tensor<2, Int>,
@@ -173,7 +174,14 @@ struct MiniBatch {
     location_targets: Tensor<2>,
 }
 
-fn minibatch(s: &RolloutStorage, advantages: &[f32], pick: &[usize], num_classes: usize, device: &Device) -> MiniBatch {
+fn minibatch(
+    model: &AvNavNet,
+    s: &RolloutStorage,
+    advantages: &[f32],
+    pick: &[usize],
+    num_classes: usize,
+    device: &Device,
+) -> MiniBatch {
     let (t, n) = (s.steps, s.envs);
     let b = t * pick.len();
     let sh = s.shapes;
@@ -199,11 +207,13 @@ fn minibatch(s: &RolloutStorage, advantages: &[f32], pick: &[usize], num_classes
     });
     MiniBatch {
         envs: pick.len(),
-        depth: tensor4(g(&s.depth, sh.depth_len()), [b, sh.depth_height, sh.depth_width, 1], device),
-        spectrogram: tensor4(
-            g(&s.spectrogram, sh.spectrogram_len()),
-            [b, sh.spectrogram_freq_bins, sh.spectrogram_frames, 2],
-            device,
+        patches: model.observation_patches(
+            tensor4(g(&s.depth, sh.depth_len()), [b, sh.depth_height, sh.depth_width, 1], device),
+            tensor4(
+                g(&s.spectrogram, sh.spectrogram_len()),
+                [b, sh.spectrogram_freq_bins, sh.spectrogram_frames, 2],
+                device,
+            ),
         ),
         h0: tensor2(h0, [pick.len(), s.hidden_size], device),
         masks: tensor2(g(&s.masks, 1), [b, 1], device),
@@ -245,8 +255,8 @@ pub fn ppo_update(
     let per_batch = storage.envs / m;
     let mut stats = UpdateStats { lr, clip_param: clip, grl_lambda: grl, ..UpdateStats::default() };
     // With one minibatch of all envs the batch never changes: build its tensors once.
-    let single =
-        (m == 1).then(|| minibatch(storage, &advantages, &(0..storage.envs).collect::<Vec<_>>(), num_classes, device));
+    let single = (m == 1)
+        .then(|| minibatch(&model, storage, &advantages, &(0..storage.envs).collect::<Vec<_>>(), num_classes, device));
     times.batch_s += clock.elapsed().as_secs_f64();
     let mut count = 0.0f32;
     for _ in 0..p.ppo_epoch {
@@ -258,6 +268,7 @@ pub fn ppo_update(
                 Some(mb) => mb,
                 None => {
                     owned = minibatch(
+                        &model,
                         storage,
                         &advantages,
                         &order[k * per_batch..(k + 1) * per_batch],
@@ -269,14 +280,8 @@ pub fn ppo_update(
             };
             times.batch_s += clock.elapsed().as_secs_f64();
             let clock = std::time::Instant::now();
-            let fwd = model.evaluate_sequence(
-                mb.depth.clone(),
-                mb.spectrogram.clone(),
-                mb.h0.clone(),
-                mb.masks.clone(),
-                storage.steps,
-                mb.envs,
-            );
+            let fwd =
+                model.evaluate_sequence(mb.patches.clone(), mb.h0.clone(), mb.masks.clone(), storage.steps, mb.envs);
             let log_p = log_softmax(fwd.logits, 1);
             let action_log_p = log_p.clone().gather(1, mb.actions.clone());
             let entropy = (log_p.clone().exp() * log_p).sum_dim(1).mean().neg();
