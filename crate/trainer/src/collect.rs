@@ -19,7 +19,7 @@ use crate::checkpoint::{apply_parameters, Checkpoint};
 use crate::data::{self, Dataset, EvalBank, EvalSounds, SoundChoice};
 use crate::eval::{self, BatchPolicy, BurnPolicy, EvalEpisode, EvalOptions, OnnxPolicy};
 use crate::publish::{self, ModelIndex};
-use crate::train::{build_model, UpdateRecord};
+use crate::train::{build_model, read_run_metrics, UpdateRecord};
 use crate::TrainConfig;
 use anyhow::{bail, Context, Result};
 use burn::tensor::Device;
@@ -192,7 +192,7 @@ fn load_run(dir: &Path, budget: Option<u64>) -> Result<Run> {
         .with_context(|| format!("{}: not a run folder", dir.display()))?;
     let config = TrainConfig::from_file(&dir.join("config.toml"))
         .with_context(|| format!("run {name}: the run folder's config.toml names its method, family and seed"))?;
-    let records = publish::read_run_metrics(dir)?;
+    let records = read_run_metrics(dir)?;
     let at_budget = at_budget(&records, budget);
     Ok(Run { dir: dir.to_path_buf(), name, method: publish::method_name(&config), config, records, at_budget })
 }

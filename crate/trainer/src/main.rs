@@ -6,7 +6,7 @@ use clap::{Parser, Subcommand};
 use sasavan_policy::{ModelCard, PolicyRunner, MODEL_CARD_METADATA_KEY};
 use sasavan_trainer::checkpoint::{apply_parameters, write_atomic, Checkpoint};
 use sasavan_trainer::eval::{self, BatchPolicy, BurnPolicy, EvalOptions, OnnxPolicy};
-use sasavan_trainer::train::{build_model, run_training, TrainOptions};
+use sasavan_trainer::train::{build_model, read_run_metrics, run_training, TrainOptions};
 use sasavan_trainer::{bench, collect, data, publish, TrainConfig};
 use std::path::PathBuf;
 
@@ -315,7 +315,7 @@ fn main() -> Result<()> {
             let checkpoint = match (checkpoint, run) {
                 (Some(c), _) => c,
                 (None, Some(run)) => {
-                    let records = publish::read_run_metrics(&run)?;
+                    let records = read_run_metrics(&run)?;
                     let chosen = publish::select_checkpoint(&run, &records, budget_updates)?;
                     println!(
                         "selected {} (update {}) by validation SPL, then SoftSPL{}",

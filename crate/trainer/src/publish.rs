@@ -33,37 +33,6 @@ pub fn better_validation(candidate: &EpisodeMetrics, best: Option<(f32, f32)>) -
     }
 }
 
-/// A run folder's `metrics.jsonl`, checked: a missing file or a malformed line is an error
-/// naming the file, the line and the field. Only an unterminated last line is skipped — a run
-/// still training may be halfway through writing it.
-pub fn read_run_metrics(run_dir: &Path) -> Result<Vec<UpdateRecord>, TrainError> {
-    let path = run_dir.join("metrics.jsonl");
-    let file = path.display().to_string();
-    let text = std::fs::read_to_string(&path).map_err(|e| TrainError::Io {
-        file: file.clone(),
-        reason: format!("{e} (a run folder holds the metrics.jsonl its training writes)"),
-    })?;
-    let lines: Vec<&str> = text.split_inclusive('\n').collect();
-    let mut records = Vec::with_capacity(lines.len());
-    for (k, line) in lines.iter().enumerate() {
-        if line.trim().is_empty() {
-            continue;
-        }
-        let de = &mut serde_json::Deserializer::from_str(line);
-        match serde_path_to_error::deserialize::<_, UpdateRecord>(de) {
-            Ok(r) => records.push(r),
-            Err(_) if k + 1 == lines.len() && !line.ends_with('\n') => {}
-            Err(e) => {
-                return Err(TrainError::Io {
-                    file,
-                    reason: format!("line {}: field `{}`: {}", k + 1, e.path(), e.inner()),
-                })
-            }
-        }
-    }
-    Ok(records)
-}
-
 /// The checkpoint [`select_checkpoint`] chose.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Selection {
@@ -180,7 +149,9 @@ pub fn card_for_checkpoint(ckpt: &Checkpoint, run_dir: Option<&Path>, notes: &st
             .unwrap_or_default()
     };
     if let Some(dir) = run_dir {
-        let records = read_metrics(&dir.join("metrics.jsonl"));
+        // The selection already read this file when it came from `--run`; a card without the
+        // run's metrics is still a valid card.
+        let records = read_metrics(&dir.join("metrics.jsonl")).unwrap_or_default();
         if let Some(r) = records.iter().find(|r| r.update == ckpt.header.progress.updates) {
             if let Some(v) = &r.val {
                 let mut m = as_map(v);
@@ -301,6 +272,7 @@ pub fn add_to_index(index_path: &Path, onnx: &Path, card: &ModelCard, bytes: u64
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::train::read_run_metrics;
 
     fn metrics(spl: f32, softspl: f32) -> EpisodeMetrics {
         EpisodeMetrics { spl, softspl, ..EpisodeMetrics::default() }

@@ -507,10 +507,44 @@ fn append_jsonl(path: &Path, record: &UpdateRecord) -> Result<(), TrainError> {
 }
 
 /// Reads `metrics.jsonl`, skipping lines that do not parse.
-pub fn read_metrics(path: &Path) -> Vec<UpdateRecord> {
-    std::fs::read_to_string(path)
-        .map(|t| t.lines().filter_map(|l| serde_json::from_str(l).ok()).collect())
-        .unwrap_or_default()
+/// A `metrics.jsonl`, checked: a missing file or a malformed line is an error naming the file,
+/// the line and the field (a resume must not silently drop records). Only an unterminated last
+/// line is skipped: a run killed, or still training, may be halfway through writing it.
+pub fn read_metrics(path: &Path) -> Result<Vec<UpdateRecord>, TrainError> {
+    let file = path.display().to_string();
+    let text =
+        std::fs::read_to_string(path).map_err(|e| TrainError::Io { file: file.clone(), reason: e.to_string() })?;
+    let lines: Vec<&str> = text.split_inclusive('\n').collect();
+    let mut records = Vec::with_capacity(lines.len());
+    for (k, line) in lines.iter().enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let de = &mut serde_json::Deserializer::from_str(line);
+        match serde_path_to_error::deserialize::<_, UpdateRecord>(de) {
+            Ok(r) => records.push(r),
+            Err(_) if k + 1 == lines.len() && !line.ends_with('\n') => {}
+            Err(e) => {
+                return Err(TrainError::Io {
+                    file,
+                    reason: format!("line {}: field `{}`: {}", k + 1, e.path(), e.inner()),
+                })
+            }
+        }
+    }
+    Ok(records)
+}
+
+/// A run folder's `metrics.jsonl` ([`read_metrics`]), the error saying what the file is.
+pub fn read_run_metrics(run_dir: &Path) -> Result<Vec<UpdateRecord>, TrainError> {
+    let path = run_dir.join("metrics.jsonl");
+    if !path.exists() {
+        return Err(TrainError::Io {
+            file: path.display().to_string(),
+            reason: "not found (a run folder holds the metrics.jsonl its training writes)".into(),
+        });
+    }
+    read_metrics(&path)
 }
 
 /// Keeps only the records up to `updates` (a killed run may have logged past its last checkpoint).
@@ -518,7 +552,7 @@ fn truncate_metrics(path: &Path, updates: u64) -> Result<(), TrainError> {
     if !path.exists() {
         return Ok(());
     }
-    let kept: Vec<UpdateRecord> = read_metrics(path).into_iter().filter(|r| r.update <= updates).collect();
+    let kept: Vec<UpdateRecord> = read_metrics(path)?.into_iter().filter(|r| r.update <= updates).collect();
     let mut text = String::new();
     for r in &kept {
         text.push_str(&serde_json::to_string(r).map_err(|e| io_err(path, e))?);
@@ -625,8 +659,10 @@ pub fn run_training(config: Option<TrainConfig>, options: &TrainOptions) -> Resu
                 prune_checkpoints(&ckpt_dir, cfg.run.keep_checkpoints);
             }
             ckpt.save(&latest)?;
-            let records = read_metrics(&metrics_path);
-            let _ = crate::plot::learning_curve(&records, &out.join("learning_curve.png"));
+            // The plot is a convenience: a metrics file it cannot read never stops training.
+            if let Ok(records) = read_metrics(&metrics_path) {
+                let _ = crate::plot::learning_curve(&records, &out.join("learning_curve.png"));
+            }
         }
         bar.set_position(trainer.progress.env_steps);
         bar.set_message(format!(

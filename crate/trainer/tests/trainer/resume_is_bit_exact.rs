@@ -77,7 +77,9 @@ fn a_stopped_and_resumed_run_equals_the_uninterrupted_one_bit_for_bit() {
             b.header.progress.best_update
         )
     );
-    let (ma, mb) = (read_metrics(&straight.join("metrics.jsonl")), read_metrics(&split.join("metrics.jsonl")));
+    let read =
+        |dir: &std::path::Path| read_metrics(&dir.join("metrics.jsonl")).expect("the runs write readable metrics");
+    let (ma, mb) = (read(&straight), read(&split));
     assert_eq!(ma.len(), 4);
     assert_eq!(comparable(&ma), comparable(&mb));
     // Every artefact of a finished run is there.
