@@ -2,10 +2,10 @@
 // `node models.test.mjs URL [--models INDEX]` (`cargo xtask test --only e2e` runs it after
 // viewer.test.mjs, with models/index.json when that lists models). The fixture test
 // (viewer.test.mjs) covers the page's controls quickly; this one checks what a visitor does with
-// the real files: both listed agents run on one task and are drawn (pixels), heard / unheard
+// the real files: the apartment family's models run on one task and are drawn (pixels), heard / unheard
 // marks follow each model's card, a real-pack sound (`real/…`, when the pack is served) is
 // listed, decoded in wasm, played dry and binaurally and used by both agents, a small batch
-// evaluation fills the table. Two more page loads replace sounds/pack.json (absent, then
+// evaluation fills the table, and picking the house family runs its models. Two more page loads replace sounds/pack.json (absent, then
 // broken) to check the page says so and keeps working with the embedded bank.
 import { e2eSetup, launch, runUntilWalked } from './browser.mjs';
 import path from 'node:path';
@@ -32,6 +32,8 @@ try {
   check(policies.length === listed.length && listed.length >= 2 && listed.every((n) => policies.some((p) => p.label === n))
     && policies.every((p) => p.model && p.loaded === (p.family === 'apartment')),
     'every model of the index is listed with its card; the apartment ones (the family on screen) are loaded', policies.map((p) => `${p.label} (${p.model}, ${p.classes} training sounds, ${p.loaded ? 'loaded' : 'not fetched'})`).join('; '));
+  // The agents being run: the models of the family on screen.
+  const onScreen = policies.filter((p) => p.loaded);
 
   // Heard / unheard per model, from the cards (no class count assumed).
   const marks = await page.evaluate(() => {
@@ -53,8 +55,8 @@ try {
   await page.waitForFunction((s) => window.sasavan.map?.name === s && window.sasavan.task, scenes[1] ?? scenes[0]);
   await page.uncheck('#greedy');
   await page.evaluate(() => { document.getElementById('speed').value = 60; });
-  const walked = await runUntilWalked(page, policies.length);
-  for (const p of policies) {
+  const walked = await runUntilWalked(page, onScreen.length);
+  for (const p of onScreen) {
     const w = walked.get(p.label);
     check(w && w.pixelsAfter > w.pixelsBefore + 40, `${p.label}: trajectory drawn on the map (pixels)`, w ? `seed ${w.seed}: ${w.pixelsBefore} → ${w.pixelsAfter} path pixels, ${w.steps} steps over ${w.nodes} nodes` : 'never left its start in 6 tries');
   }
@@ -86,15 +88,15 @@ try {
     await page.waitForFunction(() => window.sasavan.lastPlayed?.kind === 'binaural');
     const bin = await page.evaluate(() => window.sasavan.lastPlayed);
     check(bin.name === real.train && bin.channels === 2 && bin.rms > 1e-5 && !(await errorShown(page)), 'the real sound plays binaurally at the agent pose', JSON.stringify(bin));
-    const walkedReal = await runUntilWalked(page, policies.length);
+    const walkedReal = await runUntilWalked(page, onScreen.length);
     const soundsRun = await page.evaluate(() => window.sasavan.runs.map((r) => r.frame.sound ?? null));
-    for (const p of policies) {
+    for (const p of onScreen) {
       const w = walkedReal.get(p.label);
       check(w && w.pixelsAfter > w.pixelsBefore + 40, `${p.label}: runs with ${real.train} and is drawn`, w ? `${w.steps} steps, ${w.pixelsBefore} → ${w.pixelsAfter} path pixels` : 'never moved');
     }
     check(!(await errorShown(page)) && soundsRun.every((s) => s === real.train), `every agent ran with ${real.train}, no error`, `${await errorShown(page) || ''} sounds run: ${soundsRun.join(', ')}`);
     const unheardTags = await page.$$eval(`#sound-list label[data-name="${real.test}"] .tag[data-model]`, (ts) => ts.map((t) => t.className));
-    check(unheardTags.length === policies.length, 'the real test-split sound carries one mark per model', unheardTags.join(', '));
+    check(unheardTags.length === onScreen.length && unheardTags.every((t) => t.includes('unheard')), 'the real test-split sound carries one "unheard" mark per model being run', unheardTags.join(', '));
     await shot(page, '8-models-real-sound');
   }
 
@@ -104,11 +106,25 @@ try {
   await page.click('#batch-run');
   await page.waitForFunction(() => /episodes in/.test(document.getElementById('batch-status').textContent), null, { timeout: 400000 });
   const rows = await page.$$eval('#batch-table tr', (rs) => rs.slice(2).map((r) => [...r.querySelectorAll('td')].map((td) => td.textContent)));
-  check(rows.length === policies.length && rows.every((r) => r.length === 9 && /^\d\.\d{3}$/.test(r[1]) && /^\d\.\d{3}$/.test(r[5]) && /^\d+\/\d+$/.test(r[4])),
+  check(rows.length === onScreen.length && rows.every((r) => r.length === 9 && /^\d\.\d{3}$/.test(r[1]) && /^\d\.\d{3}$/.test(r[5]) && /^\d+\/\d+$/.test(r[4])),
     'batch evaluation: SR / SPL / SNA and heard-by-model for each shipped model, heard and unheard', rows.map((r) => r.join(' ')).join(' | '));
   await shot(page, '9-models-batch');
   const speed = await page.evaluate(() => window.sasavanSpeed());
   console.log(`transfer after running both shipped policies (3D tab not opened): ${(speed.total_transfer_bytes / 1e6).toFixed(2)} MB`);
+
+  // The other family's shipped models: fetched, checked and run when their family is picked.
+  const others = policies.filter((p) => !p.loaded);
+  if (others.length) {
+    await page.click('.tabs button[data-tab=single]');
+    await page.selectOption('#family', others[0].family);
+    await page.waitForFunction((f) => window.sasavan.map?.name?.startsWith(f) && window.sasavan.task, others[0].family, { timeout: 60000 });
+    await page.click('#run');
+    await page.waitForFunction(() => window.sasavan.runs.length > 0 && window.sasavan.runs.every((r) => r.frame.step > 0 || r.frame.done), null, { timeout: 60000 });
+    const ran = await page.evaluate(() => window.sasavan.runs.map((r) => `${r.agent.label}:${r.frame.step}`));
+    const labels = others.filter((p) => p.family === others[0].family).map((p) => p.label);
+    check(!(await errorShown(page)) && ran.length === labels.length && labels.every((l) => ran.some((r) => r.startsWith(`${l}:`))),
+      `picking the ${others[0].family} family runs its shipped models`, ran.join(', '));
+  }
 } catch (e) {
   checks.failures++;
   console.log(`FAIL - ${e.message}`);

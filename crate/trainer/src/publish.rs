@@ -101,20 +101,16 @@ pub fn method_label(method: &str) -> &'static str {
 
 /// The model card of a checkpoint. `run_dir` (the folder with `metrics.jsonl`) supplies the
 /// validation metrics recorded at the checkpoint's update and the training window's metrics.
-pub fn card_for_checkpoint(ckpt: &Checkpoint, run_dir: Option<&Path>, notes: &str) -> ModelCard {
+pub fn card_for_checkpoint(ckpt: &Checkpoint, run_dir: Option<&Path>, notes: &str) -> Result<ModelCard, TrainError> {
     let cfg = &ckpt.header.config;
-    // The classifier's categories in id order; a card written where the run's real pack is not
-    // fetched lists none rather than the wrong ones.
-    let train_sounds = match data::sound_library_for(&cfg.data) {
-        Ok(library) => (0..library.entries().len() as u32)
-            .filter(|&i| library.train_class_id(i).is_some())
-            .filter_map(|i| library.entry(i).map(|e| e.name.clone()))
-            .collect(),
-        Err(e) => {
-            eprintln!("warning: the model card lists no training sounds: {e}");
-            Vec::new()
-        }
-    };
+    // The classifier's categories in id order. Without the run's sound library (e.g. the real
+    // pack not fetched here) this is an error: a card without them would make the viewer call
+    // every sound "no model card" and the heard / unheard split unknowable.
+    let library = data::sound_library_for(&cfg.data)?;
+    let train_sounds: Vec<String> = (0..library.entries().len() as u32)
+        .filter(|&i| library.train_class_id(i).is_some())
+        .filter_map(|i| library.entry(i).map(|e| e.name.clone()))
+        .collect();
     let val = data::load_split(&cfg.data, &cfg.data.val_split, cfg.run.seed.wrapping_add(1)).ok();
     let train_source = match cfg.data.source {
         crate::config::DataSource::Files => {
@@ -163,7 +159,7 @@ pub fn card_for_checkpoint(ckpt: &Checkpoint, run_dir: Option<&Path>, notes: &st
             card.metrics.insert("train_window".into(), t);
         }
     }
-    card
+    Ok(card)
 }
 
 /// Exports `checkpoint` to `out` (ONNX with the card embedded) and `out` with the extension
@@ -176,7 +172,7 @@ pub fn export_checkpoint(checkpoint: &Path, out: &Path, notes: &str) -> Result<(
     // best.ckpt / latest.ckpt sit in the run folder, periodic ones in <run>/checkpoints/.
     let parent = checkpoint.parent().unwrap_or(Path::new("."));
     let run_dir = if parent.file_name().is_some_and(|n| n == "checkpoints") { parent.parent() } else { Some(parent) };
-    let mut card = card_for_checkpoint(&ckpt, run_dir, notes);
+    let mut card = card_for_checkpoint(&ckpt, run_dir, notes)?;
     card.parameters = model.num_params() as u64;
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)
