@@ -418,7 +418,10 @@ fn runs_table(out: &mut String, e: &Evaluations) {
         out,
         "*Wall-clock is the run's own training time up to the budget, summed over resumes, on a shared 2-core CPU \
          machine with other jobs running (two trainings side by side at most times), so it says what a run cost here, \
-         not how fast the code is.*\n"
+         not how fast the code is. Commit is what the run's trainer recorded: trainers built before 8bdf3be recorded \
+         the working directory's HEAD when the run started, later ones the commit they were built on. Every run \
+         computes the same network and PPO update; trainers from 272961e on compute the convolutions as im2col + \
+         matmul (the same sums in another order, about 1.8× faster).*\n"
     );
     if !e.shipped.is_empty() {
         let _ = writeln!(out, "The models shipped in `models/` (the browser viewer's):\n");
@@ -1191,7 +1194,7 @@ pub fn markdown(data: &ResultsData, figures: &[String]) -> String {
     let _ = writeln!(out, "## Setup\n");
     let _ = writeln!(
         out,
-        "- **Runs**: every configuration trains with the same binary, settings and budget ({}: the schedules of lr \
+        "- **Runs**: every configuration trains with the same settings and budget ({}: the schedules of lr \
          and PPO clip decay as for a 5,000-update run, so every run's first updates are comparable); the sound set \
          is the union of the training categories of the embedded bank and the recorded pack (`data.sounds = \
          \"both\"`). Each run's checkpoint is the one with the best validation-unheard SPL (SoftSPL breaking ties, \
