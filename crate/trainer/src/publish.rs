@@ -53,8 +53,9 @@ pub fn select_checkpoint(
     max_update: Option<u64>,
 ) -> Result<Selection, TrainError> {
     let update_of = |p: &Path| Checkpoint::load(p).ok().map(|c| c.header.progress.updates);
-    let named: Vec<(PathBuf, Option<u64>)> =
-        ["best.ckpt", "latest.ckpt"].iter().map(|n| run_dir.join(n)).map(|p| (p.clone(), update_of(&p))).collect();
+    // best.ckpt / latest.ckpt are whole checkpoints: read (once) only when a validated update has
+    // no periodic file, not on every selection.
+    let mut named: Option<Vec<(PathBuf, Option<u64>)>> = None;
     let mut chosen: Option<Selection> = None;
     for r in records.iter().filter(|r| max_update.is_none_or(|m| r.update <= m)) {
         let Some(v) = &r.val else { continue };
@@ -62,7 +63,17 @@ pub fn select_checkpoint(
         let file = if periodic.exists() {
             Some(periodic)
         } else {
-            named.iter().find(|(_, u)| *u == Some(r.update)).map(|(p, _)| p.clone())
+            named
+                .get_or_insert_with(|| {
+                    ["best.ckpt", "latest.ckpt"]
+                        .iter()
+                        .map(|n| run_dir.join(n))
+                        .map(|p| (p.clone(), update_of(&p)))
+                        .collect()
+                })
+                .iter()
+                .find(|(_, u)| *u == Some(r.update))
+                .map(|(p, _)| p.clone())
         };
         let Some(file) = file else { continue };
         if better_validation(v, chosen.as_ref().map(|c| (c.val.spl, c.val.softspl))) {
