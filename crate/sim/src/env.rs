@@ -227,8 +227,10 @@ pub struct AudioGoalEnv {
     episode_sounds: Vec<Option<(u32, u32)>>,
     renderers: Vec<Option<AcousticRenderer>>,
     hearing: Hearing,
-    spectrograms: BTreeMap<SourceKey, Vec<Option<Arc<[f32]>>>>,
-    cached_spectrograms: u32,
+    /// Rendered spectrograms by source and pose slot (`node · 4 + heading`). Keyed per slot:
+    /// a per-source table of every node's slots was mostly empty (episodes last a few steps
+    /// early in training) and cost a zeroed allocation per episode.
+    spectrograms: BTreeMap<(SourceKey, u32), Arc<[f32]>>,
     /// RIRs of the four headings at the last rendered node.
     last_rirs: Option<(SourceKey, NodeId, Box<[BinauralRir; 4]>)>,
 }
@@ -321,7 +323,6 @@ impl AudioGoalEnv {
             renderers,
             hearing: Hearing::new(config.audio.pad_mode),
             spectrograms: BTreeMap::new(),
-            cached_spectrograms: 0,
             last_rirs: None,
             silent_spectrogram: {
                 let shape = SpectrogramShape::binaural_one_second(config.audio.acoustics.sample_rate_hz);
@@ -468,9 +469,9 @@ impl AudioGoalEnv {
         let source = self.episodes[ep_index].source_position;
         let key: SourceKey =
             (scene_index, sound, variant, [source.x.to_bits(), source.y.to_bits(), source.z.to_bits()]);
-        let slot = pose.node.index() * 4 + pose.rotation.index();
+        let slot = pose.node.0 * 4 + pose.rotation.quarter_turns();
         let shape = self.silent_spectrogram.shape;
-        if let Some(Some(data)) = self.spectrograms.get(&key).map(|v| &v[slot]) {
+        if let Some(data) = self.spectrograms.get(&(key, slot)) {
             return Tensor { shape, data: data.clone() };
         }
         let sample_rate_hz = self.config.audio.acoustics.sample_rate_hz;
@@ -494,14 +495,10 @@ impl AudioGoalEnv {
         let mut rng = Pcg32::new(noise_seed ^ h.finish(), 0xa0d1);
         let (_, spec) = self.hearing.hear(&clip, &rirs[pose.rotation.index()], noise, &mut rng);
         let data: Arc<[f32]> = spec.into();
-        if self.cached_spectrograms >= self.config.audio.cache_limit {
+        if self.spectrograms.len() >= self.config.audio.cache_limit as usize {
             self.spectrograms.clear();
-            self.cached_spectrograms = 0;
         }
-        let nodes = self.scenes[scene_index as usize].nav.len();
-        let entry = self.spectrograms.entry(key).or_insert_with(|| vec![None; nodes * 4]);
-        entry[slot] = Some(data.clone());
-        self.cached_spectrograms += 1;
+        self.spectrograms.insert((key, slot), data.clone());
         Tensor { shape, data }
     }
 

@@ -349,6 +349,28 @@ pub struct Convolver {
     spec_a: Vec<Complex32>,
     spec_b: Vec<Complex32>,
     spec_c: Vec<Complex32>,
+    /// The last binaural source and its spectrum: an episode convolves the same clip at every
+    /// step, so its transform (one FFT in five) is computed once per clip, not once per step.
+    source: SourceSpectrum,
+}
+
+#[derive(Clone, Debug, Default)]
+struct SourceSpectrum {
+    /// The (cut) source samples the spectrum belongs to.
+    samples: Vec<f32>,
+    /// FFT size it was computed at (0: nothing cached).
+    fft_len: usize,
+    spectrum: Vec<Complex32>,
+}
+
+impl SourceSpectrum {
+    /// Whether `samples` at `fft_len` is what is cached, bit for bit (`==` on `f32` would match
+    /// `-0.0` with `0.0`, whose spectra can differ in the sign of zeros).
+    fn holds(&self, samples: &[f32], fft_len: usize) -> bool {
+        self.fft_len == fft_len
+            && self.samples.len() == samples.len()
+            && self.samples.iter().zip(samples).all(|(a, b)| a.to_bits() == b.to_bits())
+    }
 }
 
 /// The FFT size for the first `out_len` samples of `signal * kernel`. Only the first `out_len`
@@ -393,7 +415,8 @@ impl Convolver {
     }
 
     /// Convolves one source with a binaural kernel pair, transforming the source only once (five
-    /// FFTs instead of six). Returns `[left, right]`, each `out_len` samples.
+    /// FFTs instead of six, four when the source is the previous call's). Returns `[left, right]`,
+    /// each `out_len` samples.
     pub fn convolve_binaural_truncated(
         &mut self,
         signal: &[f32],
@@ -413,14 +436,20 @@ impl Convolver {
             direct_convolve_into(signal, kernel_right, &mut right);
             return [left, right];
         };
-        spectrum_of(plan, &signal[..s], &mut self.time_a, &mut self.spec_a);
+        let source = &mut self.source;
+        if !source.holds(&signal[..s], n) {
+            spectrum_of(plan, &signal[..s], &mut self.time_a, &mut source.spectrum);
+            source.samples.clear();
+            source.samples.extend_from_slice(&signal[..s]);
+            source.fft_len = n;
+        }
         for (kernel, out) in [(kernel_left, &mut left), (kernel_right, &mut right)] {
             if kernel.is_empty() {
                 continue;
             }
             let k = kernel.len().min(out_len);
             spectrum_of(plan, &kernel[..k], &mut self.time_a, &mut self.spec_b);
-            multiply_and_invert(plan, &self.spec_a, &self.spec_b, &mut self.spec_c, &mut self.time_b, out);
+            multiply_and_invert(plan, &source.spectrum, &self.spec_b, &mut self.spec_c, &mut self.time_b, out);
         }
         [left, right]
     }
@@ -629,6 +658,36 @@ mod tests {
         let [l0, r0] = conv.convolve_binaural_truncated(&signal, &[], &kr, 900);
         assert!(l0.iter().all(|&v| v == 0.0));
         assert_eq!(r0, r);
+    }
+
+    #[test]
+    fn reused_source_spectrum_gives_the_bits_of_a_fresh_convolver() {
+        let bits = |[l, r]: [Vec<f32>; 2]| -> Vec<u32> { l.iter().chain(&r).map(|v| v.to_bits()).collect() };
+        let mut rng = Pcg32::new(31, 2);
+        let source = random_signal(&mut rng, 1_600);
+        let mut other = source.clone();
+        other[700] = -other[700];
+        let mut zero = vec![0.0f32; 1_600];
+        let mut negative_zero = zero.clone();
+        negative_zero[5] = -0.0;
+        zero[6] = 1.0;
+        negative_zero[6] = 1.0;
+        let kernels: Vec<[Vec<f32>; 2]> =
+            (0..3).map(|_| [random_signal(&mut rng, 1_200), random_signal(&mut rng, 1_200)]).collect();
+        let mut reused = Convolver::new();
+        // Same source with new kernels (the cached case), then sources that differ in one
+        // sample, in one length, or only in the sign of a zero: each must match a fresh convolver.
+        for (signal, [kl, kr]) in [
+            (&source[..], &kernels[0]),
+            (&source[..], &kernels[1]),
+            (&other[..], &kernels[1]),
+            (&other[..1_500], &kernels[2]),
+            (&zero[..], &kernels[2]),
+            (&negative_zero[..], &kernels[2]),
+        ] {
+            let want = Convolver::new().convolve_binaural_truncated(signal, kl, kr, 1_600);
+            assert_eq!(bits(reused.convolve_binaural_truncated(signal, kl, kr, 1_600)), bits(want));
+        }
     }
 
     #[test]
