@@ -42,7 +42,8 @@ enum ResultsCommand {
 #[derive(Args)]
 pub struct RenderArgs {
     /// Folder of the results files (evaluations.json is required; learning_curves.json,
-    /// trajectories.json and consistency.json are drawn when present).
+    /// trajectories.json and consistency.json are drawn when present, and a PREFACE.md goes under
+    /// the doc's title: what sets a further results set apart, e.g. `docs/<name>/results/`).
     #[arg(long)]
     results: Option<PathBuf>,
     /// The Markdown file to write (default: docs/RESULTS.md).
@@ -78,14 +79,45 @@ pub fn docs_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs")
 }
 
-/// Reads the results files of `dir`; only the evaluations are required.
-pub fn load(dir: &Path) -> Result<ResultsData> {
+/// The results set's preface, put under the doc's title when present.
+pub const PREFACE_FILE: &str = "PREFACE.md";
+
+/// Reads the results files of `dir`; only the evaluations are required. `render_args` are the
+/// `render` arguments that write this doc (empty for the main doc).
+pub fn load(dir: &Path, render_args: String) -> Result<ResultsData> {
+    let preface_path = dir.join(PREFACE_FILE);
+    let preface = match std::fs::read_to_string(&preface_path) {
+        Ok(text) => Some(text),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+        Err(e) => return Err(e).with_context(|| format!("reading {}", preface_path.display())),
+    };
     Ok(ResultsData {
+        folder: repo_relative(dir),
+        render_args,
+        preface,
         evaluations: sasavan_results::read(dir, EVALUATIONS_FILE)?,
         curves: sasavan_results::read_optional(dir, LEARNING_CURVES_FILE)?,
         trajectories: sasavan_results::read_optional(dir, TRAJECTORIES_FILE)?,
         consistency: sasavan_results::read_optional(dir, CONSISTENCY_FILE)?,
     })
+}
+
+/// `path` as the docs name it: relative to the repository (the folder above `docs/`) when it is
+/// inside it, so the doc reads the same wherever `render` runs from.
+fn repo_relative(path: &Path) -> String {
+    let repo = docs_root().join("..");
+    // A doc not written yet: its folder's real path, then its name.
+    let real = path.canonicalize().or_else(|e| match (path.parent(), path.file_name()) {
+        (Some(parent), Some(name)) => parent.canonicalize().map(|p| p.join(name)),
+        _ => Err(e),
+    });
+    match (real, repo.canonicalize()) {
+        (Ok(p), Ok(r)) => match p.strip_prefix(&r) {
+            Ok(rel) => rel.display().to_string(),
+            Err(_) => p.display().to_string(),
+        },
+        _ => path.display().to_string(),
+    }
 }
 
 /// The doc and its figures, rendered in memory.
@@ -137,10 +169,19 @@ pub fn out_of_date(rendered: &Rendered, doc: &Path, figures_dir: &Path) -> Vec<S
 
 fn render_command(args: RenderArgs) -> Result<()> {
     let docs = docs_root();
+    let mut render_args = String::new();
+    let defaults = [docs.join("results"), docs.join("RESULTS.md"), docs.join("figures")];
+    for ((flag, given), default) in
+        [("--results", &args.results), ("--doc", &args.doc), ("--figures", &args.figures)].into_iter().zip(&defaults)
+    {
+        if let Some(path) = given.as_ref().map(|p| repo_relative(p)).filter(|p| *p != repo_relative(default)) {
+            render_args.push_str(&format!(" {flag} {path}"));
+        }
+    }
     let results = args.results.unwrap_or_else(|| docs.join("results"));
     let doc = args.doc.unwrap_or_else(|| docs.join("RESULTS.md"));
     let figures_dir = args.figures.unwrap_or_else(|| docs.join("figures"));
-    let data = load(&results)?;
+    let data = load(&results, render_args)?;
     let rendered = render(&data)?;
     if args.check {
         let stale = out_of_date(&rendered, &doc, &figures_dir);

@@ -75,7 +75,7 @@ fn the_fixture_renders_the_papers_table_rows() {
         assert!(doc.contains(expected), "missing row:\n{expected}\nin:\n{doc}");
     }
     assert!(doc.contains("### house family (MP3D analogue)\n\n**Not run**"), "{doc}");
-    assert!(doc.contains("**Not collected**: no `docs/results/learning_curves.json`"), "{doc}");
+    assert!(doc.contains("**Not collected**: no `crate/cli/tests/fixtures/results/learning_curves.json`"), "{doc}");
     assert!(!doc.contains('†'), "runs trained on both banks have heard the pack's heard sounds");
     assert!(!doc.contains("cpu_house` | AV-Nav | 0 | embedded"), "a pending run has no numbers");
 }
@@ -124,4 +124,41 @@ fn the_committed_results_doc_matches_its_json() {
     let docs = workspace().join("docs");
     let o = render(&docs.join("results"), &docs, true);
     assert!(o.status.success(), "docs/RESULTS.md is out of date: {}", stderr(&o));
+}
+
+/// Every further results set, `docs/<name>/results/` rendered to `docs/<name>/RESULTS.md`.
+#[test]
+fn every_committed_further_results_set_matches_its_json() {
+    let docs = workspace().join("docs");
+    for entry in std::fs::read_dir(&docs).unwrap() {
+        let set = entry.unwrap().path();
+        if set.join("results/evaluations.json").is_file() {
+            let o = render(&set.join("results"), &set, true);
+            assert!(o.status.success(), "{}/RESULTS.md is out of date: {}", set.display(), stderr(&o));
+        }
+    }
+}
+
+#[test]
+fn a_further_results_set_gets_its_preface_and_its_own_paths() {
+    let set = temp_dir("preface");
+    let results = set.join("results");
+    std::fs::create_dir_all(&results).unwrap();
+    for entry in std::fs::read_dir(fixture()).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_file() {
+            std::fs::copy(&path, results.join(path.file_name().unwrap())).unwrap();
+        }
+    }
+    std::fs::write(results.join("PREFACE.md"), "**A longer budget for two runs.**\n").unwrap();
+    let o = render(&results, &set, false);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let doc = std::fs::read_to_string(set.join("RESULTS.md")).unwrap();
+    let (head, rest) = doc.split_once("-->\n\n").unwrap();
+    assert!(head.contains(&format!("from {}/*.json", results.display())), "{head}");
+    assert!(rest.starts_with("**A longer budget for two runs.**\n"), "{rest}");
+    // Re-collecting and re-rendering it must name its own folders, not the main doc's.
+    assert!(doc.contains(&format!("--out {}", results.display())), "{doc}");
+    assert!(doc.contains(&format!("results render --results {} --doc ", results.display())), "{doc}");
+    assert!(!doc.contains("docs/results/cache"), "{doc}");
 }
