@@ -216,6 +216,12 @@ pub struct PpoConfig {
     pub gamma: f32,
     /// GAE λ ("tau" in the reference).
     pub gae_lambda: f32,
+    /// Each minibatch's envs are split into this many shards whose forward and backward passes
+    /// run on their own threads; their gradients add up to the minibatch's (the losses are
+    /// weighted by each shard's share of samples), so this changes only the order of float sums,
+    /// not the algorithm. It is a config field, not the machine's core count, so a run's numbers
+    /// do not depend on where it runs. 1: one pass over the whole minibatch.
+    pub update_shards: usize,
 }
 
 impl Default for PpoConfig {
@@ -235,6 +241,7 @@ impl Default for PpoConfig {
             max_grad_norm: 0.5,
             gamma: 0.99,
             gae_lambda: 0.95,
+            update_shards: 1,
         }
     }
 }
@@ -337,6 +344,13 @@ impl TrainConfig {
             return bad(
                 "ppo.num_mini_batch",
                 format!("{} must be ≥ 1 and divide run.num_envs = {}", p.num_mini_batch, r.num_envs),
+            );
+        }
+        let per_batch = r.num_envs as usize / p.num_mini_batch.max(1);
+        if p.update_shards == 0 || p.update_shards > per_batch {
+            return bad(
+                "ppo.update_shards",
+                format!("{} must be ≥ 1 and at most the envs per minibatch ({per_batch})", p.update_shards),
             );
         }
         let finite_pos = |v: f64| v.is_finite() && v > 0.0;

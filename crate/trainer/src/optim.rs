@@ -81,6 +81,26 @@ pub fn named_gradients<M: Module>(module: &M, grads: &Gradients) -> Vec<NamedTen
     v.out
 }
 
+/// `a + b` per parameter, in `a`'s order (both from [`named_gradients`] of the same module).
+/// A parameter only one of them has a gradient for keeps that one.
+pub fn add_gradients(a: Vec<NamedTensor>, b: Vec<NamedTensor>) -> Vec<NamedTensor> {
+    let mut others: BTreeMap<String, NamedTensor> = b.into_iter().map(|g| (g.path.clone(), g)).collect();
+    let mut sum: Vec<NamedTensor> = a
+        .into_iter()
+        .map(|mut g| {
+            if let Some(other) = others.remove(&g.path) {
+                for (x, y) in g.data.iter_mut().zip(&other.data) {
+                    *x += y;
+                }
+            }
+            g
+        })
+        .collect();
+    // Paths only `b` has (a head one shard had no sample for) follow, in path order.
+    sum.extend(others.into_values());
+    sum
+}
+
 struct Replace<'a, F: FnMut(&str, &[usize], Vec<f32>) -> Option<Vec<f32>>> {
     tracker: PathTracker,
     update: &'a mut F,
@@ -155,6 +175,17 @@ impl Adam {
     /// takes an Adam step with learning rate `lr`.
     pub fn step<M: Module>(&mut self, module: M, grads: &Gradients, lr: f64, max_grad_norm: f64) -> (M, StepStats) {
         let gradients = named_gradients(&module, grads);
+        self.step_named(module, gradients, lr, max_grad_norm)
+    }
+
+    /// [`Adam::step`] with the gradients already read out (e.g. summed over shards).
+    pub fn step_named<M: Module>(
+        &mut self,
+        module: M,
+        gradients: Vec<NamedTensor>,
+        lr: f64,
+        max_grad_norm: f64,
+    ) -> (M, StepStats) {
         let sum_sq: f64 = gradients.iter().flat_map(|g| g.data.iter()).map(|&x| f64::from(x) * f64::from(x)).sum();
         let grad_norm = sum_sq.sqrt();
         let clip = (max_grad_norm / (grad_norm + 1e-6)).min(1.0);

@@ -1,7 +1,9 @@
 //! Recurrent PPO as in the reference (spec §5): a T × N rollout buffer, GAE, advantage
 //! normalisation, the clipped surrogate and clipped value losses, entropy bonus, and the SA²
 //! auxiliary losses — all from one forward pass over whole env sequences, minimised by one Adam
-//! step per minibatch with a global gradient clip.
+//! step per minibatch with a global gradient clip. A minibatch's envs may be split into shards
+//! (`ppo.update_shards`) whose passes run in parallel and whose weighted gradients add up to the
+//! minibatch's.
 
 use crate::config::TrainConfig;
 use crate::model::{tensor2, tensor4, AvNavNet, InputShapes, ObservationPatches};
@@ -254,9 +256,14 @@ pub fn ppo_update(
     let m = p.num_mini_batch;
     let per_batch = storage.envs / m;
     let mut stats = UpdateStats { lr, clip_param: clip, grl_lambda: grl, ..UpdateStats::default() };
+    let shards_of = |model: &AvNavNet, envs: &[usize]| -> Vec<MiniBatch> {
+        shard_envs(envs, p.update_shards)
+            .into_iter()
+            .map(|pick| minibatch(model, storage, &advantages, pick, num_classes, device))
+            .collect()
+    };
     // With one minibatch of all envs the batch never changes: build its tensors once.
-    let single = (m == 1)
-        .then(|| minibatch(&model, storage, &advantages, &(0..storage.envs).collect::<Vec<_>>(), num_classes, device));
+    let single = (m == 1).then(|| shards_of(&model, &(0..storage.envs).collect::<Vec<_>>()));
     times.batch_s += clock.elapsed().as_secs_f64();
     let mut count = 0.0f32;
     for _ in 0..p.ppo_epoch {
@@ -264,69 +271,62 @@ pub fn ppo_update(
         for k in 0..m {
             let owned;
             let clock = std::time::Instant::now();
-            let mb = match &single {
-                Some(mb) => mb,
+            let shards = match &single {
+                Some(shards) => shards,
                 None => {
-                    owned = minibatch(
-                        &model,
-                        storage,
-                        &advantages,
-                        &order[k * per_batch..(k + 1) * per_batch],
-                        num_classes,
-                        device,
-                    );
+                    owned = shards_of(&model, &order[k * per_batch..(k + 1) * per_batch]);
                     &owned
                 }
             };
             times.batch_s += clock.elapsed().as_secs_f64();
-            let clock = std::time::Instant::now();
-            let fwd =
-                model.evaluate_sequence(mb.patches.clone(), mb.h0.clone(), mb.masks.clone(), storage.steps, mb.envs);
-            let log_p = log_softmax(fwd.logits, 1);
-            let action_log_p = log_p.clone().gather(1, mb.actions.clone());
-            let entropy = (log_p.clone().exp() * log_p).sum_dim(1).mean().neg();
-            let ratio = (action_log_p - mb.old_log_probs.clone()).exp();
-            let surr1 = ratio.clone() * mb.advantages.clone();
-            let surr2 = ratio.clamp(1.0 - clip, 1.0 + clip) * mb.advantages.clone();
-            let action_loss = surr1.min_pair(surr2).mean().neg();
-            let value = fwd.value;
-            let value_loss = if p.use_clipped_value_loss {
-                let clipped = mb.old_values.clone() + (value.clone() - mb.old_values.clone()).clamp(-clip, clip);
-                let a = (value - mb.returns.clone()).square();
-                let b = (clipped - mb.returns.clone()).square();
-                a.max_pair(b).mean().mul_scalar(0.5)
-            } else {
-                (mb.returns.clone() - value).square().mean().mul_scalar(0.5)
+            let batch = Batch {
+                envs: shards.iter().map(|mb| mb.envs).sum(),
+                valid_classes: shards.iter().filter_map(|mb| mb.class_one_hot.as_ref().map(|(_, v)| *v)).sum(),
+                steps: storage.steps,
+                clip,
+                grl,
             };
-            let mut total = value_loss.clone().mul_scalar(p.value_loss_coef) + action_loss.clone()
-                - entropy.clone().mul_scalar(p.entropy_coef);
-            if let (Some(classifier), true) = (&model.classifier, config.sa2.classifier) {
-                if let Some((one_hot, valid)) = &mb.class_one_hot {
-                    let logits = classifier.forward(sa2::gradient_reversal(fwd.audio_embedding.clone(), grl));
-                    let loss = sa2::classifier_loss(
-                        logits,
-                        one_hot.clone(),
-                        *valid,
-                        config.sa2.compat.softmax_before_cross_entropy,
-                    );
-                    stats.classifier_loss += scalar(&loss);
-                    total = total + loss.mul_scalar(config.sa2.classifier_loss_weight);
-                }
-            }
-            if let (Some(predictor), true) = (&model.location_predictor, config.sa2.location_predictor) {
-                let loss = sa2::location_loss(predictor.forward(fwd.features.clone()), mb.location_targets.clone());
-                stats.location_loss += scalar(&loss);
-                total = total + loss.mul_scalar(config.sa2.lambda_reg);
-            }
-            stats.value_loss += scalar(&value_loss);
-            stats.action_loss += scalar(&action_loss);
-            stats.entropy += scalar(&entropy);
-            times.forward_s += clock.elapsed().as_secs_f64();
             let clock = std::time::Instant::now();
-            let grads = total.backward();
-            times.backward_s += clock.elapsed().as_secs_f64();
+            let passes: Vec<ShardPass> = if shards.len() == 1 {
+                vec![shard_pass(&model, &shards[0], &batch, config)]
+            } else {
+                // Each further shard differentiates its own copy of the parameters, so the
+                // shards' autodiff graphs share no node and their backward passes run in
+                // parallel. They run as jobs of the one rayon pool that also runs the matmuls.
+                use rayon::prelude::*;
+                shards
+                    .par_iter()
+                    .enumerate()
+                    .map(|(i, mb)| {
+                        let copy;
+                        let own = if i == 0 {
+                            &model
+                        } else {
+                            copy = crate::optim::map_parameters(model.clone(), |_, _, values| Some(values));
+                            &copy
+                        };
+                        shard_pass(own, mb, &batch, config)
+                    })
+                    .collect()
+            };
+            let wall = clock.elapsed().as_secs_f64();
+            let forward = passes.iter().map(|s| s.forward_s).fold(0.0, f64::max);
+            times.forward_s += forward;
+            times.backward_s += wall - forward;
+            let mut gradients: Option<Vec<crate::optim::NamedTensor>> = None;
+            for pass in passes {
+                stats.value_loss += pass.value_loss;
+                stats.action_loss += pass.action_loss;
+                stats.entropy += pass.entropy;
+                stats.classifier_loss += pass.classifier_loss;
+                stats.location_loss += pass.location_loss;
+                gradients = Some(match gradients {
+                    None => pass.gradients,
+                    Some(sum) => crate::optim::add_gradients(sum, pass.gradients),
+                });
+            }
             let clock = std::time::Instant::now();
-            let (next, step) = adam.step(model, &grads, lr, f64::from(p.max_grad_norm));
+            let (next, step) = adam.step_named(model, gradients.unwrap_or_default(), lr, f64::from(p.max_grad_norm));
             times.optimizer_s += clock.elapsed().as_secs_f64();
             model = next;
             stats.grad_norm += step.grad_norm as f32;
@@ -344,6 +344,100 @@ pub fn ppo_update(
         *v /= count;
     }
     (model, stats, times)
+}
+
+/// `envs` in `shards` contiguous runs whose sizes differ by at most one (earlier ones larger).
+fn shard_envs(envs: &[usize], shards: usize) -> Vec<&[usize]> {
+    let shards = shards.clamp(1, envs.len().max(1));
+    let (base, extra) = (envs.len() / shards, envs.len() % shards);
+    let mut out = Vec::with_capacity(shards);
+    let mut start = 0;
+    for i in 0..shards {
+        let len = base + usize::from(i < extra);
+        out.push(&envs[start..start + len]);
+        start += len;
+    }
+    out
+}
+
+/// What every shard of one minibatch shares.
+struct Batch {
+    envs: usize,
+    /// Samples with a training class, over all shards (the classifier loss's denominator).
+    valid_classes: usize,
+    steps: usize,
+    clip: f32,
+    grl: f32,
+}
+
+/// One shard's gradients and its (weighted) loss values.
+struct ShardPass {
+    gradients: Vec<crate::optim::NamedTensor>,
+    value_loss: f32,
+    action_loss: f32,
+    entropy: f32,
+    classifier_loss: f32,
+    location_loss: f32,
+    forward_s: f64,
+}
+
+/// Forward, losses and backward of one shard. Every loss is the shard's mean weighted by its
+/// share of the minibatch's samples (the classifier's by its share of samples with a class), so
+/// the shards' losses — and gradients — add up to the whole minibatch's. One shard has weight 1.
+fn shard_pass(model: &AvNavNet, mb: &MiniBatch, batch: &Batch, config: &TrainConfig) -> ShardPass {
+    let clock = std::time::Instant::now();
+    let p = &config.ppo;
+    let clip = batch.clip;
+    let share = mb.envs as f32 / batch.envs as f32;
+    let fwd = model.evaluate_sequence(mb.patches.clone(), mb.h0.clone(), mb.masks.clone(), batch.steps, mb.envs);
+    let log_p = log_softmax(fwd.logits, 1);
+    let action_log_p = log_p.clone().gather(1, mb.actions.clone());
+    let entropy = (log_p.clone().exp() * log_p).sum_dim(1).mean().neg().mul_scalar(share);
+    let ratio = (action_log_p - mb.old_log_probs.clone()).exp();
+    let surr1 = ratio.clone() * mb.advantages.clone();
+    let surr2 = ratio.clamp(1.0 - clip, 1.0 + clip) * mb.advantages.clone();
+    let action_loss = surr1.min_pair(surr2).mean().neg().mul_scalar(share);
+    let value = fwd.value;
+    let value_loss = if p.use_clipped_value_loss {
+        let clipped = mb.old_values.clone() + (value.clone() - mb.old_values.clone()).clamp(-clip, clip);
+        let a = (value - mb.returns.clone()).square();
+        let b = (clipped - mb.returns.clone()).square();
+        a.max_pair(b).mean().mul_scalar(0.5)
+    } else {
+        (mb.returns.clone() - value).square().mean().mul_scalar(0.5)
+    }
+    .mul_scalar(share);
+    let mut total = value_loss.clone().mul_scalar(p.value_loss_coef) + action_loss.clone()
+        - entropy.clone().mul_scalar(p.entropy_coef);
+    let (mut classifier_loss, mut location_loss) = (0.0, 0.0);
+    if let (Some(classifier), true) = (&model.classifier, config.sa2.classifier) {
+        if let Some((one_hot, valid)) = &mb.class_one_hot {
+            let logits = classifier.forward(sa2::gradient_reversal(fwd.audio_embedding.clone(), batch.grl));
+            let loss =
+                sa2::classifier_loss(logits, one_hot.clone(), *valid, config.sa2.compat.softmax_before_cross_entropy)
+                    .mul_scalar(*valid as f32 / batch.valid_classes.max(1) as f32);
+            classifier_loss = scalar(&loss);
+            total = total + loss.mul_scalar(config.sa2.classifier_loss_weight);
+        }
+    }
+    if let (Some(predictor), true) = (&model.location_predictor, config.sa2.location_predictor) {
+        let loss =
+            sa2::location_loss(predictor.forward(fwd.features.clone()), mb.location_targets.clone()).mul_scalar(share);
+        location_loss = scalar(&loss);
+        total = total + loss.mul_scalar(config.sa2.lambda_reg);
+    }
+    let (value_loss, action_loss, entropy) = (scalar(&value_loss), scalar(&action_loss), scalar(&entropy));
+    let forward_s = clock.elapsed().as_secs_f64();
+    let grads = total.backward();
+    ShardPass {
+        gradients: crate::optim::named_gradients(model, &grads),
+        value_loss,
+        action_loss,
+        entropy,
+        classifier_loss,
+        location_loss,
+        forward_s,
+    }
 }
 
 /// A uniformly random permutation of `0..n` (Fisher–Yates).

@@ -738,6 +738,39 @@ mod tests {
     }
 
     #[test]
+    fn sharded_updates_add_up_to_the_whole_minibatch() {
+        // Three envs in two shards (two envs and one): the weights are unequal.
+        let update = |shards: usize| {
+            let mut config = small_config();
+            config.run.num_envs = 3;
+            config.ppo.update_shards = shards;
+            let mut trainer = Trainer::new(config).unwrap();
+            let (stats, _) = trainer.train_one_update().unwrap();
+            (stats, crate::optim::named_parameters(&trainer.model))
+        };
+        let (whole, whole_params) = update(1);
+        let (sharded, sharded_params) = update(2);
+        let close = |a: f32, b: f32| (a - b).abs() <= 1e-4 * a.abs().max(b.abs()).max(1e-3);
+        for (name, a, b) in [
+            ("value loss", whole.value_loss, sharded.value_loss),
+            ("action loss", whole.action_loss, sharded.action_loss),
+            ("entropy", whole.entropy, sharded.entropy),
+            ("classifier loss", whole.classifier_loss, sharded.classifier_loss),
+            ("location loss", whole.location_loss, sharded.location_loss),
+            // The norm of the summed gradients, before clipping: a dropped or mis-weighted
+            // shard's gradient changes it.
+            ("grad norm", whole.grad_norm, sharded.grad_norm),
+        ] {
+            assert!(a != 0.0 && close(a, b), "{name}: whole minibatch {a}, two shards {b}");
+        }
+        for (a, b) in whole_params.iter().zip(&sharded_params) {
+            assert_eq!(a.path, b.path);
+            let diff = a.data.iter().zip(&b.data).map(|(x, y)| (x - y).abs()).fold(0.0, f32::max);
+            assert!(diff <= 1e-6, "{}: parameters differ by {diff} after one update", a.path);
+        }
+    }
+
+    #[test]
     fn a_num_classes_that_disagrees_with_the_library_is_rejected() {
         let mut config = small_config();
         config.model.num_classes = 5;
