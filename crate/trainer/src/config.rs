@@ -346,7 +346,7 @@ impl TrainConfig {
                 format!("{} must be ≥ 1 and divide run.num_envs = {}", p.num_mini_batch, r.num_envs),
             );
         }
-        let per_batch = r.num_envs as usize / p.num_mini_batch.max(1);
+        let per_batch = r.num_envs as usize / p.num_mini_batch;
         if p.update_shards == 0 || p.update_shards > per_batch {
             return bad(
                 "ppo.update_shards",

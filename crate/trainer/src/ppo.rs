@@ -11,6 +11,7 @@ use crate::optim::Adam;
 use crate::sa2;
 use burn::tensor::activation::log_softmax;
 use burn::tensor::{Device, Int, Tensor, TensorData};
+use rayon::prelude::*;
 use sasavan_sim::rng::Pcg32;
 use serde::{Deserialize, Serialize};
 
@@ -287,28 +288,23 @@ pub fn ppo_update(
                 grl,
             };
             let clock = std::time::Instant::now();
-            let passes: Vec<ShardPass> = if shards.len() == 1 {
-                vec![shard_pass(&model, &shards[0], &batch, config)]
-            } else {
-                // Each further shard differentiates its own copy of the parameters, so the
-                // shards' autodiff graphs share no node and their backward passes run in
-                // parallel. They run as jobs of the one rayon pool that also runs the matmuls.
-                use rayon::prelude::*;
-                shards
-                    .par_iter()
-                    .enumerate()
-                    .map(|(i, mb)| {
-                        let copy;
-                        let own = if i == 0 {
-                            &model
-                        } else {
-                            copy = crate::optim::map_parameters(model.clone(), |_, _, values| Some(values));
-                            &copy
-                        };
-                        shard_pass(own, mb, &batch, config)
-                    })
-                    .collect()
-            };
+            // Each further shard differentiates its own copy of the parameters, so the shards'
+            // autodiff graphs share no node and their backward passes run in parallel. They run
+            // as jobs of the one rayon pool that also runs the matmuls.
+            let passes: Vec<ShardPass> = shards
+                .par_iter()
+                .enumerate()
+                .map(|(i, mb)| {
+                    let copy;
+                    let own = if i == 0 {
+                        &model
+                    } else {
+                        copy = crate::optim::map_parameters(model.clone(), |_, _, values| Some(values));
+                        &copy
+                    };
+                    shard_pass(own, mb, &batch, config)
+                })
+                .collect();
             let wall = clock.elapsed().as_secs_f64();
             let forward = passes.iter().map(|s| s.forward_s).fold(0.0, f64::max);
             times.forward_s += forward;
