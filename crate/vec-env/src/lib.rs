@@ -12,7 +12,10 @@
 
 use sasavan_sim::agent::Action;
 use sasavan_sim::env::{AudioGoalEnv, Observation, StepInfo};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::mpsc::{channel, Receiver, Sender};
+use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 
 /// One env's result of a vectorised step.
@@ -28,27 +31,42 @@ pub struct VecStepResult {
     pub final_observation: Option<Observation>,
 }
 
-enum Command {
+/// What every worker does with the envs it claims in one call.
+#[derive(Clone)]
+enum Job {
     Reset(Option<u64>),
-    Step(Vec<Action>),
+    Step(Arc<[Action]>),
 }
 
-enum Reply {
-    Reset(Vec<(Observation, StepInfo)>),
-    Step(Vec<VecStepResult>),
+/// One call's work: the job, and the next env index not yet claimed by any worker.
+struct Command {
+    job: Job,
+    next_env: Arc<AtomicU32>,
 }
+
+enum Outcome {
+    Reset(Observation, StepInfo),
+    Step(Box<VecStepResult>),
+}
+
+/// An env index and what its job gave, or the message of the panic it raised.
+type Reply = (u32, Result<Outcome, String>);
 
 struct Worker {
     commands: Sender<Command>,
-    replies: Receiver<Reply>,
-    first_env: u32,
-    env_count: u32,
     handle: Option<JoinHandle<()>>,
 }
 
 /// A batch of environments on `threads` worker threads.
+///
+/// The workers claim envs one at a time from a shared counter rather than owning a fixed share:
+/// a step costs ~0.3 ms when the env's spectrogram cache hits and several ms when it must
+/// convolve a new pose, so fixed shares left one core idle while the other finished its misses.
+/// Each env is stepped by exactly one worker per call and its result goes back to its index, so
+/// results do not depend on which worker took which env (tested against 1, 2 and 4 threads).
 pub struct VecEnv {
     workers: Vec<Worker>,
+    replies: Receiver<Reply>,
     num_envs: u32,
 }
 
@@ -60,6 +78,9 @@ pub enum VecEnvError {
     WrongActionCount { expected: u32, got: u32 },
     #[error("a worker thread died (it panicked): {0}")]
     WorkerDied(String),
+    /// An env panicked while stepping or resetting; the others' results of that call are dropped.
+    #[error("{0}")]
+    EnvPanicked(String),
 }
 
 fn step_one(env: &mut AudioGoalEnv, action: Action) -> VecStepResult {
@@ -88,75 +109,106 @@ fn step_one(env: &mut AudioGoalEnv, action: Action) -> VecStepResult {
     }
 }
 
+/// Runs `job` on env `index`. A panic inside the env becomes an error naming the env, so the
+/// caller is not left waiting for a reply that never comes; it poisons that env's lock, so a
+/// later call on the half-stepped env is an error too rather than a silent wrong result.
+fn run_job(env: &Mutex<AudioGoalEnv>, index: u32, job: &Job) -> Result<Outcome, String> {
+    catch_unwind(AssertUnwindSafe(|| {
+        let mut env = env.lock().map_err(|_| format!("env {index} panicked in an earlier call"))?;
+        Ok(match job {
+            Job::Reset(seed) => {
+                let (observation, info) = env.reset(seed.map(|s| s.wrapping_add(u64::from(index))));
+                Outcome::Reset(observation, info)
+            }
+            Job::Step(actions) => Outcome::Step(Box::new(step_one(&mut env, actions[index as usize]))),
+        })
+    }))
+    .unwrap_or_else(|panic| {
+        let message = panic
+            .downcast_ref::<&str>()
+            .map(|s| (*s).to_string())
+            .or_else(|| panic.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "a panic without a message".into());
+        Err(format!("env {index} panicked: {message}"))
+    })
+}
+
 impl VecEnv {
-    /// Spreads `envs` over `threads` workers (at least one env per worker).
+    /// Puts `envs` behind `threads` workers (at most one per env).
     pub fn new(envs: Vec<AudioGoalEnv>, threads: u32) -> Result<VecEnv, VecEnvError> {
         if envs.is_empty() {
             return Err(VecEnvError::Empty);
         }
         let num_envs = envs.len() as u32;
         let threads = threads.clamp(1, num_envs);
-        let mut remaining = envs;
+        let envs: Arc<[Mutex<AudioGoalEnv>]> = envs.into_iter().map(Mutex::new).collect();
+        let (reply_tx, replies) = channel::<Reply>();
         let mut workers = Vec::new();
-        let mut first_env = 0;
         for t in 0..threads {
-            let take = (num_envs - first_env) / (threads - t);
-            let rest = remaining.split_off(take as usize);
-            let mut mine = std::mem::replace(&mut remaining, rest);
-            let (cmd_tx, cmd_rx) = channel::<Command>();
-            let (rep_tx, rep_rx) = channel::<Reply>();
+            let (commands, command_rx) = channel::<Command>();
+            let envs = envs.clone();
+            let reply_tx = reply_tx.clone();
             let handle = std::thread::Builder::new()
                 .name(format!("sasavan-env-{t}"))
                 .spawn(move || {
-                    while let Ok(cmd) = cmd_rx.recv() {
-                        let reply = match cmd {
-                            Command::Reset(seed) => Reply::Reset(
-                                mine.iter_mut()
-                                    .enumerate()
-                                    .map(|(i, e)| e.reset(seed.map(|s| s.wrapping_add(i as u64))))
-                                    .collect(),
-                            ),
-                            Command::Step(actions) => {
-                                Reply::Step(mine.iter_mut().zip(actions).map(|(e, a)| step_one(e, a)).collect())
+                    while let Ok(Command { job, next_env }) = command_rx.recv() {
+                        loop {
+                            let index = next_env.fetch_add(1, Ordering::Relaxed);
+                            let Some(env) = envs.get(index as usize) else { break };
+                            if reply_tx.send((index, run_job(env, index, &job))).is_err() {
+                                return;
                             }
-                        };
-                        if rep_tx.send(reply).is_err() {
-                            break;
                         }
                     }
                 })
                 .map_err(|e| VecEnvError::WorkerDied(e.to_string()))?;
-            workers.push(Worker {
-                commands: cmd_tx,
-                replies: rep_rx,
-                first_env,
-                env_count: take,
-                handle: Some(handle),
-            });
-            first_env += take;
+            workers.push(Worker { commands, handle: Some(handle) });
         }
-        Ok(VecEnv { workers, num_envs })
+        Ok(VecEnv { workers, replies, num_envs })
     }
 
     pub fn num_envs(&self) -> u32 {
         self.num_envs
     }
 
-    /// Resets every env; env `i` gets seed `seed + i` when a seed is given.
-    pub fn reset(&mut self, seed: Option<u64>) -> Result<Vec<(Observation, StepInfo)>, VecEnvError> {
+    /// Hands `job` to every worker and gathers one outcome per env, in env order. Every reply of
+    /// the call is drained before an error is returned, so none is left over for the next call.
+    fn run(&mut self, job: Job) -> Result<Vec<Outcome>, VecEnvError> {
+        let next_env = Arc::new(AtomicU32::new(0));
         for w in &self.workers {
-            let s = seed.map(|s| s.wrapping_add(u64::from(w.first_env)));
-            w.commands.send(Command::Reset(s)).map_err(|e| VecEnvError::WorkerDied(e.to_string()))?;
+            let command = Command { job: job.clone(), next_env: next_env.clone() };
+            w.commands.send(command).map_err(|e| VecEnvError::WorkerDied(e.to_string()))?;
         }
-        let mut out = Vec::with_capacity(self.num_envs as usize);
-        for w in &self.workers {
-            match w.replies.recv() {
-                Ok(Reply::Reset(v)) => out.extend(v),
-                Ok(Reply::Step(_)) => return Err(VecEnvError::WorkerDied("protocol error".into())),
-                Err(e) => return Err(VecEnvError::WorkerDied(e.to_string())),
+        let mut outcomes: Vec<Option<Outcome>> = (0..self.num_envs).map(|_| None).collect();
+        let mut first_error = None;
+        for _ in 0..self.num_envs {
+            let (index, outcome) = self.replies.recv().map_err(|e| VecEnvError::WorkerDied(e.to_string()))?;
+            match outcome {
+                Ok(o) => outcomes[index as usize] = Some(o),
+                Err(message) => {
+                    first_error.get_or_insert(message);
+                }
             }
         }
-        Ok(out)
+        if let Some(message) = first_error {
+            return Err(VecEnvError::EnvPanicked(message));
+        }
+        outcomes
+            .into_iter()
+            .enumerate()
+            .map(|(i, o)| o.ok_or_else(|| VecEnvError::WorkerDied(format!("env {i} sent no reply"))))
+            .collect()
+    }
+
+    /// Resets every env; env `i` gets seed `seed + i` when a seed is given.
+    pub fn reset(&mut self, seed: Option<u64>) -> Result<Vec<(Observation, StepInfo)>, VecEnvError> {
+        self.run(Job::Reset(seed))?
+            .into_iter()
+            .map(|o| match o {
+                Outcome::Reset(observation, info) => Ok((observation, info)),
+                Outcome::Step(_) => Err(VecEnvError::WorkerDied("protocol error".into())),
+            })
+            .collect()
     }
 
     /// Steps every env with its action (same-step auto-reset, see the crate docs).
@@ -164,19 +216,13 @@ impl VecEnv {
         if actions.len() as u32 != self.num_envs {
             return Err(VecEnvError::WrongActionCount { expected: self.num_envs, got: actions.len() as u32 });
         }
-        for w in &self.workers {
-            let a = actions[w.first_env as usize..(w.first_env + w.env_count) as usize].to_vec();
-            w.commands.send(Command::Step(a)).map_err(|e| VecEnvError::WorkerDied(e.to_string()))?;
-        }
-        let mut out = Vec::with_capacity(self.num_envs as usize);
-        for w in &self.workers {
-            match w.replies.recv() {
-                Ok(Reply::Step(v)) => out.extend(v),
-                Ok(Reply::Reset(_)) => return Err(VecEnvError::WorkerDied("protocol error".into())),
-                Err(e) => return Err(VecEnvError::WorkerDied(e.to_string())),
-            }
-        }
-        Ok(out)
+        self.run(Job::Step(actions.into()))?
+            .into_iter()
+            .map(|o| match o {
+                Outcome::Step(r) => Ok(*r),
+                Outcome::Reset(..) => Err(VecEnvError::WorkerDied("protocol error".into())),
+            })
+            .collect()
     }
 }
 
