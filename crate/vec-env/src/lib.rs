@@ -60,8 +60,9 @@ struct Worker {
 /// A batch of environments on `threads` worker threads.
 ///
 /// The workers claim envs one at a time from a shared counter rather than owning a fixed share:
-/// a step costs ~0.3 ms when the env's spectrogram cache hits and several ms when it must
-/// convolve a new pose, so fixed shares left one core idle while the other finished its misses.
+/// a step is cheap when the env's spectrogram cache hits and costly when it must render and
+/// convolve a new pose, so with fixed shares one core idled while the other finished its misses
+/// (`sasavan-train bench`: env time per update 1.05–1.23 s with fixed shares, 0.73–1.03 s so).
 /// Each env is stepped by exactly one worker per call and its result goes back to its index, so
 /// results do not depend on which worker took which env (tested against 1, 2 and 4 threads).
 pub struct VecEnv {
