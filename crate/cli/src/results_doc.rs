@@ -432,7 +432,11 @@ fn runs_table(out: &mut String, e: &Evaluations) {
          matmul (the same sums in another order, about 1.8× faster).*\n"
     );
     if !e.shipped.is_empty() {
-        let _ = writeln!(out, "The models shipped in `models/` (the browser viewer's):\n");
+        let _ = writeln!(
+            out,
+            "The models `models/` held when this set was collected (the browser viewer's; `models/README.md` says what \
+             it holds now):\n"
+        );
         for m in &e.shipped {
             let same = e.runs.iter().find(|r| {
                 r.family == m.family && r.method == m.method && r.seed == m.seed && r.selected.update == m.updates
