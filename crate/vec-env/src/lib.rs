@@ -62,7 +62,8 @@ struct Worker {
 /// The workers claim envs one at a time from a shared counter rather than owning a fixed share:
 /// a step is cheap when the env's spectrogram cache hits and costly when it must render and
 /// convolve a new pose, so with fixed shares one core idled while the other finished its misses
-/// (`sasavan-train bench`: env time per update 1.05–1.23 s with fixed shares, 0.73–1.03 s so).
+/// (`sasavan-train bench`: env time per update 1.05–1.23 s with fixed shares, 0.73–1.03 s with
+/// claiming).
 /// Each env is stepped by exactly one worker per call and its result goes back to its index, so
 /// results do not depend on which worker took which env (tested against 1, 2 and 4 threads).
 pub struct VecEnv {
@@ -110,19 +111,24 @@ fn step_one(env: &mut AudioGoalEnv, action: Action) -> VecStepResult {
     }
 }
 
-/// Runs `job` on env `index`. A panic inside the env becomes an error naming the env, so the
-/// caller is not left waiting for a reply that never comes; it poisons that env's lock, so a
-/// later call on the half-stepped env is an error too rather than a silent wrong result.
+/// Runs `job` on env `index` (see [`guarded`]).
 fn run_job(env: &Mutex<AudioGoalEnv>, index: u32, job: &Job) -> Result<Outcome, String> {
+    guarded(env, index, |env| match job {
+        Job::Reset(seed) => {
+            let (observation, info) = env.reset(seed.map(|s| s.wrapping_add(u64::from(index))));
+            Outcome::Reset(observation, info)
+        }
+        Job::Step(actions) => Outcome::Step(Box::new(step_one(env, actions[index as usize]))),
+    })
+}
+
+/// Runs `work` on env `index` under its lock. A panic inside becomes an error naming the env, so
+/// the caller is not left waiting for a reply that never comes; it poisons that env's lock, so a
+/// later call on the half-stepped env is an error too rather than a silent wrong result.
+fn guarded<E, T>(env: &Mutex<E>, index: u32, work: impl FnOnce(&mut E) -> T) -> Result<T, String> {
     catch_unwind(AssertUnwindSafe(|| {
         let mut env = env.lock().map_err(|_| format!("env {index} panicked in an earlier call"))?;
-        Ok(match job {
-            Job::Reset(seed) => {
-                let (observation, info) = env.reset(seed.map(|s| s.wrapping_add(u64::from(index))));
-                Outcome::Reset(observation, info)
-            }
-            Job::Step(actions) => Outcome::Step(Box::new(step_one(&mut env, actions[index as usize]))),
-        })
+        Ok(work(&mut env))
     }))
     .unwrap_or_else(|panic| {
         let message = panic
@@ -237,5 +243,20 @@ impl Drop for VecEnv {
                 let _ = h.join();
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::guarded;
+    use std::sync::Mutex;
+
+    #[test]
+    fn a_panicking_env_is_an_error_naming_it_now_and_on_every_later_call() {
+        let env = Mutex::new(0u32);
+        assert_eq!(guarded(&env, 3, |n| *n + 1), Ok(1));
+        let panicked = guarded(&env, 3, |_| -> u32 { panic!("boom at step {}", 7) });
+        assert_eq!(panicked, Err("env 3 panicked: boom at step 7".to_string()));
+        assert_eq!(guarded(&env, 3, |n| *n + 1), Err("env 3 panicked in an earlier call".to_string()));
     }
 }
