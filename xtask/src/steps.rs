@@ -33,11 +33,19 @@ pub const STEPS: &[Step] = &[
     },
     Step {
         name: "clippy",
-        about: "cargo clippy --all-targets -- -D warnings (tested packages)",
+        about: "cargo clippy --release --all-targets -- -D warnings (tested packages)",
         wasm: false,
         preflight: None,
         run: clippy,
         hint: "fix the lints above (warnings are errors); re-run with `cargo xtask test --only clippy`",
+    },
+    Step {
+        name: "build",
+        about: "cargo test --release --no-run (tested packages): the binaries the sound-pack and test steps run",
+        wasm: false,
+        preflight: None,
+        run: build,
+        hint: "fix the compile error above; re-run with `cargo xtask test --only build`",
     },
     Step {
         name: "sound-pack",
@@ -117,9 +125,15 @@ fn fmt(ctx: &mut Ctx) -> Result<()> {
     cmd.run()
 }
 
+/// `--release` like the `test` step after it: clippy only checks the dependencies, but it
+/// compiles every proc macro and build script (syn, serde_derive, wasm-bindgen's macros, ...),
+/// and in the release profile those are the very artifacts `test` then reuses. In the dev
+/// profile they are a second set, at opt-level 2 (see [`test`]). Measured on the 2-core machine
+/// (`CARGO_INCREMENTAL=0`, loaded): dev clippy on a fresh `target/debug` 796 CPU-s / 444 s wall;
+/// `--release` clippy with the release host artifacts in place 275 CPU-s / 151 s.
 fn clippy(ctx: &mut Ctx) -> Result<()> {
     tools::ensure_cargo_component(ctx, "clippy", "clippy")?;
-    ctx.cargo().args(["clippy"]).args(package_args()).args(["--all-targets", "--", "-D", "warnings"]).run()
+    ctx.cargo().args(["clippy", "--release"]).args(package_args()).args(["--all-targets", "--", "-D", "warnings"]).run()
 }
 
 /// `--release`, not the dev profile: it builds faster here. The workspace's dev profile sets
@@ -136,11 +150,23 @@ fn test(ctx: &mut Ctx) -> Result<()> {
     ctx.cargo().args(["test", "--release"]).args(package_args()).run()
 }
 
+/// Compiles what `test` runs, and the `sasavan` binary with it (sasavan-cli's integration tests
+/// need it), in the one feature set of all tested packages with their dev-dependencies. The
+/// sound-pack step used to `cargo run -p sasavan-cli`, whose smaller feature set made cargo build
+/// the CLI and a dozen of its dependencies (sim, symphonia, serde_json, clap, tiny-skia, ...) a
+/// second time for the test step.
+fn build(ctx: &mut Ctx) -> Result<()> {
+    ctx.cargo().args(["test", "--release", "--no-run"]).args(package_args()).run()
+}
+
 /// Fetches the real sound pack before the tests, so the tests that need it run (they skip
 /// without it). Idempotent: about 25 s cold (288 MB of .debs), a few ms when the cache is up to
-/// date; on a machine without apt it prints why and succeeds.
+/// date; on a machine without apt it prints why and succeeds. Runs the binary [`build`] made
+/// (building it first when this step runs alone; a no-op after `build`).
 fn sound_pack(ctx: &mut Ctx) -> Result<()> {
-    ctx.cargo().args(["run", "--release", "-p", "sasavan-cli", "--", "sounds", "fetch"]).run()
+    build(ctx)?;
+    let sasavan = crate::web::target_dir(ctx).join("release").join(format!("sasavan{}", std::env::consts::EXE_SUFFIX));
+    crate::sh::Cmd::new(&sasavan).args(["sounds", "fetch"]).dir(&ctx.root).run()
 }
 
 fn wasm_node(ctx: &mut Ctx) -> Result<()> {

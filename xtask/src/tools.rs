@@ -84,8 +84,10 @@ pub fn locked_version(root: &Path, package: &str) -> Result<String> {
 ///
 /// The CLI and the `wasm-bindgen` library must match to the patch version. Looks on `PATH`, then
 /// in cargo's bin dir; otherwise builds it with `cargo install wasm-bindgen-cli --version X` (no
-/// `--locked`: the locked `webpki-roots` of 0.2.130 is not in every index; about 7 minutes on 2
-/// cores). Then puts its directory first on `PATH` and points cargo's wasm32 runner at it, so
+/// `--locked`: the locked `webpki-roots` of 0.2.130 is not in every index). Only the two binaries
+/// used, and without the default `rustls-tls` feature: the runner talks plain HTTP to a local
+/// ChromeDriver, and rustls with its crypto was a quarter of the build (measured on the 2-core
+/// machine, loaded: 504 CPU-s / 298 s wall with defaults, 384 CPU-s / 230 s without). Then puts its directory first on `PATH` and points cargo's wasm32 runner at it, so
 /// every later command (cargo's runner, wasm-pack) finds this exact version.
 pub fn ensure_wasm_bindgen(ctx: &mut Ctx) -> Result<PathBuf> {
     if let Some(runner) = &ctx.wasm_bindgen_runner {
@@ -129,7 +131,8 @@ pub fn ensure_wasm_bindgen(ctx: &mut Ctx) -> Result<PathBuf> {
 
 fn ctx_cargo_install(root: &Path, version: &str) -> Cmd {
     Cmd::new(std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into()))
-        .args(["install", "wasm-bindgen-cli", "--version", version, "--root"])
+        .args(["install", "wasm-bindgen-cli", "--version", version, "--no-default-features"])
+        .args(["--bin", "wasm-bindgen", "--bin", "wasm-bindgen-test-runner", "--root"])
         .arg(root)
 }
 
