@@ -165,7 +165,7 @@ fn build(ctx: &mut Ctx) -> Result<()> {
 /// (building it first when this step runs alone; a no-op after `build`).
 fn sound_pack(ctx: &mut Ctx) -> Result<()> {
     build(ctx)?;
-    let sasavan = crate::web::target_dir(ctx).join("release").join(format!("sasavan{}", std::env::consts::EXE_SUFFIX));
+    let sasavan = crate::web::target_dir(ctx).join("release").join(tools::exe("sasavan"));
     crate::sh::Cmd::new(&sasavan).args(["sounds", "fetch"]).dir(&ctx.root).run()
 }
 

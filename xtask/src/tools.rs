@@ -87,8 +87,9 @@ pub fn locked_version(root: &Path, package: &str) -> Result<String> {
 /// `--locked`: the locked `webpki-roots` of 0.2.130 is not in every index). Only the two binaries
 /// used, and without the default `rustls-tls` feature: the runner talks plain HTTP to a local
 /// ChromeDriver, and rustls with its crypto was a quarter of the build (measured on the 2-core
-/// machine, loaded: 504 CPU-s / 298 s wall with defaults, 384 CPU-s / 230 s without). Then puts its directory first on `PATH` and points cargo's wasm32 runner at it, so
-/// every later command (cargo's runner, wasm-pack) finds this exact version.
+/// machine, loaded: 504 CPU-s / 298 s wall with defaults, 384 CPU-s / 230 s without). Then puts
+/// its directory first on `PATH` and points cargo's wasm32 runner at it, so every later command
+/// (cargo's runner, wasm-pack) finds this exact version.
 pub fn ensure_wasm_bindgen(ctx: &mut Ctx) -> Result<PathBuf> {
     if let Some(runner) = &ctx.wasm_bindgen_runner {
         return Ok(runner.clone());
@@ -153,7 +154,8 @@ fn find_wasm_bindgen(version: &str) -> Option<PathBuf> {
     })
 }
 
-fn exe(name: &str) -> OsString {
+/// `name` with the platform's executable suffix.
+pub fn exe(name: &str) -> OsString {
     format!("{name}{}", std::env::consts::EXE_SUFFIX).into()
 }
 

@@ -44,7 +44,7 @@ fn models_gzip_dir(ctx: &Ctx) -> PathBuf {
 pub fn build_bundle(ctx: &mut Ctx) -> Result<PathBuf> {
     tools::ensure_wasm_target(ctx)?;
     let runner = tools::ensure_wasm_bindgen(ctx)?;
-    let bindgen = runner.with_file_name(format!("wasm-bindgen{}", std::env::consts::EXE_SUFFIX));
+    let bindgen = runner.with_file_name(tools::exe("wasm-bindgen"));
     let out = ctx.root.join("web/pkg");
     let mut packages = vec![WEB_PACKAGE];
     if VIEW3D {
