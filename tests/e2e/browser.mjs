@@ -94,3 +94,19 @@ export async function runUntilWalked(page, want, { attempts = 6, timeout = 24000
   }
   return walked;
 }
+
+/** What of the page sticks out sideways at the current viewport: the document's overflow past
+ * the window and each `selectors` element's overflow past the right edge of its tab box (CSS
+ * px, 0 = fits; an element's own sideways scrolling counts too). A viewer that makes people scroll sideways to read its metrics is broken. */
+export async function sidewaysOverflow(page, selectors) {
+  return page.evaluate((selectors) => {
+    const out = { page: Math.max(0, document.documentElement.scrollWidth - window.innerWidth) };
+    for (const sel of selectors) {
+      const el = document.querySelector(sel);
+      const box = el?.closest('.tab') ?? document.body;
+      // Past the box, plus what the element hides behind its own sideways scroll bar.
+      out[sel] = el ? Math.max(0, Math.round(el.getBoundingClientRect().right - box.getBoundingClientRect().right)) + Math.max(0, el.scrollWidth - el.clientWidth) : null;
+    }
+    return out;
+  }, selectors);
+}

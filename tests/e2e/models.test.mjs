@@ -7,7 +7,7 @@
 // listed, decoded in wasm, played dry and binaurally and used by both agents, a small batch
 // evaluation fills the table, and picking the house family runs its models. Two more page loads replace sounds/pack.json (absent, then
 // broken) to check the page says so and keeps working with the embedded bank.
-import { e2eSetup, launch, runUntilWalked } from './browser.mjs';
+import { e2eSetup, launch, runUntilWalked, sidewaysOverflow } from './browser.mjs';
 import path from 'node:path';
 
 const { base, artifacts, checks } = e2eSetup('models.test.mjs');
@@ -61,6 +61,8 @@ try {
     check(w && w.pixelsAfter > w.pixelsBefore + 40, `${p.label}: trajectory drawn on the map (pixels)`, w ? `seed ${w.seed}: ${w.pixelsBefore} → ${w.pixelsAfter} path pixels, ${w.steps} steps over ${w.nodes} nodes` : 'never left its start in 6 tries');
   }
   await shot(page, '7-models-both-agents');
+  const overflow = await sidewaysOverflow(page, ['#panels', '#run-table-wrap', '#map']);
+  check(Object.values(overflow).every((px) => px === 0), 'the single-task tab fits the window: no sideways scrolling, panels and metrics table inside their box', JSON.stringify(overflow));
 
   // The real sound pack.
   const packServed = await page.evaluate(async () => (await fetch('sounds/pack.json', { method: 'HEAD' })).ok);

@@ -4,7 +4,7 @@
 // trajectories are on the map canvas by reading its pixels, runs the across-sounds grid and a
 // small batch evaluation, loads a broken scene and a broken model and sees the errors while the
 // page stays usable. Screenshots go to $E2E_ARTIFACTS (default target/e2e-artifacts).
-import { e2eSetup, launch, pathPixels, runUntilWalked } from './browser.mjs';
+import { e2eSetup, launch, pathPixels, runUntilWalked, sidewaysOverflow } from './browser.mjs';
 import path from 'node:path';
 
 const { base, artifacts, checks } = e2eSetup('viewer.test.mjs');
@@ -64,6 +64,8 @@ try {
     if (label.startsWith('Oracle')) check(r.success === 1, 'the oracle reaches the goal');
   }
   await shot(page, '1-both-agents');
+  const overflow = await sidewaysOverflow(page, ['#panels', '#run-table-wrap', '#map']);
+  check(Object.values(overflow).every((px) => px === 0), 'the single-task tab fits the window: no sideways scrolling, panels and metrics table inside their box', JSON.stringify(overflow));
   check(walked.size === 3, 'both policies and the oracle walked and were drawn', [...walked.keys()].join(', '));
   const green = await page.evaluate(() => {
     const c = document.getElementById('map');
