@@ -1,6 +1,5 @@
 //! `sasavan`: the command-line entry point of the lab.
 
-mod chart;
 mod cmd_audio;
 mod cmd_bench;
 mod cmd_episodes;

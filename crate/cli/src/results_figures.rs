@@ -3,10 +3,12 @@
 //! blue) drawn with [`crate::floorplan`], and charts drawn with [`crate::chart`]. Deterministic:
 //! the same results files and scenes give the same bytes, which `render --check` relies on.
 
-use crate::chart::{fraction_label, integer_label, steps_label, ticks, Chart, Mark, RefLine, Series};
-use crate::floorplan::{draw_text_on, PlanCanvas, PlanStyle, Rgba, TEXT_COLOUR};
+use crate::floorplan::{PlanCanvas, PlanStyle, Rgba, TEXT_COLOUR};
 use crate::results_doc::{figure_names, first_reaching, ResultsData, FAMILIES};
 use anyhow::{Context, Result};
+use sasavan_results::chart::{
+    fraction_label, integer_label, steps_label, ticks, with_legend, Chart, Mark, RefLine, Series,
+};
 use sasavan_results::{LearningCurves, PathRun, TaskGeometry, TaskRuns};
 use sasavan_sim::Scene;
 use std::collections::BTreeMap;
@@ -274,7 +276,7 @@ fn learning_curves(c: &LearningCurves, family: &str) -> Result<Option<Pixmap>> {
         x_label: steps_label,
         y_label: fraction_label,
     };
-    chart.draw().map(Some)
+    Ok(Some(chart.draw()?))
 }
 
 fn consistency_per_task(c: &sasavan_results::Consistency) -> Result<Pixmap> {
@@ -305,21 +307,7 @@ fn consistency_per_task(c: &sasavan_results::Consistency) -> Result<Pixmap> {
         x_label: integer_label,
         y_label: fraction_label,
     };
-    chart.draw()
-}
-
-/// A small legend strip under a chart, in the pixel font (the caption says it in words too).
-fn with_legend(chart: Pixmap, items: &[(&str, Rgba)]) -> Result<Pixmap> {
-    let mut out = Pixmap::new(chart.width(), chart.height() + 22).context("allocating the figure")?;
-    out.fill(Color::WHITE);
-    out.draw_pixmap(0, 0, chart.as_ref(), &PixmapPaint::default(), Transform::identity(), None);
-    let mut x = 64.0;
-    for (label, colour) in items {
-        draw_text_on(&mut out, x, chart.height() as f32 + 4.0, "=", 2.0, *colour);
-        draw_text_on(&mut out, x + 12.0, chart.height() as f32 + 4.0, label, 2.0, TEXT_COLOUR);
-        x += 12.0 + crate::floorplan::text_width_px(label, 2.0) + 24.0;
-    }
-    Ok(out)
+    Ok(chart.draw()?)
 }
 
 /// Every figure the data supports, as (file name, PNG bytes), in a fixed order.

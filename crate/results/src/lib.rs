@@ -20,6 +20,12 @@
 //!
 //! Reading never panics: a missing file, malformed JSON or a wrong field is a [`ResultsError`]
 //! naming the file and the field's path (`models[0].results[2].bank`).
+//!
+//! The charts the results doc and the trainer's `learning_curve.png` both draw live here too
+//! ([`chart`], with the [`pixel_font`] for their labels), so there is one chart drawer.
+
+pub mod chart;
+pub mod pixel_font;
 
 use sasavan_sim::metrics::EpisodeMetrics;
 use serde::de::DeserializeOwned;

@@ -1,11 +1,17 @@
-//! Line and dot charts with tiny-skia for the results doc (learning curves, per-task
-//! divergence). Tick labels use the floor plan's built-in pixel font
-//! ([`crate::floorplan::draw_text_on`]); titles, units and legends go in the doc's caption,
-//! where real text reads better.
+//! Line and dot charts with tiny-skia: the results doc's learning curves and per-task divergence
+//! and the trainer's `learning_curve.png`, drawn by one module. Tick labels and legends use the
+//! built-in pixel font ([`crate::pixel_font`]); titles and units go in a doc's caption, where
+//! real text reads better.
 
-use crate::floorplan::{draw_text_on, text_width_px, Rgba, TEXT_COLOUR};
-use anyhow::{Context, Result};
-use tiny_skia::{Color, FillRule, PathBuilder, Pixmap, Stroke, StrokeDash, Transform};
+use crate::pixel_font::{draw_text_on, text_width_px, Rgba, TEXT_COLOUR};
+use thiserror::Error;
+use tiny_skia::{Color, FillRule, PathBuilder, Pixmap, PixmapPaint, Stroke, StrokeDash, Transform};
+
+#[derive(Debug, Error)]
+pub enum ChartError {
+    #[error("cannot allocate a {width_px} × {height_px} px chart")]
+    Allocate { width_px: u32, height_px: u32 },
+}
 
 /// How a series is drawn.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -120,8 +126,9 @@ impl Chart {
     }
 
     /// Draws the chart: grid, frame, tick labels, reference lines, then the series in order.
-    pub fn draw(&self) -> Result<Pixmap> {
-        let mut pixmap = Pixmap::new(self.width_px, self.height_px).context("allocating the chart")?;
+    pub fn draw(&self) -> Result<Pixmap, ChartError> {
+        let mut pixmap = Pixmap::new(self.width_px, self.height_px)
+            .ok_or(ChartError::Allocate { width_px: self.width_px, height_px: self.height_px })?;
         pixmap.fill(Color::WHITE);
         let (x0, x1) = self.x_range;
         let (y0, y1) = self.y_range;
@@ -173,6 +180,21 @@ impl Chart {
         }
         Ok(pixmap)
     }
+}
+
+/// `chart` with a legend strip under it in the pixel font: a coloured `=` and the label per item.
+pub fn with_legend(chart: Pixmap, items: &[(&str, Rgba)]) -> Result<Pixmap, ChartError> {
+    let (width_px, height_px) = (chart.width(), chart.height() + 22);
+    let mut out = Pixmap::new(width_px, height_px).ok_or(ChartError::Allocate { width_px, height_px })?;
+    out.fill(Color::WHITE);
+    out.draw_pixmap(0, 0, chart.as_ref(), &PixmapPaint::default(), Transform::identity(), None);
+    let mut x = 64.0;
+    for (label, colour) in items {
+        draw_text_on(&mut out, x, chart.height() as f32 + 4.0, "=", 2.0, *colour);
+        draw_text_on(&mut out, x + 12.0, chart.height() as f32 + 4.0, label, 2.0, TEXT_COLOUR);
+        x += 12.0 + text_width_px(label, 2.0) + 24.0;
+    }
+    Ok(out)
 }
 
 #[cfg(test)]
