@@ -4,8 +4,8 @@
 //! paper's own figures, quoted for reference from `shared/reference/soundspaces-spec.md` §7.
 
 use sasavan_results::{
-    method_label, Bank, BaselineResults, Consistency, Evaluations, Hearing, LearningCurves, RunCurve, RunResults,
-    Spread, TaskRuns, Trajectories,
+    method_label, Bank, BaselineResults, Consistency, CurvePoint, Evaluations, Hearing, LearningCurves, RunCurve,
+    RunResults, Spread, TaskRuns, Trajectories,
 };
 use sasavan_sim::metrics::EpisodeMetrics;
 use std::fmt::Write;
@@ -459,10 +459,60 @@ fn runs_table(out: &mut String, e: &Evaluations) {
     }
 }
 
-/// The first run of each main method of `family`, AV-Nav first.
-fn curve_runs<'a>(c: &'a LearningCurves, family: &str) -> (Option<&'a RunCurve>, Option<&'a RunCurve>) {
-    let find = |m: &str| c.runs.iter().find(|r| r.family == family && r.method == m);
-    (find("av_nav"), find("sa2_av_nav"))
+/// A main method's learning curve in one family: with one seed the run's own; with several, the
+/// mean over the seeds at the checkpoints (and validations) that every seed has. The figure's
+/// thick line, its reference lines, the caption and the analysis all use this one curve.
+pub struct MethodCurve<'a> {
+    pub curve: RunCurve,
+    /// The runs it stands for, lowest seed first.
+    pub seeds: Vec<&'a RunCurve>,
+}
+
+impl MethodCurve<'_> {
+    pub fn is_mean(&self) -> bool {
+        self.seeds.len() > 1
+    }
+}
+
+pub fn method_curve<'a>(c: &'a LearningCurves, family: &str, method: &str) -> Option<MethodCurve<'a>> {
+    let mut seeds: Vec<&RunCurve> = c.runs.iter().filter(|r| r.family == family && r.method == method).collect();
+    seeds.sort_by_key(|r| r.seed);
+    let first = *seeds.first()?;
+    if seeds.len() == 1 {
+        return Some(MethodCurve { curve: first.clone(), seeds });
+    }
+    let n = seeds.len() as f32;
+    let mean = |points: fn(&RunCurve) -> &[CurvePoint]| -> Vec<CurvePoint> {
+        points(first)
+            .iter()
+            .filter_map(|p| {
+                let same: Vec<&CurvePoint> =
+                    seeds.iter().filter_map(|r| points(r).iter().find(|q| q.update == p.update)).collect();
+                (same.len() == seeds.len()).then(|| CurvePoint {
+                    update: p.update,
+                    env_steps: p.env_steps,
+                    episodes: same.iter().map(|q| q.episodes).sum(),
+                    success: same.iter().map(|q| q.success).sum::<f32>() / n,
+                    spl: same.iter().map(|q| q.spl).sum::<f32>() / n,
+                })
+            })
+            .collect()
+    };
+    let curve = RunCurve {
+        run: format!("mean of {} seeds", seeds.len()),
+        method: method.to_string(),
+        family: family.to_string(),
+        seed: first.seed,
+        test_unheard: mean(|r| &r.test_unheard),
+        validation: mean(|r| &r.validation),
+        budget: first.budget,
+    };
+    Some(MethodCurve { curve, seeds })
+}
+
+/// Each main method's curve in `family` ([`method_curve`]), AV-Nav first.
+pub fn curve_runs<'a>(c: &'a LearningCurves, family: &str) -> (Option<MethodCurve<'a>>, Option<MethodCurve<'a>>) {
+    (method_curve(c, family, "av_nav"), method_curve(c, family, "sa2_av_nav"))
 }
 
 /// The best test-unheard SPL of a run and the env steps where it is first reached.
@@ -501,7 +551,9 @@ fn curves_section(out: &mut String, data: &ResultsData, figures: &[String]) {
         return;
     };
     for (family, _) in FAMILIES {
-        let (av, sa2) = curve_runs(c, family);
+        let (av_curve, sa2_curve) = curve_runs(c, family);
+        let (av, sa2) = (av_curve.as_ref().map(|m| &m.curve), sa2_curve.as_ref().map(|m| &m.curve));
+        let seeded = [&av_curve, &sa2_curve].into_iter().flatten().any(|m| m.is_mean());
         let name = figure_names::learning_curves(family);
         if !figures.contains(&name) {
             continue;
@@ -513,25 +565,54 @@ fn curves_section(out: &mut String, data: &ResultsData, figures: &[String]) {
             .flat_map(|r| r.test_unheard.iter().chain(&r.validation).map(|p| p.env_steps))
             .max()
             .unwrap_or(0);
-        let mut caption = format!(
-            "*Test-unheard SPL ({} episodes per checkpoint, sampled actions) against env steps, x from 0 to {}, y \
+        let mut caption = if seeded {
+            format!(
+                "*Test-unheard SPL ({} episodes per checkpoint and seed, sampled actions) against env steps, x from 0 \
+                 to {}, y from 0 to the chart's top tick. Blue: AV-Nav; orange: SA²+AV-Nav. Thick lines with dots: \
+                 the mean over seeds ({}) of the retained checkpoints on `test_unheard`; thin light lines: each \
+                 seed's own test curve. Each seed's best validation SPL, which selected its checkpoint, is in the \
+                 table below.",
+                c.episodes_per_checkpoint,
+                thousands(max_steps),
+                [&av_curve, &sa2_curve]
+                    .into_iter()
+                    .flatten()
+                    .map(|m| format!(
+                        "{}: {}",
+                        method_label(&m.curve.method),
+                        m.seeds.iter().map(|r| r.seed.to_string()).collect::<Vec<_>>().join(", ")
+                    ))
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            )
+        } else {
+            format!(
+                "*Test-unheard SPL ({} episodes per checkpoint, sampled actions) against env steps, x from 0 to {}, y \
              from 0 to the chart's top tick. Blue: AV-Nav; orange: SA²+AV-Nav. Thick lines with dots: retained \
              checkpoints on `test_unheard`; thin lines: the run's own validation SPL ({}) that selected the \
              checkpoint.",
-            c.episodes_per_checkpoint,
-            thousands(max_steps),
-            [av, sa2]
-                .iter()
-                .flatten()
-                .map(|r| format!(
-                    "`{}`: {} validations of {} episodes",
-                    r.run,
-                    r.validation.len(),
-                    r.validation.first().map_or(0, |p| p.episodes)
-                ))
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
+                c.episodes_per_checkpoint,
+                thousands(max_steps),
+                [av, sa2]
+                    .iter()
+                    .flatten()
+                    .map(|r| format!(
+                        "`{}`: {} validations of {} episodes",
+                        r.run,
+                        r.validation.len(),
+                        r.validation.first().map_or(0, |p| p.episodes)
+                    ))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        };
+        let av_name = av_curve.as_ref().map_or(String::new(), |m| {
+            if m.is_mean() {
+                " (mean of its seeds)".into()
+            } else {
+                String::new()
+            }
+        });
         if let Some((best, _)) = av.and_then(best_point).filter(|(best, _)| *best <= 0.0) {
             let _ = write!(
                 caption,
@@ -542,7 +623,7 @@ fn curves_section(out: &mut String, data: &ResultsData, figures: &[String]) {
         } else if let Some((best, at)) = av.and_then(best_point) {
             let _ = write!(
                 caption,
-                " Dashed grey line: AV-Nav's best test-unheard SPL, {} (first at {} steps).",
+                " Dashed grey line: AV-Nav's best test-unheard SPL{av_name}, {} (first at {} steps).",
                 f3(best),
                 thousands(at)
             );
@@ -569,12 +650,14 @@ fn curves_section(out: &mut String, data: &ResultsData, figures: &[String]) {
             "| Run | Method | Checkpoints | Best test-unheard SPL | at env steps | Best validation SPL |"
         );
         let _ = writeln!(out, "|---|---|---|---|---|---|");
-        for r in c.runs.iter().filter(|r| r.family == family) {
+        let means = [&av_curve, &sa2_curve].into_iter().flatten().filter(|m| m.is_mean()).map(|m| &m.curve);
+        for r in c.runs.iter().filter(|r| r.family == family).chain(means) {
             let best_val = r.validation.iter().map(|p| f64::from(p.spl)).fold(f64::NAN, f64::max);
             let (best, at) = best_point(r).map_or(("—".into(), "—".into()), |(b, a)| (f3(b), thousands(a)));
+            let label = if r.run.starts_with("mean of ") { format!("*{}*", r.run) } else { format!("`{}`", r.run) };
             row(
                 out,
-                &format!("`{}`", r.run),
+                &label,
                 &[
                     method_label(&r.method).to_string(),
                     r.test_unheard.len().to_string(),
@@ -1016,14 +1099,24 @@ fn analysis(out: &mut String, data: &ResultsData) {
     }
     if let Some(c) = &data.curves {
         for (family, _) in FAMILIES {
-            if let (Some(av), Some(sa2)) = curve_runs(c, family) {
+            if let (Some(av_curve), Some(sa2_curve)) = curve_runs(c, family) {
+                let (av, sa2) = (&av_curve.curve, &sa2_curve.curve);
+                let of = if av_curve.is_mean() || sa2_curve.is_mean() {
+                    format!(
+                        " (mean curves over the seeds: {} of AV-Nav, {} of SA²+AV-Nav)",
+                        av_curve.seeds.len(),
+                        sa2_curve.seeds.len()
+                    )
+                } else {
+                    String::new()
+                };
                 let sa2_best =
                     best_point(sa2).map_or("—".into(), |(b, a)| format!("{} at {} steps", f3(b), thousands(a)));
                 match best_point(av) {
                     Some((best, _)) if best <= 0.0 => {
                         let _ = writeln!(
                             out,
-                            "- **Learning curves ({family}).** No AV-Nav checkpoint succeeds on the {} test-unheard \
+                            "- **Learning curves ({family}){of}.** No AV-Nav checkpoint succeeds on the {} test-unheard \
                              episodes (best SPL {}), so the paper's Fig. 3 comparison — how soon SA² reaches the \
                              baseline's best — has no level to reach; SA²+AV-Nav's best is {sa2_best}, over {} \
                              checkpoints.",
@@ -1036,7 +1129,7 @@ fn analysis(out: &mut String, data: &ResultsData) {
                         let reach = first_reaching(sa2, best);
                         let _ = writeln!(
                         out,
-                        "- **Learning curves ({family}).** AV-Nav's best test-unheard SPL over its {} checkpoints is \
+                        "- **Learning curves ({family}){of}.** AV-Nav's best test-unheard SPL over its {} checkpoints is \
                          {} (first at {} steps); SA²+AV-Nav {}. The paper's Fig. 3 has SA² reach the baseline's best \
                          far earlier; with {} episodes per checkpoint and {} checkpoints, this comparison is coarse.",
                         av.test_unheard.len(),
@@ -1346,6 +1439,40 @@ mod tests {
         assert!(cell(&refs, Bank::Real, Hearing::Unheard).is_none(), "no such cell: not run, not zero");
         let one = cell(&refs[..1], Bank::Embedded, Hearing::Unheard).unwrap();
         assert_eq!(spread_text(&one.spread[0]), "0.250", "one seed: no spread printed");
+    }
+
+    #[test]
+    fn a_method_curve_is_the_run_itself_or_the_mean_over_seeds_at_shared_checkpoints() {
+        let point =
+            |update: u64, spl: f32| CurvePoint { update, env_steps: update * 1200, episodes: 100, success: spl, spl };
+        let run = |seed: u64, method: &str, test: Vec<CurvePoint>| RunCurve {
+            run: format!("{method}_seed{seed}"),
+            method: method.into(),
+            family: "apartment".into(),
+            seed,
+            test_unheard: test,
+            validation: Vec::new(),
+            budget: None,
+        };
+        let curves = LearningCurves {
+            format: 2,
+            episodes_per_checkpoint: 100,
+            seed: 0,
+            runs: vec![
+                // Listed out of seed order; seed 1 lacks update 50, so the mean skips it.
+                run(1, "av_nav", vec![point(25, 0.3), point(75, 0.6)]),
+                run(0, "av_nav", vec![point(25, 0.1), point(50, 0.2), point(75, 0.4)]),
+                run(0, "sa2_av_nav", vec![point(25, 0.5)]),
+            ],
+        };
+        let (av, sa2) = curve_runs(&curves, "apartment");
+        let (av, sa2) = (av.unwrap(), sa2.unwrap());
+        assert!(av.is_mean() && !sa2.is_mean());
+        assert_eq!(av.seeds.iter().map(|r| r.seed).collect::<Vec<_>>(), [0, 1]);
+        let mean: Vec<(u64, f32, u32)> = av.curve.test_unheard.iter().map(|p| (p.update, p.spl, p.episodes)).collect();
+        assert_eq!(mean, [(25, (0.1 + 0.3) / 2.0, 200), (75, (0.4 + 0.6) / 2.0, 200)]);
+        assert_eq!(sa2.curve, curves.runs[2]);
+        assert!(method_curve(&curves, "house", "av_nav").is_none());
     }
 
     #[test]

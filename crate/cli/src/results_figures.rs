@@ -230,23 +230,32 @@ fn y_top(values: impl Iterator<Item = f64>) -> f64 {
     (max / step).ceil() * step
 }
 
-fn learning_curves(c: &LearningCurves, family: &str) -> Result<Option<Pixmap>> {
-    let find = |m: &str| c.runs.iter().find(|r| r.family == family && r.method == m);
-    let (av, sa2) = (find("av_nav"), find("sa2_av_nav"));
+/// The Fig. 3 chart of `family` and whether it shows means over seeds (its legend differs).
+fn learning_curves(c: &LearningCurves, family: &str) -> Result<Option<(Pixmap, bool)>> {
+    let (av_curve, sa2_curve) = crate::results_doc::curve_runs(c, family);
+    let (av, sa2) = (av_curve.as_ref().map(|m| &m.curve), sa2_curve.as_ref().map(|m| &m.curve));
     if av.is_none() && sa2.is_none() {
         return Ok(None);
     }
+    let curves: Vec<_> = [&av_curve, &sa2_curve].into_iter().flatten().collect();
+    let seeded = curves.iter().any(|m| m.is_mean());
     let runs: Vec<_> = [av, sa2].into_iter().flatten().collect();
-    let max_x =
-        runs.iter().flat_map(|r| r.test_unheard.iter().chain(&r.validation)).map(|p| p.env_steps).max().unwrap_or(1);
-    let top = y_top(runs.iter().flat_map(|r| r.test_unheard.iter().chain(&r.validation)).map(|p| f64::from(p.spl)));
+    let every = || curves.iter().flat_map(|m| m.seeds.iter().flat_map(|r| r.test_unheard.iter().chain(&r.validation)));
+    let max_x = every().map(|p| p.env_steps).max().unwrap_or(1);
+    let top = y_top(every().map(|p| f64::from(p.spl)));
+    let pts = |v: &[sasavan_results::CurvePoint]| v.iter().map(|p| (p.env_steps as f64, f64::from(p.spl))).collect();
     let mut series = Vec::new();
-    for r in &runs {
-        let (strong, light) = method_colours(&r.method);
-        let pts =
-            |v: &[sasavan_results::CurvePoint]| v.iter().map(|p| (p.env_steps as f64, f64::from(p.spl))).collect();
-        series.push(Series { points: pts(&r.validation), colour: light, mark: Mark::Line });
-        series.push(Series { points: pts(&r.test_unheard), colour: strong, mark: Mark::LineAndDots });
+    for m in &curves {
+        let (strong, light) = method_colours(&m.curve.method);
+        if seeded {
+            // Each seed thin and light, then the mean over them thick on top.
+            for r in &m.seeds {
+                series.push(Series { points: pts(&r.test_unheard), colour: light, mark: Mark::Line });
+            }
+        } else {
+            series.push(Series { points: pts(&m.curve.validation), colour: light, mark: Mark::Line });
+        }
+        series.push(Series { points: pts(&m.curve.test_unheard), colour: strong, mark: Mark::LineAndDots });
     }
     let mut hlines = Vec::new();
     let mut vlines = Vec::new();
@@ -276,7 +285,7 @@ fn learning_curves(c: &LearningCurves, family: &str) -> Result<Option<Pixmap>> {
         x_label: steps_label,
         y_label: fraction_label,
     };
-    Ok(Some(chart.draw()?))
+    Ok(Some((chart.draw()?, seeded)))
 }
 
 fn consistency_per_task(c: &sasavan_results::Consistency) -> Result<Pixmap> {
@@ -320,15 +329,17 @@ pub fn draw_all(data: &ResultsData, scenes: &mut SceneCache) -> Result<Vec<(Stri
     };
     if let Some(c) = &data.curves {
         for (family, _) in FAMILIES {
-            if let Some(p) = learning_curves(c, family)? {
+            if let Some((p, seeded)) = learning_curves(c, family)? {
+                let (test, each) = if seeded { ("MEAN TEST", "EACH SEED") } else { ("TEST", "VAL") };
                 let legend = [
-                    ("AV-NAV TEST", AV_NAV),
-                    ("AV-NAV VAL", AV_NAV_LIGHT),
-                    ("SA2 TEST", SA2),
-                    ("SA2 VAL", SA2_LIGHT),
-                    ("AV-NAV BEST", REFERENCE),
-                    ("BUDGET", BUDGET),
+                    (format!("AV-NAV {test}"), AV_NAV),
+                    (format!("AV-NAV {each}"), AV_NAV_LIGHT),
+                    (format!("SA2 {test}"), SA2),
+                    (format!("SA2 {each}"), SA2_LIGHT),
+                    ("AV-NAV BEST".into(), REFERENCE),
+                    ("BUDGET".into(), BUDGET),
                 ];
+                let legend: Vec<(&str, Rgba)> = legend.iter().map(|(l, c)| (l.as_str(), *c)).collect();
                 push(figure_names::learning_curves(family), with_legend(p, &legend)?)?;
             }
         }

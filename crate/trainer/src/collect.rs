@@ -718,13 +718,18 @@ fn lowest_seed<'a>(runs: &'a [Run], family: &str, method: &str) -> Option<&'a Ru
         .min_by_key(|r| r.config.run.seed)
 }
 
+/// Curves of every seed of the two main methods (lowest seed first), so the figure can show
+/// their mean and each seed; the ablations have none (Fig. 3 compares the main two).
 fn learning_curves(runs: &[Run], options: &CollectOptions) -> Result<LearningCurves> {
     let mut chosen = Vec::new();
     for family in Family::ALL {
         for method in [AV_NAV, SA2_AV_NAV] {
-            if let Some(r) = lowest_seed(runs, family.name(), method) {
-                chosen.push(r);
-            }
+            let mut seeds: Vec<&Run> = runs
+                .iter()
+                .filter(|r| r.at_budget.is_some() && r.method == method && r.config.data.family == family.name())
+                .collect();
+            seeds.sort_by_key(|r| r.config.run.seed);
+            chosen.extend(seeds);
         }
     }
     let mut plan = Vec::new();
