@@ -12,7 +12,6 @@ use sasavan_sim::Scene;
 use std::path::Path;
 use tiny_skia::{Color, FillRule, PathBuilder, Pixmap, Rect, Stroke, Transform};
 
-/// An sRGB colour with alpha, 0–255 per channel.
 pub const WALL_COLOUR: Rgba = Rgba::rgb(34, 34, 40);
 pub const LINTEL_COLOUR: Rgba = Rgba::rgb(150, 150, 162);
 pub const NAV_NODE_COLOUR: Rgba = Rgba::rgb(30, 90, 200);

@@ -1,6 +1,6 @@
 //! The results doc's figures (PNG, tiny-skia): trajectories on floor plans in the paper's style
 //! (start yellow, goal red, shortest path green, the agent's path fading from dark to light
-//! blue) drawn with [`crate::floorplan`], and charts drawn with [`crate::chart`]. Deterministic:
+//! blue) drawn with [`crate::floorplan`], and charts drawn with [`sasavan_results::chart`]. Deterministic:
 //! the same results files and scenes give the same bytes, which `render --check` relies on.
 
 use crate::floorplan::{PlanCanvas, PlanStyle, Rgba, TEXT_COLOUR};

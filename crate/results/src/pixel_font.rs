@@ -4,6 +4,7 @@
 
 use tiny_skia::{Paint, Pixmap, Rect, Transform};
 
+/// An sRGB colour with alpha, 0–255 per channel.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Rgba(pub u8, pub u8, pub u8, pub u8);
 
