@@ -66,6 +66,15 @@ try {
   await shot(page, '1-both-agents');
   const overflow = await sidewaysOverflow(page, ['#panels', '#run-table-wrap', '#map']);
   check(Object.values(overflow).every((px) => px === 0), 'the single-task tab fits the window: no sideways scrolling, panels and metrics table inside their box', JSON.stringify(overflow));
+  // Narrower windows: side by side with a smaller map at 1280 px, the panels under the map at 1100.
+  const wide = page.viewportSize();
+  for (const width of [1280, 1100]) {
+    await page.setViewportSize({ width, height: wide.height });
+    const o = await sidewaysOverflow(page, ['#panels', '#run-table-wrap', '#map']);
+    const sideBySide = await page.evaluate(() => document.getElementById('panels').getBoundingClientRect().top < document.getElementById('map').getBoundingClientRect().bottom);
+    check(Object.values(o).every((px) => px === 0) && sideBySide === (width >= 1280), `at ${width} px the single-task tab still fits, panels ${width >= 1280 ? 'beside' : 'below'} the map`, `${JSON.stringify(o)}; panels beside the map: ${sideBySide}`);
+  }
+  await page.setViewportSize(wide);
   check(walked.size === 3, 'both policies and the oracle walked and were drawn', [...walked.keys()].join(', '));
   const green = await page.evaluate(() => {
     const c = document.getElementById('map');
