@@ -606,13 +606,7 @@ fn curves_section(out: &mut String, data: &ResultsData, figures: &[String]) {
                     .join(", ")
             )
         };
-        let av_name = av_curve.as_ref().map_or(String::new(), |m| {
-            if m.is_mean() {
-                " (mean of its seeds)".into()
-            } else {
-                String::new()
-            }
-        });
+        let av_name = if av_curve.as_ref().is_some_and(|m| m.is_mean()) { " (mean of its seeds)" } else { "" };
         if let Some((best, _)) = av.and_then(best_point).filter(|(best, _)| *best <= 0.0) {
             let _ = write!(
                 caption,
@@ -650,11 +644,16 @@ fn curves_section(out: &mut String, data: &ResultsData, figures: &[String]) {
             "| Run | Method | Checkpoints | Best test-unheard SPL | at env steps | Best validation SPL |"
         );
         let _ = writeln!(out, "|---|---|---|---|---|---|");
-        let means = [&av_curve, &sa2_curve].into_iter().flatten().filter(|m| m.is_mean()).map(|m| &m.curve);
-        for r in c.runs.iter().filter(|r| r.family == family).chain(means) {
+        // Each run by its folder name, then the seed means in italics.
+        let runs = c.runs.iter().filter(|r| r.family == family).map(|r| (r, format!("`{}`", r.run)));
+        let means = [&av_curve, &sa2_curve]
+            .into_iter()
+            .flatten()
+            .filter(|m| m.is_mean())
+            .map(|m| (&m.curve, format!("*{}*", m.curve.run)));
+        for (r, label) in runs.chain(means) {
             let best_val = r.validation.iter().map(|p| f64::from(p.spl)).fold(f64::NAN, f64::max);
             let (best, at) = best_point(r).map_or(("—".into(), "—".into()), |(b, a)| (f3(b), thousands(a)));
-            let label = if r.run.starts_with("mean of ") { format!("*{}*", r.run) } else { format!("`{}`", r.run) };
             row(
                 out,
                 &label,

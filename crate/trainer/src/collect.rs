@@ -711,11 +711,17 @@ fn baselines(runs: &[Run], options: &CollectOptions) -> Result<Vec<BaselineResul
     Ok(out)
 }
 
+/// The runs of `method` in `family` that reached the budget, lowest seed first.
+fn seeds_of<'a>(runs: &'a [Run], family: &str, method: &str) -> Vec<&'a Run> {
+    let mut seeds: Vec<&Run> =
+        runs.iter().filter(|r| r.at_budget.is_some() && r.method == method && r.config.data.family == family).collect();
+    seeds.sort_by_key(|r| r.config.run.seed);
+    seeds
+}
+
 /// The lowest-seed run of `method` in `family` among the runs that reached the budget.
 fn lowest_seed<'a>(runs: &'a [Run], family: &str, method: &str) -> Option<&'a Run> {
-    runs.iter()
-        .filter(|r| r.at_budget.is_some() && r.method == method && r.config.data.family == family)
-        .min_by_key(|r| r.config.run.seed)
+    seeds_of(runs, family, method).first().copied()
 }
 
 /// Curves of every seed of the two main methods (lowest seed first), so the figure can show
@@ -724,12 +730,7 @@ fn learning_curves(runs: &[Run], options: &CollectOptions) -> Result<LearningCur
     let mut chosen = Vec::new();
     for family in Family::ALL {
         for method in [AV_NAV, SA2_AV_NAV] {
-            let mut seeds: Vec<&Run> = runs
-                .iter()
-                .filter(|r| r.at_budget.is_some() && r.method == method && r.config.data.family == family.name())
-                .collect();
-            seeds.sort_by_key(|r| r.config.run.seed);
-            chosen.extend(seeds);
+            chosen.extend(seeds_of(runs, family.name(), method));
         }
     }
     let mut plan = Vec::new();
