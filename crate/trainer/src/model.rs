@@ -516,8 +516,14 @@ impl AvNavNet {
     }
 
     /// One acting step for N envs: `h` `[N, H]` is multiplied by `mask` `[N, 1]` first.
+    ///
+    /// The two encoders run side by side (`rayon::join`): one step's batch is too small for the
+    /// matmuls to spread over the cores themselves, so acting would otherwise leave one idle.
+    /// Each encoder computes exactly what it computes alone, so the bits do not change.
     pub fn step(&self, depth: Tensor<4>, spectrogram: Tensor<4>, h: Tensor<2>, mask: Tensor<2>) -> PolicyForward {
-        let (audio, x_proj) = self.encode(self.observation_patches(depth, spectrogram));
+        let (audio, visual) =
+            rayon::join(|| self.audio_encoder.forward(spectrogram), || self.depth_encoder.forward(depth));
+        let x_proj = self.gru.input.forward(Tensor::cat(vec![audio.clone(), visual], 1));
         let h = self.gru.step(x_proj, h * mask);
         self.heads(h, audio)
     }

@@ -78,9 +78,7 @@ pub fn top_singular_vectors(w: &[f32], rows: usize, cols: usize) -> (Vec<f64>, V
     let mut u = vec![0.0f64; rows];
     let mut sigma = 0.0f64;
     for _ in 0..200 {
-        for (r, ur) in u.iter_mut().enumerate() {
-            *ur = w[r * cols..(r + 1) * cols].iter().zip(&v).map(|(&a, b)| f64::from(a) * b).sum();
-        }
+        row_dots(w, cols, &v, &mut u);
         normalize(&mut u);
         v.iter_mut().for_each(|x| *x = 0.0);
         for (r, ur) in u.iter().enumerate() {
@@ -96,6 +94,29 @@ pub fn top_singular_vectors(w: &[f32], rows: usize, cols: usize) -> (Vec<f64>, V
         }
     }
     (u, v, sigma)
+}
+
+/// `out[r] = Σ_c w[r, c] · v[c]` for the row-major `w` with `cols` columns, each sum taken
+/// left to right from −0.0 exactly as `iter().sum()` does. Eight rows go side by side so that the
+/// eight dependent add chains overlap instead of each waiting on its own last add; the bits are
+/// those of the row-by-row loop (Rust never fuses the multiply and the add).
+fn row_dots(w: &[f32], cols: usize, v: &[f64], out: &mut [f64]) {
+    const LANES: usize = 8;
+    let done = out.len() / LANES * LANES;
+    let mut blocks = out.chunks_exact_mut(LANES);
+    for (b, block) in blocks.by_ref().enumerate() {
+        let rows = &w[b * LANES * cols..(b + 1) * LANES * cols];
+        let mut acc = [-0.0f64; LANES];
+        for (c, &vc) in v.iter().enumerate() {
+            for (j, a) in acc.iter_mut().enumerate() {
+                *a += f64::from(rows[j * cols + c]) * vc;
+            }
+        }
+        block.copy_from_slice(&acc);
+    }
+    for (r, o) in out.iter_mut().enumerate().skip(done) {
+        *o = w[r * cols..(r + 1) * cols].iter().zip(v).map(|(&a, b)| f64::from(a) * b).sum();
+    }
 }
 
 /// `weight` `[in, out]` (burn's layout) divided by its spectral norm; the gradient flows
@@ -273,6 +294,24 @@ mod tests {
         let normalized = to_vec(spectral_normalized(tensor2(w, [12, 7], &device)));
         let (_, _, s1) = top_singular_vectors(&normalized, 12, 7);
         assert!((s1 - 1.0).abs() < 1e-5, "{s1}");
+    }
+
+    #[test]
+    fn interleaved_row_dots_give_the_bits_of_row_by_row_sums() {
+        let mut rng = Pcg32::new(3, 4);
+        for (rows, cols) in [(1, 1), (7, 5), (8, 3), (19, 13), (128, 73)] {
+            let mut w: Vec<f32> = (0..rows * cols).map(|_| rng.next_f32() - 0.5).collect();
+            let v: Vec<f64> = (0..cols).map(|_| f64::from(rng.next_f32())).collect();
+            // Signed zeros: a row of −0.0 products must sum to −0.0 as `sum()` does.
+            w[..cols].iter_mut().for_each(|x| *x = -0.0);
+            let want: Vec<u64> = (0..rows)
+                .map(|r| w[r * cols..(r + 1) * cols].iter().zip(&v).map(|(&a, b)| f64::from(a) * b).sum::<f64>())
+                .map(f64::to_bits)
+                .collect();
+            let mut got = vec![0.0; rows];
+            row_dots(&w, cols, &v, &mut got);
+            assert_eq!(got.into_iter().map(f64::to_bits).collect::<Vec<_>>(), want, "{rows}×{cols}");
+        }
     }
 
     #[test]
