@@ -433,6 +433,30 @@ mod tests {
         assert_eq!(back, c);
     }
 
+    /// Every config in `configs/` loads, and each `<base>_seedN.toml` is its `<base>.toml` with
+    /// only `run.seed` and `run.name` changed: the seed rows of the results compare like with like.
+    #[test]
+    fn committed_configs_load_and_seed_variants_differ_only_in_seed_and_name() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
+        let mut seed_variants = 0;
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_none_or(|e| e != "toml") {
+                continue;
+            }
+            let config = TrainConfig::from_file(&path).unwrap_or_else(|e| panic!("{e}"));
+            let stem = path.file_stem().unwrap().to_string_lossy().to_string();
+            if let Some((base, seed)) = stem.rsplit_once("_seed") {
+                let mut expected = TrainConfig::from_file(&dir.join(format!("{base}.toml"))).unwrap();
+                expected.run.seed = seed.parse().unwrap();
+                expected.run.name = stem.clone();
+                assert_eq!(config, expected, "{stem} differs from {base} in more than run.seed and run.name");
+                seed_variants += 1;
+            }
+        }
+        assert!(seed_variants >= 6, "found only {seed_variants} seed variants in {}", dir.display());
+    }
+
     #[test]
     fn errors_name_the_file_and_the_field() {
         let e = TrainConfig::from_toml_str("[ppo]\nnum_stpes = 3\n", "bad.toml").unwrap_err().to_string();
