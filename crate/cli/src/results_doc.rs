@@ -968,7 +968,8 @@ fn analysis(out: &mut String, data: &ResultsData) {
             f3(rate_se(0.5, e.settings.episodes))
         );
     }
-    let mut early_training = false;
+    // The (family, bank) verdicts given, and those where both policies are still early in training.
+    let (mut verdicts, mut early_training) = (0, Vec::new());
     for (family, dataset) in FAMILIES {
         let (av, sa2) = (runs_of(e, family, "av_nav"), runs_of(e, family, "sa2_av_nav"));
         if av.is_empty() || sa2.is_empty() {
@@ -1056,14 +1057,22 @@ fn analysis(out: &mut String, data: &ResultsData) {
                 );
             }
             let heard_low = [&av, &sa2].iter().all(|m| cell(m, bank, Hearing::Heard).is_some_and(|h| h.mean(0) < 0.2));
-            early_training |= heard_low && a.mean(0) < 0.2 && s.mean(0) < 0.2;
+            verdicts += 1;
+            if heard_low && a.mean(0) < 0.2 && s.mean(0) < 0.2 {
+                early_training.push(format!("{family} ({} bank)", bank.name()));
+            }
         }
     }
     ablation_analysis(out, e);
-    if early_training {
+    if !early_training.is_empty() {
+        let which = if early_training.len() == verdicts {
+            "every verdict above".to_string()
+        } else {
+            format!("the verdicts for {}", early_training.join(" and "))
+        };
         let _ = writeln!(
             out,
-            "- **Caveat on every verdict above.** Both policies are early in training: below SR 0.2 even on heard \
+            "- **Caveat on {which}.** Both policies are early in training: below SR 0.2 even on heard \
              sounds, where the random walk with an oracle stop and the shortest path set the scale. A difference \
              here says how the two have started to learn, not whether SA² generalises better in the paper's sense. \
              A hypothesis, not a measurement: SA²'s gain in the paper comes from removing the sound-category \
@@ -1394,7 +1403,7 @@ pub fn markdown(data: &ResultsData, figures: &[String]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use sasavan_results::{SplitResult, TrainingPoint};
+    use sasavan_results::{CollectSettings, SplitResult, TrainingPoint};
 
     /// A run with only an embedded-bank unheard cell of success rate `sr` (SPL = SR / 2).
     fn run(method: &str, seed: u64, sr: f32) -> RunResults {
@@ -1472,6 +1481,50 @@ mod tests {
         assert_eq!(mean, [(25, (0.1 + 0.3) / 2.0, 200), (75, (0.4 + 0.6) / 2.0, 200)]);
         assert_eq!(sa2.curve, curves.runs[2]);
         assert!(method_curve(&curves, "house", "av_nav").is_none());
+    }
+
+    /// The early-training caveat covers every verdict only when every (family, bank) pair is
+    /// early; otherwise it names the pairs it covers.
+    #[test]
+    fn the_early_training_caveat_names_the_verdicts_it_covers() {
+        let analysed = |apartment_sr: f32, house_sr: f32| {
+            let mut runs = Vec::new();
+            for (family, sr) in [("apartment", apartment_sr), ("house", house_sr)] {
+                for method in ["av_nav", "sa2_av_nav"] {
+                    let mut r = run(method, 0, sr);
+                    r.family = family.into();
+                    let mut heard = r.results[0].clone();
+                    heard.hearing = Hearing::Heard;
+                    r.results.push(heard);
+                    runs.push(r);
+                }
+            }
+            let evaluations = Evaluations {
+                format: 1,
+                settings: CollectSettings { episodes: 1000, seed: 0, deterministic: false, budget_updates: Some(250) },
+                runs,
+                pending: Vec::new(),
+                shipped: Vec::new(),
+                baselines: Vec::new(),
+            };
+            let data = ResultsData {
+                folder: "docs/results".into(),
+                render_args: String::new(),
+                preface: None,
+                evaluations,
+                curves: None,
+                trajectories: None,
+                consistency: None,
+            };
+            let mut out = String::new();
+            analysis(&mut out, &data);
+            out
+        };
+        let only_house = analysed(0.5, 0.01);
+        assert!(only_house.contains("**Caveat on the verdicts for house (embedded bank).**"), "{only_house}");
+        assert!(!only_house.contains("every verdict"), "{only_house}");
+        assert!(analysed(0.1, 0.01).contains("**Caveat on every verdict above.**"));
+        assert!(!analysed(0.5, 0.4).contains("Caveat"));
     }
 
     #[test]
