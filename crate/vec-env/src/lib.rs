@@ -44,13 +44,9 @@ struct Command {
     next_env: Arc<AtomicU32>,
 }
 
-enum Outcome {
-    Reset(Observation, StepInfo),
-    Step(Box<VecStepResult>),
-}
-
-/// An env index and what its job gave, or the message of the panic it raised.
-type Reply = (u32, Result<Outcome, String>);
+/// An env index and what its job gave, or the message of the panic it raised. Resets and steps
+/// reply on channels of their own, so each call reads only replies of its own kind.
+type Reply<T> = (u32, Result<T, String>);
 
 struct Worker {
     commands: Sender<Command>,
@@ -68,7 +64,8 @@ struct Worker {
 /// results do not depend on which worker took which env (tested against 1, 2 and 4 threads).
 pub struct VecEnv {
     workers: Vec<Worker>,
-    replies: Receiver<Reply>,
+    reset_replies: Receiver<Reply<(Observation, StepInfo)>>,
+    step_replies: Receiver<Reply<VecStepResult>>,
     num_envs: u32,
 }
 
@@ -111,15 +108,26 @@ fn step_one(env: &mut AudioGoalEnv, action: Action) -> VecStepResult {
     }
 }
 
-/// Runs `job` on env `index` (see [`guarded`]).
-fn run_job(env: &Mutex<AudioGoalEnv>, index: u32, job: &Job) -> Result<Outcome, String> {
-    guarded(env, index, |env| match job {
+/// The two reply channels' sending ends, which every worker holds.
+#[derive(Clone)]
+struct ReplySenders {
+    resets: Sender<Reply<(Observation, StepInfo)>>,
+    steps: Sender<Reply<VecStepResult>>,
+}
+
+/// Runs `job` on env `index` (see [`guarded`]) and sends the reply on the job's channel; false
+/// when the `VecEnv` is gone.
+fn run_job(env: &Mutex<AudioGoalEnv>, index: u32, job: &Job, replies: &ReplySenders) -> bool {
+    match job {
         Job::Reset(seed) => {
-            let (observation, info) = env.reset(seed.map(|s| s.wrapping_add(u64::from(index))));
-            Outcome::Reset(observation, info)
+            let seed = seed.map(|s| s.wrapping_add(u64::from(index)));
+            replies.resets.send((index, guarded(env, index, |env| env.reset(seed)))).is_ok()
         }
-        Job::Step(actions) => Outcome::Step(Box::new(step_one(env, actions[index as usize]))),
-    })
+        Job::Step(actions) => {
+            let action = actions[index as usize];
+            replies.steps.send((index, guarded(env, index, |env| step_one(env, action)))).is_ok()
+        }
+    }
 }
 
 /// Runs `work` on env `index` under its lock. A panic inside becomes an error naming the env, so
@@ -149,12 +157,14 @@ impl VecEnv {
         let num_envs = envs.len() as u32;
         let threads = threads.clamp(1, num_envs);
         let envs: Arc<[Mutex<AudioGoalEnv>]> = envs.into_iter().map(Mutex::new).collect();
-        let (reply_tx, replies) = channel::<Reply>();
+        let (resets, reset_replies) = channel();
+        let (steps, step_replies) = channel();
+        let senders = ReplySenders { resets, steps };
         let mut workers = Vec::new();
         for t in 0..threads {
             let (commands, command_rx) = channel::<Command>();
             let envs = envs.clone();
-            let reply_tx = reply_tx.clone();
+            let senders = senders.clone();
             let handle = std::thread::Builder::new()
                 .name(format!("sasavan-env-{t}"))
                 .spawn(move || {
@@ -162,7 +172,7 @@ impl VecEnv {
                         loop {
                             let index = next_env.fetch_add(1, Ordering::Relaxed);
                             let Some(env) = envs.get(index as usize) else { break };
-                            if reply_tx.send((index, run_job(env, index, &job))).is_err() {
+                            if !run_job(env, index, &job, &senders) {
                                 return;
                             }
                         }
@@ -171,25 +181,30 @@ impl VecEnv {
                 .map_err(|e| VecEnvError::WorkerDied(e.to_string()))?;
             workers.push(Worker { commands, handle: Some(handle) });
         }
-        Ok(VecEnv { workers, replies, num_envs })
+        Ok(VecEnv { workers, reset_replies, step_replies, num_envs })
     }
 
     pub fn num_envs(&self) -> u32 {
         self.num_envs
     }
 
-    /// Hands `job` to every worker and gathers one outcome per env, in env order. Every reply of
-    /// the call is drained before an error is returned, so none is left over for the next call.
-    fn run(&mut self, job: Job) -> Result<Vec<Outcome>, VecEnvError> {
+    /// Hands `job` to every worker.
+    fn dispatch(&self, job: Job) -> Result<(), VecEnvError> {
         let next_env = Arc::new(AtomicU32::new(0));
         for w in &self.workers {
             let command = Command { job: job.clone(), next_env: next_env.clone() };
             w.commands.send(command).map_err(|e| VecEnvError::WorkerDied(e.to_string()))?;
         }
-        let mut outcomes: Vec<Option<Outcome>> = (0..self.num_envs).map(|_| None).collect();
+        Ok(())
+    }
+
+    /// Gathers one reply per env from `replies`, in env order. Every reply of the call is drained
+    /// before an error is returned, so none is left over for the next call.
+    fn gather<T>(&self, replies: &Receiver<Reply<T>>) -> Result<Vec<T>, VecEnvError> {
+        let mut outcomes: Vec<Option<T>> = (0..self.num_envs).map(|_| None).collect();
         let mut first_error = None;
         for _ in 0..self.num_envs {
-            let (index, outcome) = self.replies.recv().map_err(|e| VecEnvError::WorkerDied(e.to_string()))?;
+            let (index, outcome) = replies.recv().map_err(|e| VecEnvError::WorkerDied(e.to_string()))?;
             match outcome {
                 Ok(o) => outcomes[index as usize] = Some(o),
                 Err(message) => {
@@ -209,13 +224,8 @@ impl VecEnv {
 
     /// Resets every env; env `i` gets seed `seed + i` when a seed is given.
     pub fn reset(&mut self, seed: Option<u64>) -> Result<Vec<(Observation, StepInfo)>, VecEnvError> {
-        self.run(Job::Reset(seed))?
-            .into_iter()
-            .map(|o| match o {
-                Outcome::Reset(observation, info) => Ok((observation, info)),
-                Outcome::Step(_) => Err(VecEnvError::WorkerDied("protocol error".into())),
-            })
-            .collect()
+        self.dispatch(Job::Reset(seed))?;
+        self.gather(&self.reset_replies)
     }
 
     /// Steps every env with its action (same-step auto-reset, see the crate docs).
@@ -223,13 +233,8 @@ impl VecEnv {
         if actions.len() as u32 != self.num_envs {
             return Err(VecEnvError::WrongActionCount { expected: self.num_envs, got: actions.len() as u32 });
         }
-        self.run(Job::Step(actions.into()))?
-            .into_iter()
-            .map(|o| match o {
-                Outcome::Step(r) => Ok(*r),
-                Outcome::Reset(..) => Err(VecEnvError::WorkerDied("protocol error".into())),
-            })
-            .collect()
+        self.dispatch(Job::Step(actions.into()))?;
+        self.gather(&self.step_replies)
     }
 }
 
