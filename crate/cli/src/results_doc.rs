@@ -329,11 +329,21 @@ fn pending_note(e: &Evaluations, family: &str) -> String {
     }
 }
 
-/// The seed the ablations of `family` ran with (their lowest), or the main runs' lowest.
-fn ablation_seed(e: &Evaluations, family: &str) -> Option<u64> {
-    let seeds =
-        |methods: &[&str]| -> Option<u64> { methods.iter().flat_map(|m| runs_of(e, family, m)).map(|r| r.seed).min() };
-    seeds(&ABLATIONS).or_else(|| seeds(&MAIN_METHODS))
+/// The seeds the ablations of `family` ran with, ascending, or the main runs' lowest when no
+/// ablation ran (so the table can say "not run" next to it); empty when nothing of the family ran.
+fn ablation_seeds(e: &Evaluations, family: &str) -> Vec<u64> {
+    let seeds = |methods: &[&str]| -> Vec<u64> {
+        let mut v: Vec<u64> = methods.iter().flat_map(|m| runs_of(e, family, m)).map(|r| r.seed).collect();
+        v.sort_unstable();
+        v.dedup();
+        v
+    };
+    let ablations = seeds(&ABLATIONS);
+    if ablations.is_empty() {
+        seeds(&MAIN_METHODS).into_iter().take(1).collect()
+    } else {
+        ablations
+    }
 }
 
 /// Table II analogue: the ablations next to AV-Nav and full SA² of the same seed and budget,
@@ -341,25 +351,29 @@ fn ablation_seed(e: &Evaluations, family: &str) -> Option<u64> {
 fn table_two(out: &mut String, e: &Evaluations) {
     for (family, dataset) in FAMILIES {
         let _ = writeln!(out, "### {family} family ({dataset} analogue), unheard sounds\n");
-        let Some(seed) = ablation_seed(e, family) else {
+        let seeds = ablation_seeds(e, family);
+        if seeds.is_empty() {
             let _ =
                 writeln!(out, "**Not run**: no run of the {family} family was evaluated{}.\n", pending_note(e, family));
             continue;
-        };
+        }
         let _ = writeln!(
             out,
             "| Method | Seed | embedded SR | embedded SPL | embedded SNA | recorded SR | recorded SPL | recorded SNA | \
              paper ({dataset}) SR / SPL / SNA |"
         );
         let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|");
-        for method in ABLATION_METHODS {
-            let runs: Vec<&RunResults> = runs_of(e, family, method).into_iter().filter(|r| r.seed == seed).collect();
-            let mut cells = vec![seed.to_string()];
-            cells.extend(Bank::ALL.iter().flat_map(|b| cell_text(&cell(&runs, *b, Hearing::Unheard))));
-            cells.push(paper(method, dataset, Hearing::Unheard).map_or("—".into(), |p| p.map(f3).join(" / ")));
-            row(out, method_label(method), &cells);
+        for &seed in &seeds {
+            for method in ABLATION_METHODS {
+                let runs: Vec<&RunResults> =
+                    runs_of(e, family, method).into_iter().filter(|r| r.seed == seed).collect();
+                let mut cells = vec![seed.to_string()];
+                cells.extend(Bank::ALL.iter().flat_map(|b| cell_text(&cell(&runs, *b, Hearing::Unheard))));
+                cells.push(paper(method, dataset, Hearing::Unheard).map_or("—".into(), |p| p.map(f3).join(" / ")));
+                row(out, method_label(method), &cells);
+            }
         }
-        for method in MAIN_METHODS {
+        for method in ABLATION_METHODS {
             let runs = runs_of(e, family, method);
             if runs.len() < 2 {
                 continue;
@@ -1221,61 +1235,68 @@ fn wanted_seeds(family: &str, method: &str) -> usize {
 /// rows' seed ranges.
 fn ablation_analysis(out: &mut String, e: &Evaluations) {
     for (family, dataset) in FAMILIES {
-        let Some(seed) = ablation_seed(e, family) else { continue };
-        let of_seed =
-            |m: &str| -> Vec<&RunResults> { runs_of(e, family, m).into_iter().filter(|r| r.seed == seed).collect() };
-        for ablation in ABLATIONS {
-            let ab = of_seed(ablation);
-            if ab.is_empty() {
-                continue;
-            }
-            let mut parts = Vec::new();
-            for bank in Bank::ALL {
-                let Some(x) = cell(&ab, bank, Hearing::Unheard) else { continue };
-                let mut text = format!("{} bank SR {} / SPL {}", bank.name(), f3(x.mean(0)), f3(x.mean(1)));
-                let same = |m: &str| cell(&of_seed(m), bank, Hearing::Unheard);
-                if let (Some(a), Some(s)) = (same("av_nav"), same("sa2_av_nav")) {
-                    let se = difference_se(x.mean(0), x.episodes, a.mean(0), a.episodes);
-                    let _ = write!(
-                        text,
-                        " against seed-{seed} AV-Nav {} and SA²+AV-Nav {} (± {} episode noise on a difference)",
-                        f3(a.mean(0)),
-                        f3(s.mean(0)),
-                        f3(se)
-                    );
-                }
-                let all = |m: &str| cell(&runs_of(e, family, m), bank, Hearing::Unheard);
-                let ranges: Vec<String> = [("AV-Nav", all("av_nav")), ("SA²+AV-Nav", all("sa2_av_nav"))]
-                    .iter()
-                    .filter_map(|(n, c)| {
-                        c.as_ref().filter(|c| c.seeds() >= 2).map(|c| against_seeds(x.mean(0), n, c, 0))
-                    })
-                    .collect();
-                if !ranges.is_empty() {
-                    let _ = write!(text, "; its SR is {}", ranges.join(" and "));
-                }
-                parts.push(text);
-            }
-            if parts.is_empty() {
-                continue;
-            }
-            let claim = match (
-                paper(ablation, dataset, Hearing::Unheard),
-                paper("av_nav", dataset, Hearing::Unheard),
-                paper("sa2_av_nav", dataset, Hearing::Unheard),
-            ) {
-                (Some(x), Some(a), Some(s)) => {
-                    format!(" The paper has it between the two ({} SR, vs {} and {}).", f3(x[0]), f3(a[0]), f3(s[0]))
-                }
-                _ => String::new(),
+        for seed in ablation_seeds(e, family) {
+            let of_seed = |m: &str| -> Vec<&RunResults> {
+                runs_of(e, family, m).into_iter().filter(|r| r.seed == seed).collect()
             };
-            let _ = writeln!(
+            for ablation in ABLATIONS {
+                let ab = of_seed(ablation);
+                if ab.is_empty() {
+                    continue;
+                }
+                let mut parts = Vec::new();
+                for bank in Bank::ALL {
+                    let Some(x) = cell(&ab, bank, Hearing::Unheard) else { continue };
+                    let mut text = format!("{} bank SR {} / SPL {}", bank.name(), f3(x.mean(0)), f3(x.mean(1)));
+                    let same = |m: &str| cell(&of_seed(m), bank, Hearing::Unheard);
+                    if let (Some(a), Some(s)) = (same("av_nav"), same("sa2_av_nav")) {
+                        let se = difference_se(x.mean(0), x.episodes, a.mean(0), a.episodes);
+                        let _ = write!(
+                            text,
+                            " against seed-{seed} AV-Nav {} and SA²+AV-Nav {} (± {} episode noise on a difference)",
+                            f3(a.mean(0)),
+                            f3(s.mean(0)),
+                            f3(se)
+                        );
+                    }
+                    let all = |m: &str| cell(&runs_of(e, family, m), bank, Hearing::Unheard);
+                    let ranges: Vec<String> = [("AV-Nav", all("av_nav")), ("SA²+AV-Nav", all("sa2_av_nav"))]
+                        .iter()
+                        .filter_map(|(n, c)| {
+                            c.as_ref().filter(|c| c.seeds() >= 2).map(|c| against_seeds(x.mean(0), n, c, 0))
+                        })
+                        .collect();
+                    if !ranges.is_empty() {
+                        let _ = write!(text, "; its SR is {}", ranges.join(" and "));
+                    }
+                    parts.push(text);
+                }
+                if parts.is_empty() {
+                    continue;
+                }
+                let claim = match (
+                    paper(ablation, dataset, Hearing::Unheard),
+                    paper("av_nav", dataset, Hearing::Unheard),
+                    paper("sa2_av_nav", dataset, Hearing::Unheard),
+                ) {
+                    (Some(x), Some(a), Some(s)) => {
+                        format!(
+                            " The paper has it between the two ({} SR, vs {} and {}).",
+                            f3(x[0]),
+                            f3(a[0]),
+                            f3(s[0])
+                        )
+                    }
+                    _ => String::new(),
+                };
+                let _ = writeln!(
                 out,
                 "- **{family}, {} (seed {seed}), unheard.** {}. One seed: a difference from the seed-{seed} main runs \
                  counts only beyond the episode noise, and only where it also leaves the main rows' seed ranges.{claim}",
                 method_label(ablation),
                 parts.join("; "),
             );
+            }
         }
     }
 }
@@ -1354,9 +1375,9 @@ pub fn markdown(data: &ResultsData, figures: &[String]) -> String {
     let _ = writeln!(
         out,
         "AV-Nav without the audio classifier (AC, behind the gradient reversal) keeps only the location predictor \
-         (LP), and the other way round. Each ablation sits next to AV-Nav and SA²+AV-Nav of the same seed and budget; \
-         the main rows' spread over all their seeds follows for scale (how much one configuration moves from seed \
-         to seed). Rows without an evaluated run say \"not run\".\n"
+         (LP), and the other way round. Each ablation sits next to AV-Nav and SA²+AV-Nav of the same seed and budget, \
+         one block per seed; the spread over all seeds of every method with several follows for scale (how much one \
+         configuration moves from seed to seed). Rows without an evaluated run say \"not run\".\n"
     );
     table_two(&mut out, e);
     curves_section(&mut out, data, figures);
@@ -1483,6 +1504,34 @@ mod tests {
         assert!(method_curve(&curves, "house", "av_nav").is_none());
     }
 
+    fn evaluations(runs: Vec<RunResults>) -> Evaluations {
+        Evaluations {
+            format: 1,
+            settings: CollectSettings { episodes: 1000, seed: 0, deterministic: false, budget_updates: Some(250) },
+            runs,
+            pending: Vec::new(),
+            shipped: Vec::new(),
+            baselines: Vec::new(),
+        }
+    }
+
+    /// Every seed an ablation ran with gets its block of the four methods, and a method with
+    /// several seeds gets a spread row.
+    #[test]
+    fn table_two_has_a_block_per_ablation_seed_and_spreads_over_seeds() {
+        let mut runs = group("av_nav", &[0.1, 0.2]);
+        runs.extend(group("av_nav_location_only", &[0.3, 0.4]));
+        let mut out = String::new();
+        table_two(&mut out, &evaluations(runs));
+        for seed in ["0", "1"] {
+            assert!(out.contains(&format!("| AV-Nav w/o AC (location predictor only) | {seed} | 0.")), "{out}");
+            assert!(out.contains(&format!("| AV-Nav w/o LP (classifier only) | {seed} | not run")), "{out}");
+        }
+        assert!(out.contains("| AV-Nav w/o AC (location predictor only), all seeds (for scale) | 2 seeds |"), "{out}");
+        assert!(out.contains("| AV-Nav, all seeds (for scale) | 2 seeds |"), "{out}");
+        assert!(!out.contains("classifier only), all seeds"), "{out}");
+    }
+
     /// The early-training caveat covers every verdict only when every (family, bank) pair is
     /// early; otherwise it names the pairs it covers.
     #[test]
@@ -1499,14 +1548,7 @@ mod tests {
                     runs.push(r);
                 }
             }
-            let evaluations = Evaluations {
-                format: 1,
-                settings: CollectSettings { episodes: 1000, seed: 0, deterministic: false, budget_updates: Some(250) },
-                runs,
-                pending: Vec::new(),
-                shipped: Vec::new(),
-                baselines: Vec::new(),
-            };
+            let evaluations = evaluations(runs);
             let data = ResultsData {
                 folder: "docs/results".into(),
                 render_args: String::new(),
