@@ -346,8 +346,9 @@ fn ablation_seeds(e: &Evaluations, family: &str) -> Vec<u64> {
     }
 }
 
-/// Table II analogue: the ablations next to AV-Nav and full SA² of the same seed and budget,
-/// then the main rows' seed spread for scale; unheard sounds, per family and bank.
+/// Table II analogue: for each seed the ablations ran with, the ablations next to AV-Nav and full
+/// SA² of that seed and budget, then the seed spread of every method with several seeds for scale;
+/// unheard sounds, per family and bank.
 fn table_two(out: &mut String, e: &Evaluations) {
     for (family, dataset) in FAMILIES {
         let _ = writeln!(out, "### {family} family ({dataset} analogue), unheard sounds\n");
