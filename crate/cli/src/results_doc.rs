@@ -329,6 +329,11 @@ fn pending_note(e: &Evaluations, family: &str) -> String {
     }
 }
 
+/// The runs of `method` in `family` with `seed`.
+fn seed_runs<'a>(e: &'a Evaluations, family: &str, method: &str, seed: u64) -> Vec<&'a RunResults> {
+    runs_of(e, family, method).into_iter().filter(|r| r.seed == seed).collect()
+}
+
 /// The seeds the ablations of `family` ran with, ascending, or the main runs' lowest when no
 /// ablation ran (so the table can say "not run" next to it); empty when nothing of the family ran.
 fn ablation_seeds(e: &Evaluations, family: &str) -> Vec<u64> {
@@ -366,8 +371,7 @@ fn table_two(out: &mut String, e: &Evaluations) {
         let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|");
         for &seed in &seeds {
             for method in ABLATION_METHODS {
-                let runs: Vec<&RunResults> =
-                    runs_of(e, family, method).into_iter().filter(|r| r.seed == seed).collect();
+                let runs = seed_runs(e, family, method, seed);
                 let mut cells = vec![seed.to_string()];
                 cells.extend(Bank::ALL.iter().flat_map(|b| cell_text(&cell(&runs, *b, Hearing::Unheard))));
                 cells.push(paper(method, dataset, Hearing::Unheard).map_or("—".into(), |p| p.map(f3).join(" / ")));
@@ -1237,9 +1241,7 @@ fn wanted_seeds(family: &str, method: &str) -> usize {
 fn ablation_analysis(out: &mut String, e: &Evaluations) {
     for (family, dataset) in FAMILIES {
         for seed in ablation_seeds(e, family) {
-            let of_seed = |m: &str| -> Vec<&RunResults> {
-                runs_of(e, family, m).into_iter().filter(|r| r.seed == seed).collect()
-            };
+            let of_seed = |m: &str| seed_runs(e, family, m, seed);
             for ablation in ABLATIONS {
                 let ab = of_seed(ablation);
                 if ab.is_empty() {

@@ -502,8 +502,14 @@ impl AvNavNet {
     fn encode(&self, patches: ObservationPatches) -> (Tensor<2>, Tensor<2>) {
         let audio = self.audio_encoder.forward_patches(patches.spectrogram);
         let visual = self.depth_encoder.forward_patches(patches.depth);
-        let fused = Tensor::cat(vec![audio.clone(), visual], 1);
-        (audio, self.gru.input.forward(fused))
+        let x_proj = self.gru_input(audio.clone(), visual);
+        (audio, x_proj)
+    }
+
+    /// The GRU input projection of the two encodings, concatenated audio first (the reference's
+    /// order, which the ONNX export follows).
+    fn gru_input(&self, audio: Tensor<2>, visual: Tensor<2>) -> Tensor<2> {
+        self.gru.input.forward(Tensor::cat(vec![audio, visual], 1))
     }
 
     fn heads(&self, features: Tensor<2>, audio_embedding: Tensor<2>) -> PolicyForward {
@@ -523,7 +529,7 @@ impl AvNavNet {
     pub fn step(&self, depth: Tensor<4>, spectrogram: Tensor<4>, h: Tensor<2>, mask: Tensor<2>) -> PolicyForward {
         let (audio, visual) =
             rayon::join(|| self.audio_encoder.forward(spectrogram), || self.depth_encoder.forward(depth));
-        let x_proj = self.gru.input.forward(Tensor::cat(vec![audio.clone(), visual], 1));
+        let x_proj = self.gru_input(audio.clone(), visual);
         let h = self.gru.step(x_proj, h * mask);
         self.heads(h, audio)
     }
