@@ -866,17 +866,38 @@ fn range_text(s: &Spread) -> String {
     format!("[{}–{}]", f3(s.min), f3(s.max))
 }
 
-/// The verdict on SA² vs AV-Nav for one cell: beyond two standard errors of the episode noise,
-/// and — with several seeds per method — only when the seeds' SR ranges do not overlap.
+/// One side of a seed verdict: the name its sentences use ("SA²"), the name a list of methods
+/// uses ("SA²+AV-Nav"), and its unheard cell.
+struct Side<'a> {
+    short: &'a str,
+    full: &'a str,
+    cell: &'a Cell,
+}
+
+/// The verdict on SA² vs AV-Nav for one cell.
 fn main_verdict(a: &Cell, s: &Cell, se: f64) -> String {
+    seed_verdict(
+        Side { short: "AV-Nav", full: "AV-Nav", cell: a },
+        Side { short: "SA²", full: "SA²+AV-Nav", cell: s },
+        se,
+    )
+}
+
+/// Whether `other` beats `base` in one cell: beyond two standard errors of the episode noise,
+/// and — with several seeds per method — only when the seeds' SR ranges do not overlap and
+/// chance alone would part them at most `SEED_CHANCE` of the time. One rule for the main rows
+/// and the ablations.
+fn seed_verdict(base: Side, other: Side, se: f64) -> String {
+    let (a, s) = (base.cell, other.cell);
+    let (bn, on) = (base.short, other.short);
     let (d_sr, d_spl) = (s.mean(0) - a.mean(0), s.mean(1) - a.mean(1));
     let (sa, ss) = (&a.spread[0], &s.spread[0]);
     if a.seeds() >= 2 && s.seeds() >= 2 {
         let chance = 1.0 / splits(a.seeds(), s.seeds());
         if ss.min > sa.max && d_sr > 2.0 * se && d_spl > 0.0 && chance > SEED_CHANCE {
             format!(
-                "**SA² is ahead on every seed** (SR {} vs {}) and beyond the episode noise, but {} and {} seeds are \
-                 too few to call it beyond the seed noise: two methods that do not differ would be this far apart \
+                "**{on} is ahead on every seed** (SR {} vs {}) and beyond the episode noise, but {} seeds of {bn} and \
+                 {} of {on} are too few to call it beyond the seed noise: two methods that do not differ would be this far apart \
                  with probability {:.2}",
                 range_text(ss),
                 range_text(sa),
@@ -886,7 +907,7 @@ fn main_verdict(a: &Cell, s: &Cell, se: f64) -> String {
             )
         } else if ss.min > sa.max && d_sr > 2.0 * se && d_spl > 0.0 {
             format!(
-                "**SA² beats AV-Nav** on unheard sounds here: ahead on every seed (SR {} vs {}) and beyond the episode \
+                "**{on} beats {bn}** on unheard sounds here: ahead on every seed (SR {} vs {}) and beyond the episode \
                  noise; with {} and {} seeds, ranges this far apart come about by chance with probability {:.2} when \
                  the two methods do not differ",
                 range_text(ss),
@@ -897,8 +918,8 @@ fn main_verdict(a: &Cell, s: &Cell, se: f64) -> String {
             )
         } else if ss.max < sa.min && d_sr < -2.0 * se && chance > SEED_CHANCE {
             format!(
-                "**SA² is behind on every seed** (SR {} vs {}) and beyond the episode noise, but {} and {} seeds are \
-                 too few to call it beyond the seed noise (probability {:.2} with no real difference)",
+                "**{on} is behind on every seed** (SR {} vs {}) and beyond the episode noise, but {} seeds of {bn} and \
+                 {} of {on} are too few to call it beyond the seed noise (probability {:.2} with no real difference)",
                 range_text(ss),
                 range_text(sa),
                 a.seeds(),
@@ -907,7 +928,7 @@ fn main_verdict(a: &Cell, s: &Cell, se: f64) -> String {
             )
         } else if ss.max < sa.min && d_sr < -2.0 * se {
             format!(
-                "**SA² does worse than AV-Nav** on unheard sounds here: behind on every seed (SR {} vs {}) and beyond \
+                "**{on} does worse than {bn}** on unheard sounds here: behind on every seed (SR {} vs {}) and beyond \
                  the episode noise (chance {:.2} with no real difference)",
                 range_text(ss),
                 range_text(sa),
@@ -915,7 +936,7 @@ fn main_verdict(a: &Cell, s: &Cell, se: f64) -> String {
             )
         } else {
             format!(
-                "**Within the seed spread**: the seeds' SR ranges overlap (AV-Nav {}, SA² {}), so the difference is \
+                "**Within the seed spread**: the seeds' SR ranges overlap ({bn} {}, {on} {}), so the difference is \
                  not distinguishable from how much one method varies from seed to seed{}",
                 range_text(sa),
                 range_text(ss),
@@ -924,16 +945,16 @@ fn main_verdict(a: &Cell, s: &Cell, se: f64) -> String {
         }
     } else {
         let verdict = if d_sr > 2.0 * se && d_spl > 0.0 {
-            "**SA² beats AV-Nav** on unheard sounds here, beyond the episode noise"
+            format!("**{on} beats {bn}** on unheard sounds here, beyond the episode noise")
         } else if d_sr < -2.0 * se {
-            "**SA² does worse than AV-Nav** on unheard sounds here, beyond the episode noise"
+            format!("**{on} does worse than {bn}** on unheard sounds here, beyond the episode noise")
         } else if d_spl > 0.0 || d_sr > 0.0 {
-            "**SA² does not clearly beat AV-Nav** here: it is ahead, but within two standard errors"
+            format!("**{on} does not clearly beat {bn}** here: it is ahead, but within two standard errors")
         } else {
-            "**SA² does not beat AV-Nav** here"
+            format!("**{on} does not beat {bn}** here")
         };
         let single: Vec<&str> =
-            [("AV-Nav", a), ("SA²+AV-Nav", s)].iter().filter(|(_, c)| c.seeds() < 2).map(|(n, _)| *n).collect();
+            [(base.full, a), (other.full, s)].iter().filter(|(_, c)| c.seeds() < 2).map(|(n, _)| *n).collect();
         format!(
             "{verdict} — but {} {} one seed only, so the seed-to-seed spread is unknown and this verdict covers the \
              episode noise alone",
@@ -941,6 +962,14 @@ fn main_verdict(a: &Cell, s: &Cell, se: f64) -> String {
             if single.len() > 1 { "have" } else { "has" }
         )
     }
+}
+
+/// The episode noise of a difference of two cells' means: the episodes of all their seeds
+/// together.
+fn pooled_difference_se(a: &Cell, b: &Cell) -> f64 {
+    let na = a.episodes * a.seeds() as u32;
+    let nb = b.episodes * b.seeds() as u32;
+    difference_se(a.mean(0), na, b.mean(0), nb)
 }
 
 /// Where one value lies against a group of seeds: "above every AV-Nav seed [a–b]".
@@ -1000,10 +1029,7 @@ fn analysis(out: &mut String, data: &ResultsData) {
             };
             let d_sr = s.mean(0) - a.mean(0);
             let d_spl = s.mean(1) - a.mean(1);
-            // The episodes of all seeds together: the noise of the means.
-            let na = a.episodes * a.seeds() as u32;
-            let ns = s.episodes * s.seeds() as u32;
-            let se = difference_se(a.mean(0), na, s.mean(0), ns);
+            let se = pooled_difference_se(&a, &s);
             let verdict = main_verdict(&a, &s, se);
             let p = match (paper("av_nav", dataset, Hearing::Unheard), paper("sa2_av_nav", dataset, Hearing::Unheard)) {
                 (Some(pa), Some(ps)) => format!(
@@ -1301,7 +1327,66 @@ fn ablation_analysis(out: &mut String, e: &Evaluations) {
             );
             }
         }
+        for ablation in ABLATIONS {
+            ablation_seed_verdicts(out, e, family, ablation);
+        }
     }
+}
+
+/// The short name an ablation goes by in a verdict ("w/o AC beats AV-Nav"), as in the paper's
+/// Table II.
+fn ablation_short(ablation: &str) -> &str {
+    match ablation {
+        "av_nav_location_only" => "w/o AC",
+        "av_nav_classifier_only" => "w/o LP",
+        other => other,
+    }
+}
+
+/// An ablation over all its seeds against each main method over all theirs, by the same seed
+/// rule as SA² vs AV-Nav: does it beat AV-Nav, and does SA² beat it? Written only once the
+/// ablation has several seeds; the per-seed bullets cover one.
+fn ablation_seed_verdicts(out: &mut String, e: &Evaluations, family: &str, ablation: &str) {
+    let ab = runs_of(e, family, ablation);
+    let (av, sa2) = (runs_of(e, family, "av_nav"), runs_of(e, family, "sa2_av_nav"));
+    let mut parts = Vec::new();
+    for bank in Bank::ALL {
+        let Some(x) = cell(&ab, bank, Hearing::Unheard).filter(|x| x.seeds() >= 2) else { continue };
+        let me = |cell| Side { short: ablation_short(ablation), full: method_label(ablation), cell };
+        let mut text = format!("{} bank, SR {}: ", bank.name(), spread_text(&x.spread[0]));
+        let mut against = Vec::new();
+        if let Some(a) = cell(&av, bank, Hearing::Unheard) {
+            let verdict =
+                seed_verdict(Side { short: "AV-Nav", full: "AV-Nav", cell: &a }, me(&x), pooled_difference_se(&a, &x));
+            against.push(format!("against AV-Nav, {verdict}"));
+        }
+        if let Some(s) = cell(&sa2, bank, Hearing::Unheard) {
+            let verdict =
+                seed_verdict(me(&x), Side { short: "SA²", full: "SA²+AV-Nav", cell: &s }, pooled_difference_se(&x, &s));
+            against.push(format!("against SA²+AV-Nav, {verdict}"));
+        }
+        if against.is_empty() {
+            continue;
+        }
+        text.push_str(&against.join("; "));
+        parts.push(text);
+    }
+    if parts.is_empty() {
+        return;
+    }
+    let seeds: Vec<String> = {
+        let mut s: Vec<u64> = ab.iter().map(|r| r.seed).collect();
+        s.sort_unstable();
+        s.dedup();
+        s.iter().map(u64::to_string).collect()
+    };
+    let _ = writeln!(
+        out,
+        "- **{family}, {} over seeds {}, unheard.** {}.",
+        method_label(ablation),
+        seeds.join(", "),
+        parts.join(". ")
+    );
 }
 
 fn ratio_words(sounds: f64, seeds: f64) -> String {
@@ -1533,6 +1618,40 @@ mod tests {
         assert!(out.contains("| AV-Nav w/o AC (location predictor only), all seeds (for scale) | 2 seeds |"), "{out}");
         assert!(out.contains("| AV-Nav, all seeds (for scale) | 2 seeds |"), "{out}");
         assert!(!out.contains("classifier only), all seeds"), "{out}");
+    }
+
+    /// An ablation with several seeds gets the main rows' seed rule against each main method;
+    /// one with a single seed gets none.
+    #[test]
+    fn an_ablation_over_its_seeds_meets_the_main_rows_by_the_same_seed_rule() {
+        let mut runs = group("av_nav", &[0.1, 0.2, 0.3]);
+        runs.extend(group("sa2_av_nav", &[0.4, 0.5, 0.6]));
+        runs.extend(group("av_nav_location_only", &[0.4, 0.45, 0.5]));
+        runs.extend(group("av_nav_classifier_only", &[0.05]));
+        let mut out = String::new();
+        ablation_analysis(&mut out, &evaluations(runs));
+        let over: Vec<&str> = out.lines().filter(|l| l.contains("over seeds")).collect();
+        assert_eq!(over.len(), 1, "only the ablation with several seeds: {out}");
+        let line = over[0];
+        assert!(
+            line.starts_with("- **apartment, AV-Nav w/o AC (location predictor only) over seeds 0, 1, 2"),
+            "{line}"
+        );
+        assert!(line.contains("SR 0.450 ± 0.050 [0.400–0.500]"), "{line}");
+        assert!(
+            line.contains("against AV-Nav, **w/o AC beats AV-Nav**") && line.contains("probability 0.05"),
+            "{line}"
+        );
+        assert!(
+            line.contains("against SA²+AV-Nav, **Within the seed spread**: the seeds' SR ranges overlap (w/o AC"),
+            "{line}"
+        );
+        let mut runs = group("av_nav", &[0.1, 0.2, 0.3]);
+        runs.extend(group("sa2_av_nav", &[0.7, 0.8, 0.9]));
+        runs.extend(group("av_nav_location_only", &[0.4, 0.45, 0.5]));
+        let mut out = String::new();
+        ablation_analysis(&mut out, &evaluations(runs));
+        assert!(out.contains("against SA²+AV-Nav, **SA² beats w/o AC**"), "{out}");
     }
 
     /// The early-training caveat covers every verdict only when every (family, bank) pair is

@@ -18,6 +18,7 @@ use crate::train::{build_model, read_metrics, TrainError, UpdateRecord};
 use burn::module::Module;
 use burn::tensor::Device;
 use sasavan_policy::{ModelCard, SoundSplit};
+use sasavan_results::method_label;
 use sasavan_sim::metrics::EpisodeMetrics;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -96,17 +97,6 @@ pub fn method_name(config: &crate::TrainConfig) -> &'static str {
         (true, true) => "sa2_av_nav",
         (true, false) => "av_nav_classifier_only",
         (false, true) => "av_nav_location_only",
-    }
-}
-
-/// A human-readable label for a method.
-pub fn method_label(method: &str) -> &'static str {
-    match method {
-        "av_nav" => "AV-Nav",
-        "sa2_av_nav" => "SA²+AV-Nav",
-        "av_nav_classifier_only" => "AV-Nav + classifier (ablation)",
-        "av_nav_location_only" => "AV-Nav + location predictor (ablation)",
-        _ => "policy",
     }
 }
 
