@@ -1125,6 +1125,7 @@ fn analysis(out: &mut String, data: &ResultsData) {
              little to overfit, and the auxiliary losses mostly change what its early features look like."
         );
     }
+    stopping_analysis(out, e);
     if let Some(c) = &data.consistency {
         let find = |m: &str| c.methods.iter().find(|x| x.method == m);
         if let (Some(a), Some(s)) = (find("av_nav"), find("sa2_av_nav")) {
@@ -1330,6 +1331,100 @@ fn ablation_analysis(out: &mut String, e: &Evaluations) {
         for ablation in ABLATIONS {
             ablation_seed_verdicts(out, e, family, ablation);
         }
+    }
+}
+
+/// "A", "A and B", "A, B and C".
+fn and_list(items: &[&str]) -> String {
+    match items {
+        [] => String::new(),
+        [one] => (*one).to_string(),
+        [rest @ .., last] => format!("{} and {last}", rest.join(", ")),
+    }
+}
+
+/// How long a method's unheard episodes last and how close they end: the mean over its seeds
+/// and both banks of (actions taken, final distance / start distance).
+fn episode_ending(runs: &[&RunResults]) -> Option<(f64, f64)> {
+    let cells: Vec<&EpisodeMetrics> =
+        runs.iter().flat_map(|r| r.results.iter().filter(|c| c.hearing == Hearing::Unheard).map(|c| &c.mean)).collect();
+    if cells.is_empty() {
+        return None;
+    }
+    let n = cells.len() as f64;
+    let actions = cells.iter().map(|m| f64::from(m.na)).sum::<f64>() / n;
+    let left = cells.iter().map(|m| f64::from(m.normalized_distance_to_goal)).sum::<f64>() / n;
+    Some((actions, left))
+}
+
+/// Why a family's runs fail, measured: do they stop before even the shortest path could have
+/// arrived? A run whose episodes are shorter on average than the shortest path's cannot reach
+/// most goals whatever its heading.
+fn stopping_analysis(out: &mut String, e: &Evaluations) {
+    for (family, _) in FAMILIES {
+        let Some(shortest) = baseline(e, family, "shortest-path", Hearing::Unheard) else { continue };
+        let needed = f64::from(shortest.mean.na);
+        let mut rows = Vec::new();
+        let (mut early, mut short) = (Vec::new(), Vec::new());
+        for method in MAIN_METHODS.iter().chain(ABLATIONS.iter()) {
+            let runs = runs_of(e, family, method);
+            let Some((actions, left)) = episode_ending(&runs) else { continue };
+            let ratio = actions / needed;
+            rows.push(format!(
+                "{} {actions:.1} actions ({ratio:.2}× the shortest path's), ending at {} of the start distance",
+                method_label(method),
+                f3(left)
+            ));
+            if ratio < 1.0 {
+                early.push(method_label(method));
+            } else if ratio < 2.0 {
+                short.push((method_label(method), actions));
+            }
+        }
+        if rows.is_empty() {
+            continue;
+        }
+        let oracle = baseline(e, family, "random-oracle-stop", Hearing::Unheard)
+            .map(|b| {
+                format!(" (the random walk with an oracle stop: {})", f3(f64::from(b.mean.normalized_distance_to_goal)))
+            })
+            .unwrap_or_default();
+        let mut reading = Vec::new();
+        if !early.is_empty() {
+            let reward = sasavan_sim::env::RewardConfig::AV_NAV;
+            reading.push(format!(
+                "**Stopping too early:** {} {} fewer actions on average than the shortest path needs: a typical \
+                 episode ends with a STOP before even a perfect agent could have arrived, whatever the heading. A reading of the reward, not a \
+                 measurement: until an agent has been paid the success reward (+{}) a few times, each step costs the \
+                 slack ({}) and wandering earns about nothing from the distance term, so ending the episode early is \
+                 a local optimum PPO can settle in first.",
+                and_list(&early),
+                if early.len() > 1 { "take" } else { "takes" },
+                reward.success,
+                reward.slack
+            ));
+        }
+        if !short.is_empty() {
+            let longest = short.iter().map(|(_, a)| *a).fold(0.0, f64::max);
+            let cap = f64::from(sasavan_sim::agent::MAX_EPISODE_STEPS);
+            reading.push(format!(
+                "{} {} within twice the shortest path's length, and at most {} % of {} episodes can have run \
+                 to the cap (a mean of {longest:.1} actions allows no more): the failures are STOPs in the wrong \
+                 place, not running out of steps.",
+                and_list(&short.iter().map(|(m, _)| *m).collect::<Vec<_>>()),
+                if short.len() > 1 { "stop" } else { "stops" },
+                (100.0 * longest / cap).ceil(),
+                if short.len() > 1 { "their" } else { "its" }
+            ));
+        }
+        let reading = reading.join(" ");
+        let _ = writeln!(
+            out,
+            "- **How the {family} runs end (unheard, mean over seeds and both banks).** A shortest-path agent needs \
+             {needed:.1} actions on average, and the cap is {} steps. Actions taken: {}{oracle}. {reading}",
+            sasavan_sim::agent::MAX_EPISODE_STEPS,
+            rows.join("; "),
+        );
     }
 }
 
@@ -1652,6 +1747,38 @@ mod tests {
         let mut out = String::new();
         ablation_analysis(&mut out, &evaluations(runs));
         assert!(out.contains("against SA²+AV-Nav, **SA² beats w/o AC**"), "{out}");
+    }
+
+    /// A run whose episodes are shorter than the shortest path's is called out as stopping too
+    /// early; one within twice its length as failing by wrong stops, with the cap bound.
+    #[test]
+    fn the_stopping_analysis_compares_episode_lengths_with_the_shortest_path() {
+        let with_actions = |method: &str, na: f32| {
+            let mut r = run(method, 0, 0.1);
+            r.results[0].mean.na = na;
+            r
+        };
+        let mut e = evaluations(vec![
+            with_actions("av_nav", 10.0),
+            with_actions("sa2_av_nav", 30.0),
+            with_actions("av_nav_location_only", 100.0),
+        ]);
+        e.baselines.push(BaselineResults {
+            agent: "shortest-path".into(),
+            family: "apartment".into(),
+            hearing: Hearing::Unheard,
+            episodes: 1000,
+            mean: EpisodeMetrics { success: 1.0, na: 20.0, ..EpisodeMetrics::default() },
+        });
+        let mut out = String::new();
+        stopping_analysis(&mut out, &e);
+        assert!(out.contains("A shortest-path agent needs 20.0 actions"), "{out}");
+        assert!(out.contains("AV-Nav 10.0 actions (0.50× the shortest path's)"), "{out}");
+        assert!(out.contains("**Stopping too early:** AV-Nav takes fewer actions on average"), "{out}");
+        assert!(out.contains("SA²+AV-Nav stops within twice") && out.contains("at most 6 % of its episodes"), "{out}");
+        assert!(!out.contains("location predictor only) stop"), "3.8× is neither: {out}");
+        assert!(!out.contains("house"), "no house baseline, no house bullet: {out}");
+        assert_eq!(and_list(&["a", "b", "c"]), "a, b and c");
     }
 
     /// The early-training caveat covers every verdict only when every (family, bank) pair is
