@@ -33,7 +33,7 @@ pub const ABLATION_METHODS: [&str; 4] = ["av_nav", "av_nav_location_only", "av_n
 const ABLATIONS: [&str; 2] = ["av_nav_location_only", "av_nav_classifier_only"];
 /// Our scene families and the paper's dataset each stands in for.
 pub const FAMILIES: [(&str, &str); 2] = [("apartment", "Replica"), ("house", "MP3D")];
-/// Seeds the issue asks for per main method (one for the ablations and the house family).
+/// Seeds the issue asks for per apartment method (one for the house family's main methods).
 const WANTED_SEEDS: usize = 3;
 /// The reference's training budget (SoundSpaces / SA² train AV-Nav for 30 M+ env steps).
 const REFERENCE_ENV_STEPS: f64 = 30e6;
@@ -1253,12 +1253,13 @@ fn analysis(out: &mut String, data: &ResultsData) {
     let _ = writeln!(out);
 }
 
-/// Seeds the issue asks for: three for the two main methods on the apartment family, one for
-/// the ablations and for the house family's main methods, none for the house ablations.
+/// Seeds the issue asks for: three for every method on the apartment family ("three seeds for
+/// the two main rows", "same budget and seeds for all"), one for the house family's main
+/// methods, none for the house ablations.
 fn wanted_seeds(family: &str, method: &str) -> usize {
     match (family, MAIN_METHODS.contains(&method)) {
-        ("apartment", true) => WANTED_SEEDS,
-        ("apartment", false) | (_, true) => 1,
+        ("apartment", _) => WANTED_SEEDS,
+        (_, true) => 1,
         _ => 0,
     }
 }

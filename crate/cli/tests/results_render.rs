@@ -67,7 +67,7 @@ fn the_fixture_renders_the_papers_table_rows() {
         "**SA² beats AV-Nav** on unheard sounds here: ahead on every seed (SR [0.700–0.900] vs [0.300–0.500])",
         "with 3 and 3 seeds, ranges this far apart come about by chance with probability 0.05",
         "**Within the seed spread**: the seeds' SR ranges overlap (AV-Nav [0.200–0.500], SA² [0.350–0.600])",
-        "AV-Nav w/o LP (classifier only) on apartment (Replica analogue): not run (1 seed asked for)",
+        "AV-Nav w/o LP (classifier only) on apartment (Replica analogue): not run (3 seeds asked for)",
         "still training when collected, so not evaluated: `av_nav_cpu_house` (update 120 of 250)",
         "--budget-updates 250 --run runs/av_nav_cpu_union",
         "the first 100 episodes of the committed",
