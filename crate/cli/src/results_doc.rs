@@ -35,8 +35,15 @@ const ABLATIONS: [&str; 2] = ["av_nav_location_only", "av_nav_classifier_only"];
 pub const FAMILIES: [(&str, &str); 2] = [("apartment", "Replica"), ("house", "MP3D")];
 /// Seeds the issue asks for per apartment method (one for the house family's main methods).
 const WANTED_SEEDS: usize = 3;
-/// The reference's training budget (SoundSpaces / SA² train AV-Nav for 30 M+ env steps).
-const REFERENCE_ENV_STEPS: f64 = 30e6;
+/// The reference's AV-Nav training budget per family, in env steps: 30 M on Replica, 60 M on
+/// MP3D (`soundspaces-spec.md`, PPO table).
+fn reference_env_steps(family: &str) -> f64 {
+    if family == "house" {
+        60e6
+    } else {
+        30e6
+    }
+}
 /// How the doc writes a seed spread, for captions.
 const SPREAD_TEXT: &str = "mean ± sample standard deviation over seeds (n − 1 in the denominator), the range over \
 seeds (min–max) in brackets; with n = 1 no spread is known";
@@ -75,6 +82,11 @@ fn signed(v: f64) -> String {
 /// The three reported metrics of a mean.
 fn triple(m: &EpisodeMetrics) -> [f64; 3] {
     [f64::from(m.success), f64::from(m.spl), f64::from(m.sna)]
+}
+
+/// Every evaluated run of a family.
+fn runs_of_family<'a>(e: &'a Evaluations, family: &'a str) -> impl Iterator<Item = &'a RunResults> {
+    e.runs.iter().filter(move |r| r.family == family)
 }
 
 /// The evaluated runs of (family, method), by seed.
@@ -1003,15 +1015,28 @@ fn analysis(out: &mut String, data: &ResultsData) {
         let (lo, hi) = (steps.iter().min().copied().unwrap_or(0), steps.iter().max().copied().unwrap_or(0));
         let wall = e.runs.iter().map(|m| m.at_budget.wall_clock_s).fold(0.0, f64::max);
         let range = if lo == hi { thousands(lo) } else { format!("{} to {}", thousands(lo), thousands(hi)) };
+        // Per family trained: the reference's budget, and the share of it the longest run had.
+        let budgets: Vec<(String, String)> = FAMILIES
+            .iter()
+            .filter_map(|(family, dataset)| {
+                let most = runs_of_family(e, family).map(|r| r.at_budget.env_steps).max()?;
+                let reference = reference_env_steps(family);
+                Some((
+                    format!("{:.0} M env steps on {dataset}", reference / 1e6),
+                    format!("{:.1} % ({family})", 100.0 * most as f64 / reference),
+                ))
+            })
+            .collect();
         let _ = writeln!(
             out,
             "- **Scale.** These are short CPU runs with one budget, {}: {range} env steps per run (at most {} of \
-             wall-clock each on a shared 2-core machine), {:.1} % of the 30 M+ env steps the reference trains AV-Nav \
-             and SA² for. Every test number comes from the first {} episodes of each split; a success rate p from n \
+             wall-clock each on a shared 2-core machine). The reference trains AV-Nav and SA² for {}, so these runs \
+             have {} of that. Every test number comes from the first {} episodes of each split; a success rate p from n \
              episodes has a standard error of √(p(1−p)/n), up to {} here.",
             budget_text(e),
             hours(wall),
-            100.0 * hi as f64 / REFERENCE_ENV_STEPS,
+            and_list(&budgets.iter().map(|(reference, _)| reference.as_str()).collect::<Vec<_>>()),
+            and_list(&budgets.iter().map(|(_, share)| share.as_str()).collect::<Vec<_>>()),
             thousands(u64::from(e.settings.episodes)),
             f3(rate_se(0.5, e.settings.episodes))
         );
