@@ -1419,11 +1419,11 @@ fn stopping_analysis(out: &mut String, e: &Evaluations) {
         if !early.is_empty() {
             let reward = sasavan_sim::env::RewardConfig::AV_NAV;
             reading.push(format!(
-                "**Stopping too early:** {} {} fewer actions on average than the shortest path needs: a typical \
-                 episode ends with a STOP before even a perfect agent could have arrived, whatever the heading. A reading of the reward, not a \
-                 measurement: until an agent has been paid the success reward (+{}) a few times, each step costs the \
-                 slack ({}) and wandering earns about nothing from the distance term, so ending the episode early is \
-                 a local optimum PPO can settle in first.",
+                "**Stopping too early:** {} {} fewer actions on average than the shortest path needs: on average \
+                 an episode ends with a STOP before even a perfect agent could have reached the goal. A reading of \
+                 the reward, not a measurement: until an agent has been paid the success reward (+{}) a few times, \
+                 each step costs the slack ({}) and wandering earns about nothing from the distance term, so ending \
+                 the episode early is a local optimum PPO can settle in first.",
                 and_list(&early),
                 if early.len() > 1 { "take" } else { "takes" },
                 reward.success,
