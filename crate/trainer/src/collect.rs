@@ -57,7 +57,7 @@ pub enum Part {
     /// Table I / II: every run's selected checkpoint and the built-in agents, per bank and
     /// heard / unheard.
     Evaluations,
-    /// Fig. 3: test-unheard SPL of every retained checkpoint of the lowest-seed main runs.
+    /// Fig. 3: test-unheard SPL of every retained checkpoint of every seed's main runs.
     Curves,
     /// Fig. 4 and 5 trajectories.
     Trajectories,

@@ -154,7 +154,7 @@ enum ResultsCommand {
     /// determines it (checkpoint digest, episodes, seed, budget), so re-running as runs finish
     /// evaluates only the new ones. The random, random with oracle stop and shortest-path agents
     /// on the same episodes of every family. Learning curves: every retained checkpoint (at
-    /// most --curve-points) of the lowest-seed AV-Nav and SA²+AV-Nav run of each family on
+    /// most --curve-points) of every seed's AV-Nav and SA²+AV-Nav run of each family on
     /// --curve-episodes test_unheard episodes, with the validation curve of its metrics.jsonl.
     /// The figures' trajectories (one task × four sounds; one task per test scene) and the
     /// cross-sound consistency (--consistency-tasks tasks × --consistency-sounds unheard
