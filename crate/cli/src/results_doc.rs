@@ -1168,7 +1168,7 @@ fn analysis(out: &mut String, data: &ResultsData) {
                  policy (the SR column of its table).",
                 f3(da),
                 f3(ds),
-                if ds < da { "SA² is the more consistent here" } else { "SA² is not the more consistent here" },
+                consistency_verdict(da, ds, a.success, s.success),
                 f3(fa),
                 f3(fs),
                 ratio_words(da, fa),
@@ -1510,6 +1510,27 @@ fn ablation_seed_verdicts(out: &mut String, e: &Evaluations, family: &str, ablat
     );
 }
 
+/// Below this SR in the consistency runs a policy counts as not reaching goals at all, and a
+/// lower divergence says only that it moves less.
+const CONSISTENCY_MIN_SR: f32 = 0.05;
+
+/// Which method is the more consistent across sounds — unless neither reaches goals in these
+/// runs, where staying put would win.
+fn consistency_verdict(av_nav_m: f64, sa2_m: f64, av_nav_sr: f32, sa2_sr: f32) -> String {
+    if av_nav_sr.max(sa2_sr) < CONSISTENCY_MIN_SR {
+        format!(
+            "no verdict, since neither policy reaches goals in these runs (SR AV-Nav {}, SA²+AV-Nav {}), so the \
+             smaller divergence only says which agent moves less",
+            f3(f64::from(av_nav_sr)),
+            f3(f64::from(sa2_sr))
+        )
+    } else if sa2_m < av_nav_m {
+        "SA² is the more consistent here".into()
+    } else {
+        "SA² is not the more consistent here".into()
+    }
+}
+
 fn ratio_words(sounds: f64, seeds: f64) -> String {
     if seeds <= 0.0 || !seeds.is_finite() || !sounds.is_finite() {
         return "— (no noise floor)".into();
@@ -1805,6 +1826,16 @@ mod tests {
         assert!(!out.contains("location predictor only) stop"), "3.8× is neither: {out}");
         assert!(!out.contains("house"), "no house baseline, no house bullet: {out}");
         assert_eq!(and_list(&["a", "b", "c"]), "a, b and c");
+    }
+
+    /// Two policies that reach no goals get no consistency verdict: the one that moves less
+    /// would win it.
+    #[test]
+    fn the_consistency_verdict_needs_a_policy_that_reaches_goals() {
+        assert_eq!(consistency_verdict(0.5, 0.2, 0.3, 0.4), "SA² is the more consistent here");
+        assert_eq!(consistency_verdict(0.2, 0.5, 0.3, 0.4), "SA² is not the more consistent here");
+        let v = consistency_verdict(0.064, 0.0, 0.0, 0.0);
+        assert!(v.starts_with("no verdict") && v.contains("SR AV-Nav 0.000, SA²+AV-Nav 0.000"), "{v}");
     }
 
     /// The early-training caveat covers every verdict only when every (family, bank) pair is
