@@ -909,8 +909,8 @@ fn seed_verdict(base: Side, other: Side, se: f64) -> String {
         if ss.min > sa.max && d_sr > 2.0 * se && d_spl > 0.0 && chance > SEED_CHANCE {
             format!(
                 "**{on} is ahead on every seed** (SR {} vs {}) and beyond the episode noise, but {} seeds of {bn} and \
-                 {} of {on} are too few to call it beyond the seed noise: two methods that do not differ would be this far apart \
-                 with probability {:.2}",
+                 {} of {on} are too few to call it beyond the seed noise: two methods that do not differ would be \
+                 this far apart with probability {:.2}",
                 range_text(ss),
                 range_text(sa),
                 a.seeds(),
@@ -1031,8 +1031,8 @@ fn analysis(out: &mut String, data: &ResultsData) {
             out,
             "- **Scale.** These are short CPU runs with one budget, {}: {range} env steps per run (at most {} of \
              wall-clock each on a shared 2-core machine). The reference trains AV-Nav and SA² for {}, so these runs \
-             have {} of that. Every test number comes from the first {} episodes of each split; a success rate p from n \
-             episodes has a standard error of √(p(1−p)/n), up to {} here.",
+             have {} of that. Every test number comes from the first {} episodes of each split; a success rate p \
+             from n episodes has a standard error of √(p(1−p)/n), up to {} here.",
             budget_text(e),
             hours(wall),
             and_list(&budgets.iter().map(|(reference, _)| reference.as_str()).collect::<Vec<_>>()),
