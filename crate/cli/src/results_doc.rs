@@ -349,18 +349,20 @@ fn seed_runs<'a>(e: &'a Evaluations, family: &str, method: &str, seed: u64) -> V
 /// The seeds the ablations of `family` ran with, ascending, or the main runs' lowest when no
 /// ablation ran (so the table can say "not run" next to it); empty when nothing of the family ran.
 fn ablation_seeds(e: &Evaluations, family: &str) -> Vec<u64> {
-    let seeds = |methods: &[&str]| -> Vec<u64> {
-        let mut v: Vec<u64> = methods.iter().flat_map(|m| runs_of(e, family, m)).map(|r| r.seed).collect();
-        v.sort_unstable();
-        v.dedup();
-        v
-    };
-    let ablations = seeds(&ABLATIONS);
+    let ablations = seeds_of(e, family, &ABLATIONS);
     if ablations.is_empty() {
-        seeds(&MAIN_METHODS).into_iter().take(1).collect()
+        seeds_of(e, family, &MAIN_METHODS).into_iter().take(1).collect()
     } else {
         ablations
     }
+}
+
+/// The seeds any of `methods` ran with in `family`, ascending, each once.
+fn seeds_of(e: &Evaluations, family: &str, methods: &[&str]) -> Vec<u64> {
+    let mut seeds: Vec<u64> = methods.iter().flat_map(|m| runs_of(e, family, m)).map(|r| r.seed).collect();
+    seeds.sort_unstable();
+    seeds.dedup();
+    seeds
 }
 
 /// Table II analogue: for each seed the ablations ran with, the ablations next to AV-Nav and full
@@ -886,13 +888,15 @@ struct Side<'a> {
     cell: &'a Cell,
 }
 
+impl<'a> Side<'a> {
+    fn of(method: &'a str, cell: &'a Cell) -> Self {
+        Side { short: short_label(method), full: method_label(method), cell }
+    }
+}
+
 /// The verdict on SA² vs AV-Nav for one cell.
 fn main_verdict(a: &Cell, s: &Cell, se: f64) -> String {
-    seed_verdict(
-        Side { short: "AV-Nav", full: "AV-Nav", cell: a },
-        Side { short: "SA²", full: "SA²+AV-Nav", cell: s },
-        se,
-    )
+    seed_verdict(Side::of("av_nav", a), Side::of("sa2_av_nav", s), se)
 }
 
 /// Whether `other` beats `base` in one cell: beyond two standard errors of the episode noise,
@@ -1454,13 +1458,14 @@ fn stopping_analysis(out: &mut String, e: &Evaluations) {
     }
 }
 
-/// The short name an ablation goes by in a verdict ("w/o AC beats AV-Nav"), as in the paper's
-/// Table II.
-fn ablation_short(ablation: &str) -> &str {
-    match ablation {
+/// The short name a method goes by in a verdict's sentences ("SA² beats AV-Nav", "w/o AC beats
+/// AV-Nav"; the ablations as in the paper's Table II).
+fn short_label(method: &str) -> &str {
+    match method {
+        "sa2_av_nav" => "SA²",
         "av_nav_location_only" => "w/o AC",
         "av_nav_classifier_only" => "w/o LP",
-        other => other,
+        other => method_label(other),
     }
 }
 
@@ -1473,17 +1478,15 @@ fn ablation_seed_verdicts(out: &mut String, e: &Evaluations, family: &str, ablat
     let mut parts = Vec::new();
     for bank in Bank::ALL {
         let Some(x) = cell(&ab, bank, Hearing::Unheard).filter(|x| x.seeds() >= 2) else { continue };
-        let me = |cell| Side { short: ablation_short(ablation), full: method_label(ablation), cell };
         let mut text = format!("{} bank, SR {}: ", bank.name(), spread_text(&x.spread[0]));
         let mut against = Vec::new();
         if let Some(a) = cell(&av, bank, Hearing::Unheard) {
-            let verdict =
-                seed_verdict(Side { short: "AV-Nav", full: "AV-Nav", cell: &a }, me(&x), pooled_difference_se(&a, &x));
+            let verdict = seed_verdict(Side::of("av_nav", &a), Side::of(ablation, &x), pooled_difference_se(&a, &x));
             against.push(format!("against AV-Nav, {verdict}"));
         }
         if let Some(s) = cell(&sa2, bank, Hearing::Unheard) {
             let verdict =
-                seed_verdict(me(&x), Side { short: "SA²", full: "SA²+AV-Nav", cell: &s }, pooled_difference_se(&x, &s));
+                seed_verdict(Side::of(ablation, &x), Side::of("sa2_av_nav", &s), pooled_difference_se(&x, &s));
             against.push(format!("against SA²+AV-Nav, {verdict}"));
         }
         if against.is_empty() {
@@ -1495,12 +1498,7 @@ fn ablation_seed_verdicts(out: &mut String, e: &Evaluations, family: &str, ablat
     if parts.is_empty() {
         return;
     }
-    let seeds: Vec<String> = {
-        let mut s: Vec<u64> = ab.iter().map(|r| r.seed).collect();
-        s.sort_unstable();
-        s.dedup();
-        s.iter().map(u64::to_string).collect()
-    };
+    let seeds: Vec<String> = seeds_of(e, family, &[ablation]).iter().map(u64::to_string).collect();
     let _ = writeln!(
         out,
         "- **{family}, {} over seeds {}, unheard.** {}.",
