@@ -18,6 +18,7 @@ pub const PRESETS: [(&str, &str); 2] = [
 #[derive(Clone, Debug, Serialize)]
 pub struct PresetBench {
     pub preset: String,
+    pub data: BenchData,
     pub num_envs: u32,
     pub num_steps: usize,
     pub ppo_epoch: usize,
@@ -44,12 +45,29 @@ pub struct BenchReport {
     pub presets: Vec<PresetBench>,
 }
 
-/// The preset's config, made self-contained for benchmarking: generated data, no validation.
-pub fn bench_config(text: &str, name: &str) -> Result<TrainConfig, crate::config::ConfigError> {
+/// What a benchmark trains on.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BenchData {
+    /// One generated scene with 100 episodes: self-contained, but its caches stay warmer than a
+    /// real run's.
+    #[default]
+    Generated,
+    /// The config's own committed episodes and sounds (`scenes/`, and the sound pack when the
+    /// config asks for it): the cache behaviour of a real run, cold RIRs and spectrograms at
+    /// every new episode.
+    Files,
+}
+
+/// The preset's config, made fit for benchmarking: no validation, and (`data` generated) one
+/// generated scene.
+pub fn bench_config(text: &str, name: &str, data: BenchData) -> Result<TrainConfig, crate::config::ConfigError> {
     let mut c = TrainConfig::from_toml_str(text, &format!("configs preset {name}"))?;
-    c.data.source = DataSource::Generated;
-    c.data.generated_scenes = 1;
-    c.data.generated_episodes_per_scene = 100;
+    if data == BenchData::Generated {
+        c.data.source = DataSource::Generated;
+        c.data.generated_scenes = 1;
+        c.data.generated_episodes_per_scene = 100;
+    }
     c.run.validation_interval = 0;
     c.run.num_updates = 1_000;
     Ok(c)
@@ -72,6 +90,7 @@ pub fn matmul_gflops(repetitions: u32) -> f64 {
 pub fn bench_preset(
     name: &str,
     config: TrainConfig,
+    data: BenchData,
     timed_updates: u32,
 ) -> Result<PresetBench, crate::train::TrainError> {
     let mut trainer = Trainer::new(config)?;
@@ -98,6 +117,7 @@ pub fn bench_preset(
     let n = f64::from(timed_updates.max(1));
     Ok(PresetBench {
         preset: name.to_string(),
+        data,
         num_envs: c.run.num_envs,
         num_steps: c.ppo.num_steps,
         ppo_epoch: c.ppo.ppo_epoch,

@@ -1142,6 +1142,7 @@ mod tests {
             losses: Default::default(),
             times: Default::default(),
             val: None,
+            diagnostics: Default::default(),
         }
     }
 

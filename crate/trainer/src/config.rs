@@ -48,8 +48,12 @@ pub struct RunConfig {
     pub keep_checkpoints: u32,
     /// Validate every this many updates (0: never).
     pub validation_interval: u64,
-    /// Validation episodes per validation (from the val split, in order).
+    /// Validation episodes per validation (from the val split).
     pub validation_episodes: u32,
+    /// Pick the validation episodes evenly spread over the whole val split (every scene of it),
+    /// instead of its first `validation_episodes` (which lie in one scene). The same fixed subset
+    /// at every validation, so validations are comparable.
+    pub validation_spread: bool,
     /// Evaluation picks actions greedily instead of sampling (the reference samples for AV-Nav).
     pub deterministic_eval: bool,
     /// Episodes whose metrics the progress bar averages.
@@ -68,6 +72,7 @@ impl Default for RunConfig {
             keep_checkpoints: 5,
             validation_interval: 100,
             validation_episodes: 100,
+            validation_spread: false,
             deterministic_eval: false,
             metrics_window: 50,
         }
@@ -137,6 +142,16 @@ impl Default for DataConfig {
     }
 }
 
+/// The depth CNN's geometry: the reference's (k8 s4, k4 s2, k3 s2), or with a stride-1 last
+/// convolution that keeps a 4×4 map at 64×64 depth (`crate::model::DEPTH_CONVS_SPATIAL`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DepthCnn {
+    #[default]
+    Reference,
+    Spatial,
+}
+
 /// Which encoder variant (spec §3): upstream AV-Nav, or SA²'s (ReLU after conv3, none after
 /// the final Linear).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -156,6 +171,8 @@ pub struct ModelConfig {
     /// Width of each encoder's output and the GRU hidden size (paper: 512).
     pub hidden_size: usize,
     pub encoder_style: EncoderStyle,
+    /// Depth CNN geometry (a deviation from the reference when `spatial`).
+    pub depth_cnn: DepthCnn,
     /// Spectral normalisation of every encoder conv and final Linear (SA²'s
     /// `normalize_config: spectralnorm`, spec §3). SA²'s AV-Nav baseline row uses "none".
     pub encoder_spectral_norm: bool,
@@ -174,6 +191,7 @@ impl ModelConfig {
             audio_channels: [32, 64, 64],
             hidden_size: 512,
             encoder_style: EncoderStyle::AvNav,
+            depth_cnn: DepthCnn::Reference,
             encoder_spectral_norm: false,
             num_classes: 0,
         }
@@ -391,7 +409,13 @@ impl TrainConfig {
         if let Err(e) = self.env.depth.validate() {
             return bad("env.depth", e.to_string());
         }
-        if crate::model::depth_cnn_output(self.env.depth.height as usize, self.env.depth.width as usize).is_none() {
+        if crate::model::depth_cnn_output(
+            self.env.depth.height as usize,
+            self.env.depth.width as usize,
+            self.model.depth_cnn,
+        )
+        .is_none()
+        {
             return bad(
                 "env.depth",
                 format!(

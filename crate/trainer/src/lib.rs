@@ -9,7 +9,8 @@
 //! [`optim`] (Adam, global clip) → [`train`] (the run, [`checkpoint`]s, [`plot`]) →
 //! [`eval`] / [`onnx_export`] / [`bench`] → [`publish`] (ONNX + model card + `models/index.json`).
 //! [`init`] holds the deterministic initialisers. [`collect`] evaluates everything the results
-//! doc reports (`sasavan-train results collect`).
+//! doc reports (`sasavan-train results collect`). [`study`] compares the runs of a recipe study
+//! from their metrics alone (`sasavan-train study`).
 //!
 //! The binary `sasavan-train` (`train`, `eval`, `export`, `bench`, `results collect`) is what `sasavan train`,
 //! `sasavan eval --model` and `sasavan bench train` run.
@@ -29,6 +30,7 @@ pub mod plot;
 pub mod ppo;
 pub mod publish;
 pub mod sa2;
+pub mod study;
 pub mod train;
 
 pub use config::TrainConfig;

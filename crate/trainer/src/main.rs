@@ -128,6 +128,26 @@ enum Command {
         #[command(subcommand)]
         command: ResultsCommand,
     },
+    /// Compare the runs of a recipe study from their run folders alone (config.toml and
+    /// metrics.jsonl; nothing is evaluated, no test split is read).
+    ///
+    /// Prints a Markdown table: each run's deviations from the reference recipe, its best
+    /// validation SPL (the trainer's selection rule) with the SR and SoftSPL there, the last
+    /// validation, the training window's SR and the STOP diagnostics of its last 10 updates
+    /// (mean P(STOP) per step, P(STOP) on the goal node, and the steps on the goal that did not
+    /// STOP). `--figure` also draws validation SPL, validation SR and P(STOP) against env steps.
+    #[command(verbatim_doc_comment)]
+    Study {
+        /// Run folders (as written by `train --out`), in the order of the table and the colours.
+        #[arg(long, required = true, num_args = 1..)]
+        run: Vec<PathBuf>,
+        /// Write the figure here (PNG).
+        #[arg(long)]
+        figure: Option<PathBuf>,
+        /// Write the table here instead of standard output.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Env steps/s of full PPO training for the cpu and paper presets, GFLOP/s, 512³ matmul.
     Bench {
         /// Timed updates per preset (after one warm-up update).
@@ -139,6 +159,10 @@ enum Command {
         /// Benchmark these config files instead of the presets.
         #[arg(long, num_args = 1..)]
         config: Vec<PathBuf>,
+        /// What to train on: `generated` (one generated scene, self-contained) or `files` (the
+        /// config's committed episodes and sounds, as a real run: cold caches at new episodes).
+        #[arg(long, value_enum, default_value_t = bench::BenchData::Generated)]
+        data: bench::BenchData,
     },
 }
 
@@ -392,7 +416,25 @@ fn main() -> Result<()> {
                 started.elapsed().as_secs_f64()
             );
         }
-        Command::Bench { updates, preset, config } => {
+        Command::Study { run, figure, out } => {
+            let runs = run
+                .iter()
+                .map(|dir| {
+                    sasavan_trainer::study::StudyRun::load(dir).with_context(|| format!("run {}", dir.display()))
+                })
+                .collect::<Result<Vec<_>>>()?;
+            let table = sasavan_trainer::study::table(&runs);
+            match out {
+                Some(path) => write_atomic(&path, table.as_bytes())?,
+                None => print!("{table}"),
+            }
+            if let Some(path) = figure {
+                let png = sasavan_trainer::study::figure_png(&runs).map_err(anyhow::Error::msg)?;
+                write_atomic(&path, &png)?;
+                eprintln!("wrote {}", path.display());
+            }
+        }
+        Command::Bench { updates, preset, config, data } => {
             let threads = std::env::var("RAYON_NUM_THREADS")
                 .ok()
                 .and_then(|v| v.parse().ok())
@@ -412,12 +454,12 @@ fn main() -> Result<()> {
             }
             for (name, text) in &todo {
                 let name = name.as_str();
-                let cfg = bench::bench_config(text, name)?;
+                let cfg = bench::bench_config(text, name, data)?;
                 eprintln!(
                     "benchmarking preset {name}: {} envs × {} steps, {} epochs ...",
                     cfg.run.num_envs, cfg.ppo.num_steps, cfg.ppo.ppo_epoch
                 );
-                let r = bench::bench_preset(name, cfg, updates)?;
+                let r = bench::bench_preset(name, cfg, data, updates)?;
                 let [b, f, bw, o] = r.update_parts_s;
                 eprintln!(
                     "  {name}: {:.0} env steps/s (rollout {:.2} s of which env {:.2} s, update {:.2} s per update: \

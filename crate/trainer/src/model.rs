@@ -8,7 +8,7 @@
 //! all T×N inputs in one matmul and loop over time only for the hidden part, applies episode
 //! masks per step (`h = gru(x_t, h · mask_t)`), and maps 1:1 onto a single ONNX GRU node.
 
-use crate::config::{EncoderStyle, ModelConfig};
+use crate::config::{DepthCnn, EncoderStyle, ModelConfig};
 use crate::init;
 use crate::sa2::{spectral_normalized, AudioClassifier, LocationPredictor};
 use burn::module::{Module, Param};
@@ -60,8 +60,25 @@ pub fn conv_stack_output(h: usize, w: usize, convs: &[ConvGeometry]) -> Option<(
     })
 }
 
-pub fn depth_cnn_output(h: usize, w: usize) -> Option<(usize, usize)> {
-    conv_stack_output(h, w, &DEPTH_CONVS)
+/// The depth CNN with a stride-1 last convolution (k8 s4, k4 s2, k3 s1), as the reference's
+/// audio CNN ends: at 64×64 it keeps a 4×4 map where [`DEPTH_CONVS`] ends at 2×2, so the
+/// encoder still sees where in the view the free space and the walls are.
+pub const DEPTH_CONVS_SPATIAL: [ConvGeometry; 3] = [
+    ConvGeometry { kernel: 8, stride: 4 },
+    ConvGeometry { kernel: 4, stride: 2 },
+    ConvGeometry { kernel: 3, stride: 1 },
+];
+
+/// The depth CNN geometry a config asks for.
+pub fn depth_convs(cnn: DepthCnn) -> [ConvGeometry; 3] {
+    match cnn {
+        DepthCnn::Reference => DEPTH_CONVS,
+        DepthCnn::Spatial => DEPTH_CONVS_SPATIAL,
+    }
+}
+
+pub fn depth_cnn_output(h: usize, w: usize, cnn: DepthCnn) -> Option<(usize, usize)> {
+    conv_stack_output(h, w, &depth_convs(cnn))
 }
 
 /// Input sizes of the network.
@@ -447,7 +464,7 @@ impl AvNavNet {
             1,
             (dh, dw),
             config.depth_channels,
-            DEPTH_CONVS,
+            depth_convs(config.depth_cnn),
             h,
             config.encoder_style,
             device,
@@ -570,16 +587,17 @@ impl AvNavNet {
             macs
         };
         let hs = config.hidden_size as f64;
-        let mut macs = conv_macs(1, (s.depth_height, s.depth_width), config.depth_channels, DEPTH_CONVS)
-            + conv_macs(
-                2,
-                (s.spectrogram_freq_bins, s.spectrogram_frames),
-                config.audio_channels,
-                audio_convs(s.spectrogram_freq_bins, s.spectrogram_frames),
-            )
-            + (self.depth_encoder.flat_len + self.audio_encoder.flat_len) as f64 * hs
-            + 3.0 * hs * (2.0 * hs + hs)
-            + 5.0 * hs;
+        let mut macs =
+            conv_macs(1, (s.depth_height, s.depth_width), config.depth_channels, depth_convs(config.depth_cnn))
+                + conv_macs(
+                    2,
+                    (s.spectrogram_freq_bins, s.spectrogram_frames),
+                    config.audio_channels,
+                    audio_convs(s.spectrogram_freq_bins, s.spectrogram_frames),
+                )
+                + (self.depth_encoder.flat_len + self.audio_encoder.flat_len) as f64 * hs
+                + 3.0 * hs * (2.0 * hs + hs)
+                + 5.0 * hs;
         if let Some(c) = &self.classifier {
             macs += c.num_params() as f64;
         }
@@ -643,11 +661,12 @@ mod tests {
 
     #[test]
     fn conv_geometry_matches_the_spec() {
-        assert_eq!(depth_cnn_output(128, 128), Some((6, 6)));
+        assert_eq!(depth_cnn_output(128, 128, DepthCnn::Reference), Some((6, 6)));
         assert_eq!(conv_stack_output(65, 69, &audio_convs(65, 69)), Some((4, 5)));
         assert_eq!(conv_stack_output(65, 26, &audio_convs(65, 26)), Some((13, 3)));
-        assert_eq!(depth_cnn_output(64, 64), Some((2, 2)));
-        assert_eq!(depth_cnn_output(20, 20), None);
+        assert_eq!(depth_cnn_output(64, 64, DepthCnn::Reference), Some((2, 2)));
+        assert_eq!(depth_cnn_output(64, 64, DepthCnn::Spatial), Some((4, 4)));
+        assert_eq!(depth_cnn_output(20, 20, DepthCnn::Reference), None);
     }
 
     /// The im2col + matmul convolution equals burn's conv2d (NCHW), values and gradients, for
@@ -663,6 +682,7 @@ mod tests {
             (DEPTH_CONVS[1], (9, 11), 3, 4),
             (DEPTH_CONVS[1], (9, 11), 9, 4),
             (DEPTH_CONVS[2], (7, 6), 8, 3),
+            (DEPTH_CONVS_SPATIAL[2], (6, 6), 8, 3),
             (AUDIO_CONVS_SMALL[0], (13, 12), 2, 5),
             (AUDIO_CONVS_SMALL[2], (5, 4), 10, 2),
         ] {

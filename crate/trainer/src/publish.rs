@@ -303,6 +303,7 @@ mod tests {
                 losses: Default::default(),
                 times: Default::default(),
                 val: Some(metrics(spl, softspl)),
+                diagnostics: Default::default(),
             };
             text.push_str(&serde_json::to_string(&record).unwrap());
             text.push('\n');

@@ -125,6 +125,25 @@ pub struct PhaseTimes {
     pub update: UpdateTimes,
 }
 
+/// What the policy did during one rollout: the STOP behaviour behind a stop-early trap or an
+/// agent that walks through the goal without calling STOP. "On the goal" means within the
+/// success distance, where STOP would succeed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct RolloutDiagnostics {
+    /// Mean probability of STOP over the rollout's steps.
+    pub stop_prob: f32,
+    /// Steps taken on the goal.
+    pub goal_steps: u32,
+    /// Mean STOP probability on those steps (0 when there were none).
+    pub stop_prob_on_goal: f32,
+    /// Steps on the goal whose sampled action was not STOP: the agent walked on or turned.
+    pub goal_steps_without_stop: u32,
+    /// STOPs sampled, and how many of them on the goal (successes).
+    pub stops: u32,
+    pub stops_on_goal: u32,
+}
+
 /// One line of `metrics.jsonl`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct UpdateRecord {
@@ -140,6 +159,9 @@ pub struct UpdateRecord {
     pub times: PhaseTimes,
     /// Present on updates that ran a validation.
     pub val: Option<EpisodeMetrics>,
+    /// Absent in runs older than the field.
+    #[serde(default)]
+    pub diagnostics: RolloutDiagnostics,
 }
 
 /// How [`run_training`] behaves.
@@ -172,6 +194,8 @@ pub struct Trainer {
     gru_state: Vec<f32>,
     window: VecDeque<EpisodeMetrics>,
     storage: RolloutStorage,
+    /// The last rollout's STOP diagnostics.
+    pub diagnostics: RolloutDiagnostics,
     pub train_data: Dataset,
     pub val_data: Option<Dataset>,
     pub git_commit: Option<String>,
@@ -247,6 +271,7 @@ impl Trainer {
             gru_state: vec![0.0; n * h],
             window: VecDeque::new(),
             storage: RolloutStorage::new(config.ppo.num_steps, n, shapes, h),
+            diagnostics: RolloutDiagnostics::default(),
             device,
             model,
             train_data,
@@ -315,6 +340,7 @@ impl Trainer {
             gru_state: checkpoint.gru_state.clone(),
             window: header.window.iter().copied().collect(),
             storage: RolloutStorage::new(config.ppo.num_steps, n, shapes, h),
+            diagnostics: RolloutDiagnostics::default(),
             device,
             model,
             train_data,
@@ -367,6 +393,9 @@ impl Trainer {
         self.storage.h0.copy_from_slice(&self.gru_state);
         let mut h = tensor2(self.gru_state.clone(), [n, hs], &device);
         let mut actions = vec![Action::Stop; n];
+        let success_distance_m = self.config.env.success_distance_m;
+        let mut diag = RolloutDiagnostics::default();
+        let (mut stop_prob_sum, mut stop_prob_on_goal_sum) = (0.0f64, 0.0f64);
         for t in 0..self.storage.steps {
             let act_start = Instant::now();
             let base = t * n;
@@ -394,7 +423,19 @@ impl Trainer {
             let values = to_vec(out.value);
             h = out.features;
             for e in 0..n {
-                let (a, log_p) = sample_categorical(&logits[e * 4..(e + 1) * 4], &mut self.rng);
+                let row = &logits[e * 4..(e + 1) * 4];
+                let (a, log_p) = sample_categorical(row, &mut self.rng);
+                let stop_prob = f64::from(crate::ppo::log_softmax_row(row)[usize::from(Action::Stop.id())]).exp();
+                let on_goal = self.infos[e].distance_to_goal_m < success_distance_m;
+                let stopped = a == u32::from(Action::Stop.id());
+                stop_prob_sum += stop_prob;
+                diag.stops += u32::from(stopped);
+                if on_goal {
+                    diag.goal_steps += 1;
+                    stop_prob_on_goal_sum += stop_prob;
+                    diag.stops_on_goal += u32::from(stopped);
+                    diag.goal_steps_without_stop += u32::from(!stopped);
+                }
                 let i = base + e;
                 self.storage.actions[i] = a;
                 self.storage.log_probs[i] = log_p;
@@ -438,6 +479,9 @@ impl Trainer {
             tensor2(self.masks.clone(), [n, 1], &device),
         );
         let next_value = to_vec(out.value);
+        diag.stop_prob = (stop_prob_sum / (self.storage.steps * n).max(1) as f64) as f32;
+        diag.stop_prob_on_goal = (stop_prob_on_goal_sum / f64::from(diag.goal_steps.max(1))) as f32;
+        self.diagnostics = diag;
         self.storage.next_masks.copy_from_slice(&self.masks);
         self.storage.compute_returns(&next_value, self.config.ppo.gamma, self.config.ppo.gae_lambda);
         times.act_s += act_start.elapsed().as_secs_f64();
@@ -471,11 +515,11 @@ impl Trainer {
         Ok((stats, times))
     }
 
-    /// Evaluates the current policy on the first `validation_episodes` val episodes.
+    /// Evaluates the current policy on the validation subset ([`validation_indices`]).
     pub fn validate(&self) -> Result<Option<EvalReport>, TrainError> {
         let Some(val) = &self.val_data else { return Ok(None) };
-        let count = (self.config.run.validation_episodes as usize).min(val.episodes.len()) as u32;
-        let indices: Vec<u32> = (0..count).collect();
+        let run = &self.config.run;
+        let indices = validation_indices(val.episodes.len(), run.validation_episodes, run.validation_spread);
         let mut policy = BurnPolicy::new(&self.model);
         let options = EvalOptions {
             deterministic: self.config.run.deterministic_eval,
@@ -485,6 +529,17 @@ impl Trainer {
             progress_bar: false,
         };
         eval::evaluate(&mut policy, val, &self.config.env, &indices, &options).map(Some).map_err(TrainError::Eval)
+    }
+}
+
+/// The val episodes a validation runs: the first `count`, or (`spread`) `count` indices evenly
+/// spaced over all `len` episodes, so that every scene of the split is in the subset.
+pub fn validation_indices(len: usize, count: u32, spread: bool) -> Vec<u32> {
+    let count = (count as usize).min(len);
+    if spread {
+        (0..count).map(|i| (i * len / count.max(1)) as u32).collect()
+    } else {
+        (0..count as u32).collect()
     }
 }
 
@@ -649,6 +704,7 @@ pub fn run_training(config: Option<TrainConfig>, options: &TrainOptions) -> Resu
             losses,
             times,
             val,
+            diagnostics: trainer.diagnostics,
         };
         append_jsonl(&metrics_path, &record)?;
         let periodic = cfg.run.checkpoint_interval > 0 && u % cfg.run.checkpoint_interval == 0;
@@ -768,6 +824,35 @@ mod tests {
             let diff = a.data.iter().zip(&b.data).map(|(x, y)| (x - y).abs()).fold(0.0, f32::max);
             assert!(diff <= 1e-6, "{}: parameters differ by {diff} after one update", a.path);
         }
+    }
+
+    #[test]
+    fn spread_validation_covers_the_whole_split_and_first_keeps_the_old_subset() {
+        assert_eq!(validation_indices(500, 4, true), vec![0, 125, 250, 375]);
+        assert_eq!(validation_indices(500, 3, false), vec![0, 1, 2]);
+        // More asked than there are: every episode once, either way.
+        assert_eq!(validation_indices(3, 10, true), vec![0, 1, 2]);
+        assert_eq!(validation_indices(3, 10, false), vec![0, 1, 2]);
+        let spread = validation_indices(500, 200, true);
+        assert_eq!(spread.len(), 200);
+        assert!(spread.windows(2).all(|w| w[0] < w[1]) && spread[199] >= 495, "{:?}", &spread[195..]);
+    }
+
+    /// The rollout's STOP diagnostics count what the rollout did: every STOP sampled, the steps
+    /// on the goal, and a STOP on the goal only together with a success.
+    #[test]
+    fn rollout_diagnostics_count_stops_and_goal_steps() {
+        let mut trainer = Trainer::new(small_config()).unwrap();
+        trainer.collect_rollout().unwrap();
+        let d = trainer.diagnostics;
+        let s = &trainer.storage;
+        let stops = s.actions.iter().filter(|&&a| a == u32::from(Action::Stop.id())).count() as u32;
+        assert_eq!(d.stops, stops);
+        assert!(d.stops_on_goal <= d.goal_steps && d.goal_steps_without_stop + d.stops_on_goal == d.goal_steps);
+        // An untrained policy is near uniform over the four actions.
+        assert!((d.stop_prob - 0.25).abs() < 0.05, "{d:?}");
+        let successes = s.rewards.iter().filter(|&&r| r > 5.0).count() as u32;
+        assert_eq!(d.stops_on_goal, successes, "{d:?}");
     }
 
     #[test]
