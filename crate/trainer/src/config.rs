@@ -122,6 +122,11 @@ pub struct DataConfig {
     /// `*_heard`, the split's held-out sounds for `*_unheard`. The SA² classifier then has one
     /// class per training category of that library (embedded 73, real 127, both 200).
     pub sounds: SoundSelection,
+    /// Sound families held out of training altogether (e.g. `["voice", "water",
+    /// "nature_crowd"]`): their categories, of every split, are never trained on, validated on
+    /// or drawn for the unheard splits, and the `*_unheard_family` sets test on them: sounds of a
+    /// kind the agent never heard, not only held-out clusters of kinds it did.
+    pub held_out_families: Vec<String>,
 }
 
 impl Default for DataConfig {
@@ -138,6 +143,7 @@ impl Default for DataConfig {
             max_start_distance_m: 3.0,
             generated_sounds: true,
             sounds: SoundSelection::Embedded,
+            held_out_families: Vec::new(),
         }
     }
 }

@@ -42,13 +42,22 @@ pub fn sound_library() -> Arc<SoundLibrary> {
 /// The sound library `config.sounds` selects: the embedded bank, the fetched real pack, or both
 /// (see [`DataConfig::sounds`]). The real pack is read from `sasavan_sound_pack::cache_dir`.
 pub fn sound_library_for(config: &DataConfig) -> Result<Arc<SoundLibrary>, DataError> {
-    if !config.sounds.includes_real() {
-        return Ok(sound_library());
+    let library = if config.sounds.includes_real() {
+        let cache = sasavan_sound_pack::cache_dir(None);
+        sasavan_sound_pack::library(config.sounds, &cache, TRAINING_SAMPLE_RATE_HZ).map_err(|e| DataError::Config {
+            field: "sounds",
+            reason: format!("{e} (fetch it with `sasavan sounds fetch`)"),
+        })?
+    } else {
+        SoundLibrary::embedded()
+    };
+    if config.held_out_families.is_empty() {
+        return Ok(Arc::new(library));
     }
-    let cache = sasavan_sound_pack::cache_dir(None);
-    sasavan_sound_pack::library(config.sounds, &cache, TRAINING_SAMPLE_RATE_HZ).map(Arc::new).map_err(|e| {
-        DataError::Config { field: "data.sounds", reason: format!("{e} (fetch it with `sasavan sounds fetch`)") }
-    })
+    library
+        .with_held_out_families(&config.held_out_families)
+        .map(Arc::new)
+        .map_err(|e| DataError::Config { field: "held_out_families", reason: e.to_string() })
 }
 
 /// The sample rate the policy hears at (the SoundSpaces spectrogram recipe's 16 kHz).
@@ -57,25 +66,33 @@ const TRAINING_SAMPLE_RATE_HZ: u32 = 16_000;
 /// Seed salt for re-drawing committed episodes' sounds from a non-embedded library.
 const RESOUND_SEED_SALT: u64 = 0x5e_1e_c7;
 
-/// A dataset name (`train`, `val_heard`, `val_unheard`, `test_heard`, `test_unheard`): the scene
-/// split is the part before `_`, the suffix says which sounds the episodes carry.
+/// A dataset name (`train`, `val_heard`, `val_unheard`, `test_heard`, `test_unheard`,
+/// `val_unheard_family`, `test_unheard_family`): the scene split is the part before `_`, the
+/// suffix says which sounds the episodes carry. The `_unheard_family` sets are the `_unheard`
+/// tasks with sounds of the families the config holds out of training
+/// ([`DataConfig::held_out_families`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct SplitName {
     pub scenes: Split,
     /// `true` for the held-out (unheard) sounds of the scene split.
     pub unheard: bool,
+    /// `true` for sounds of the held-out families.
+    pub held_out_family: bool,
 }
 
 impl SplitName {
-    pub const ALL: [&'static str; 5] = ["train", "val_heard", "val_unheard", "test_heard", "test_unheard"];
+    pub const ALL: [&'static str; 7] =
+        ["train", "val_heard", "val_unheard", "test_heard", "test_unheard", "val_unheard_family", "test_unheard_family"];
 
     pub fn parse(name: &str) -> Result<SplitName, DataError> {
-        let (scenes, unheard) = match name {
-            "train" => (Split::Train, false),
-            "val_heard" => (Split::Val, false),
-            "val_unheard" => (Split::Val, true),
-            "test_heard" => (Split::Test, false),
-            "test_unheard" => (Split::Test, true),
+        let (scenes, unheard, held_out_family) = match name {
+            "train" => (Split::Train, false, false),
+            "val_heard" => (Split::Val, false, false),
+            "val_unheard" => (Split::Val, true, false),
+            "test_heard" => (Split::Test, false, false),
+            "test_unheard" => (Split::Test, true, false),
+            "val_unheard_family" => (Split::Val, true, true),
+            "test_unheard_family" => (Split::Test, true, true),
             other => {
                 return Err(DataError::Config {
                     field: "split",
@@ -83,7 +100,17 @@ impl SplitName {
                 })
             }
         };
-        Ok(SplitName { scenes, unheard })
+        Ok(SplitName { scenes, unheard, held_out_family })
+    }
+
+    /// The committed episode file's stem: the family sets reuse the unheard sets' tasks.
+    pub fn dataset_stem(self) -> String {
+        let scenes = self.scenes.name();
+        match (self.unheard, self.scenes) {
+            (_, Split::Train) => scenes.to_string(),
+            (false, _) => format!("{scenes}_heard"),
+            (true, _) => format!("{scenes}_unheard"),
+        }
     }
 
     /// The sound split its episodes draw from.
@@ -180,6 +207,12 @@ pub fn load_split_from_bank(
         DataError::Config { field: "family", reason: e.to_string() }
     })?;
     let split = SplitName::parse(split_name)?;
+    if split.held_out_family && config.held_out_families.is_empty() {
+        return Err(DataError::Config {
+            field: "held_out_families",
+            reason: format!("{split_name} draws sounds of the families held out of training, but the config holds none out"),
+        });
+    }
     let config = &DataConfig { sounds: selection_with(config.sounds, bank), ..config.clone() };
     match config.source {
         DataSource::Generated => generated(config, family, split, seed, bank),
@@ -187,9 +220,10 @@ pub fn load_split_from_bank(
     }
 }
 
-/// The ids of `library`'s entries in `split`, of `bank` only when one is given.
-fn split_sound_ids(library: &SoundLibrary, split: SoundSplit, bank: Option<EvalBank>) -> Vec<u32> {
-    let ids = library.in_split(split);
+/// The ids of `library`'s entries the episodes of `name` draw from (its sound split, or the
+/// held-out families), of `bank` only when one is given.
+fn split_sound_ids(library: &SoundLibrary, name: SplitName, bank: Option<EvalBank>) -> Vec<u32> {
+    let ids = if name.held_out_family { library.held_out_family_ids() } else { library.in_split(name.sound_split()) };
     match bank {
         None => ids,
         Some(b) => ids.into_iter().filter(|&i| library.entry(i).is_some_and(|e| b.holds(&e.name))).collect(),
@@ -220,7 +254,7 @@ fn from_files(
         let name = p.display().to_string();
         scenes.push(Arc::new(Scene::from_json(&read(p)?, &name).map_err(|e| DataError::Invalid(e.to_string()))?));
     }
-    let ep_path = root.join("episodes").join(family.name()).join(format!("{dataset_name}.json.gz"));
+    let ep_path = root.join("episodes").join(family.name()).join(format!("{}.json.gz", split_name.dataset_stem()));
     let name = ep_path.display().to_string();
     let mut episodes =
         EpisodeDataset::from_bytes(&read(&ep_path)?, &name).map_err(|e| DataError::Invalid(e.to_string()))?.episodes;
@@ -228,15 +262,24 @@ fn from_files(
     let mut source = name;
     // The committed episodes carry embedded sounds: kept as they are for the embedded bank (or
     // an embedded-only library), re-drawn from the library (or the real bank) otherwise.
-    let redraw = match bank {
-        Some(b) => b == EvalBank::Real,
-        None => config.sounds != SoundSelection::Embedded,
-    };
+    // With families held out, every set is re-drawn: committed episodes may carry their sounds.
+    let redraw = split_name.held_out_family
+        || !config.held_out_families.is_empty()
+        || match bank {
+            Some(b) => b == EvalBank::Real,
+            None => config.sounds != SoundSelection::Embedded,
+        };
     if redraw {
-        let sound_ids = split_sound_ids(&library, split_name.sound_split(), bank);
+        let sound_ids = split_sound_ids(&library, split_name, bank);
+        if sound_ids.is_empty() {
+            return Err(DataError::Invalid(format!("{dataset_name}: the sound library has no sounds for it")));
+        }
         assign_sounds(&mut episodes, &library, &sound_ids, seed ^ RESOUND_SEED_SALT);
         let drawn_from = if bank.is_some() { SoundSelection::Real } else { config.sounds };
         source = format!("{source} with {:?} sounds", drawn_from).to_lowercase();
+        if split_name.held_out_family {
+            source = format!("{source} of the held-out families {}", config.held_out_families.join(", "));
+        }
     }
     Ok(Dataset { scenes, episodes, source, library })
 }
@@ -273,7 +316,7 @@ fn generated(
     // Sounds as the committed datasets get them: training sounds, or the split's held-out ones.
     let library = sound_library_for(config)?;
     let sound_ids =
-        if config.generated_sounds { split_sound_ids(&library, name.sound_split(), bank) } else { Vec::new() };
+        if config.generated_sounds { split_sound_ids(&library, name, bank) } else { Vec::new() };
     assign_sounds(&mut episodes, &library, &sound_ids, seed ^ 0x50_0a_d5);
     let source = format!(
         "generated {family}/{split}: {count} scenes × {} episodes{}",
@@ -457,16 +500,19 @@ pub enum SoundChoice {
     Heard,
     /// The split's held-out categories (`test_multiple_unheard`).
     Unheard,
+    /// The families held out of training (`data.held_out_families`), on the unheard tasks.
+    UnheardFamily,
     /// A folder of recordings: the episodes get these sounds instead.
     Folder(PathBuf),
 }
 
 impl SoundChoice {
-    /// `heard`, `unheard`, or else a folder path.
+    /// `heard`, `unheard`, `unheard-family`, or else a folder path.
     pub fn parse(text: &str) -> SoundChoice {
         match text {
             "heard" => SoundChoice::Heard,
             "unheard" => SoundChoice::Unheard,
+            "unheard-family" | "unheard_family" => SoundChoice::UnheardFamily,
             dir => SoundChoice::Folder(PathBuf::from(dir)),
         }
     }
@@ -517,6 +563,7 @@ pub fn load_eval_data(
                 ("train", _) => "train".to_string(),
                 (s, _) if s.contains('_') => s.to_string(),
                 (s, SoundChoice::Unheard) => format!("{s}_unheard"),
+                (s, SoundChoice::UnheardFamily) => format!("{s}_unheard_family"),
                 (s, _) => format!("{s}_heard"),
             };
             let mut d = load_split_from_bank(config, &name, seed, bank)?;

@@ -10,7 +10,8 @@
 //! [`eval`] / [`onnx_export`] / [`bench`] → [`publish`] (ONNX + model card + `models/index.json`).
 //! [`init`] holds the deterministic initialisers. [`collect`] evaluates everything the results
 //! doc reports (`sasavan-train results collect`). [`study`] compares the runs of a recipe study
-//! from their metrics alone (`sasavan-train study`).
+//! from their metrics alone (`sasavan-train study`); [`probe`] measures what one observation tells
+//! (`sasavan-train probe`).
 //!
 //! The binary `sasavan-train` (`train`, `eval`, `export`, `bench`, `results collect`) is what `sasavan train`,
 //! `sasavan eval --model` and `sasavan bench train` run.
@@ -28,6 +29,7 @@ pub mod onnx_export;
 pub mod optim;
 pub mod plot;
 pub mod ppo;
+pub mod probe;
 pub mod publish;
 pub mod sa2;
 pub mod study;

@@ -64,8 +64,10 @@ enum Command {
         /// Split: train, val or test (or a dataset name such as val_unheard).
         #[arg(long, default_value = "test")]
         split: String,
-        /// heard (training categories), unheard (the split's held-out categories), or a folder
-        /// of WAV/OGG/FLAC recordings whose sounds replace the episodes' sounds.
+        /// heard (training categories), unheard (the split's held-out categories),
+        /// unheard-family (the families the model's config holds out of training,
+        /// data.held_out_families), or a folder of WAV/OGG/FLAC recordings whose sounds replace
+        /// the episodes' sounds.
         #[arg(long, default_value = "heard")]
         sounds: String,
         /// Only the sounds of one bank: `embedded` (the committed episodes' own sounds) or `real`
@@ -147,6 +149,34 @@ enum Command {
         /// Write the table here instead of standard output.
         #[arg(long)]
         out: Option<PathBuf>,
+    },
+    /// Is the signal there? A supervised probe of what one binaural spectrogram tells.
+    ///
+    /// Walks episodes of the config's training split (shortest path with random detours,
+    /// lingering on the goal), trains the config's audio CNN with a linear head to predict from
+    /// one observation whether the agent is on the goal node, the source's direction and the
+    /// distance, then scores it on walks of --eval-split (default: the config's validation
+    /// split; test splits are never used to choose anything). Prints one JSON line: on-goal
+    /// balanced accuracy and AUC over goal vs one-hop poses (chance 0.5), direction error in
+    /// degrees (chance 90), distance correlation (chance 0).
+    #[command(verbatim_doc_comment)]
+    Probe {
+        /// The config whose data, env and audio CNN the probe uses.
+        #[arg(long)]
+        config: PathBuf,
+        /// Training episodes walked (from the first).
+        #[arg(long, default_value_t = 600)]
+        train_episodes: u32,
+        /// Episodes of the evaluation split walked.
+        #[arg(long, default_value_t = 200)]
+        eval_episodes: u32,
+        /// The split scored (default: the config's data.val_split).
+        #[arg(long)]
+        eval_split: Option<String>,
+        #[arg(long, default_value_t = 8)]
+        epochs: u32,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
     },
     /// Env steps/s of full PPO training for the cpu and paper presets, GFLOP/s, 512³ matmul.
     Bench {
@@ -415,6 +445,39 @@ fn main() -> Result<()> {
                 written.len(),
                 started.elapsed().as_secs_f64()
             );
+        }
+        Command::Probe { config, train_episodes, eval_episodes, eval_split, epochs, seed } => {
+            let mut cfg = TrainConfig::from_file(&config)?;
+            sasavan_trainer::train::resolve_num_classes(&mut cfg, &config.display().to_string())?;
+            let eval_split = eval_split.unwrap_or_else(|| cfg.data.val_split.clone());
+            let started = std::time::Instant::now();
+            let train = data::load_split(&cfg.data, &cfg.data.train_split, cfg.run.seed)?;
+            let eval = data::load_split(&cfg.data, &eval_split, cfg.run.seed.wrapping_add(1))?;
+            let train_samples = sasavan_trainer::probe::collect_samples(&train, &cfg.env, train_episodes, seed)
+                .map_err(anyhow::Error::msg)?;
+            let eval_samples = sasavan_trainer::probe::collect_samples(&eval, &cfg.env, eval_episodes, seed ^ 1)
+                .map_err(anyhow::Error::msg)?;
+            eprintln!(
+                "probe: {} training and {} {eval_split} observations walked in {:.0} s; training {epochs} epochs ...",
+                train_samples.len(),
+                eval_samples.len(),
+                started.elapsed().as_secs_f64()
+            );
+            let report =
+                sasavan_trainer::probe::train_and_score(&cfg, &train_samples, &eval_samples, epochs, seed)
+                    .map_err(anyhow::Error::msg)?;
+            eprintln!(
+                "  on the goal vs one hop away: balanced accuracy {:.3}, AUC {:.3} ({} goal, {} one-hop poses); \
+                 direction error {:.1}°; distance correlation {:.3} ({:.0} s in all)",
+                report.on_goal_balanced_accuracy,
+                report.on_goal_auc,
+                report.goal_poses,
+                report.one_hop_poses,
+                report.direction_error_deg,
+                report.distance_correlation,
+                started.elapsed().as_secs_f64()
+            );
+            println!("{}", serde_json::to_string(&report)?);
         }
         Command::Study { run, figure, out } => {
             let runs = run

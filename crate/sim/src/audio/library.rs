@@ -75,6 +75,17 @@ pub struct SoundEntry {
     pub family: String,
     pub split: SoundSplit,
     pub origin: SoundOrigin,
+    /// Its whole family is held out of training ([`SoundLibrary::with_held_out_families`]): the
+    /// entry is in no split and has no classifier id, only in the held-out-family set.
+    pub held_out_family: bool,
+}
+
+/// A held-out family that no entry of the library belongs to.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("no sound of the library is of family \"{family}\" (families: {known})")]
+pub struct UnknownFamily {
+    pub family: String,
+    pub known: String,
 }
 
 /// Rendered clips by (entry id, variant, sample rate).
@@ -123,6 +134,7 @@ impl SoundLibrary {
                 family: c.family.as_str().to_string(),
                 split: c.split,
                 origin: SoundOrigin::Embedded { category_index: i as u32 },
+                held_out_family: false,
             })
             .collect();
         SoundLibrary::from_entries(bank, entries)
@@ -134,7 +146,7 @@ impl SoundLibrary {
         let train_ids = entries
             .iter()
             .map(|e| {
-                (e.split == SoundSplit::Train).then(|| {
+                (e.split == SoundSplit::Train && !e.held_out_family).then(|| {
                     next += 1;
                     next - 1
                 })
@@ -167,6 +179,7 @@ impl SoundLibrary {
                 family,
                 split,
                 origin: SoundOrigin::Recorded { sample_rate_hz, variants, source, licence },
+                held_out_family: false,
             });
         }
         SoundLibrary::from_entries(self.bank, entries)
@@ -184,6 +197,7 @@ impl SoundLibrary {
                 family: "user".into(),
                 split,
                 origin: SoundOrigin::Clips { sample_rate_hz, variants },
+                held_out_family: false,
             });
         }
         SoundLibrary::from_entries(self.bank, entries)
@@ -201,9 +215,39 @@ impl SoundLibrary {
         self.entries.get(id as usize)
     }
 
-    /// Ids of the entries in `split`, in library order.
+    /// Ids of the entries in `split`, in library order (never a held-out family's).
     pub fn in_split(&self, split: SoundSplit) -> Vec<u32> {
-        (0..self.entries.len() as u32).filter(|&i| self.entries[i as usize].split == split).collect()
+        (0..self.entries.len() as u32)
+            .filter(|&i| {
+                let e = &self.entries[i as usize];
+                e.split == split && !e.held_out_family
+            })
+            .collect()
+    }
+
+    /// Holds whole families out of training, for a test of sounds of a kind never heard (the
+    /// unheard splits hold out clusters, so every family still has training sounds). The
+    /// families' categories, of every split, leave the train, val and test splits and get no
+    /// classifier id; [`Self::held_out_family_ids`] lists them. Family names are the entries'
+    /// `family` (embedded: `voice`, `water`, …; the real pack: its manifest groups such as
+    /// `nature_crowd`). A name no entry has is an error, so a typo cannot hold out nothing.
+    pub fn with_held_out_families(self, families: &[String]) -> Result<SoundLibrary, UnknownFamily> {
+        if let Some(unknown) = families.iter().find(|f| !self.entries.iter().any(|e| &e.family == *f)) {
+            let mut known: Vec<&str> = self.entries.iter().map(|e| e.family.as_str()).collect();
+            known.sort_unstable();
+            known.dedup();
+            return Err(UnknownFamily { family: unknown.clone(), known: known.join(", ") });
+        }
+        let mut entries = self.entries;
+        for e in &mut entries {
+            e.held_out_family = families.contains(&e.family);
+        }
+        Ok(SoundLibrary::from_entries(self.bank, entries))
+    }
+
+    /// Ids of the entries whose family is held out, in library order.
+    pub fn held_out_family_ids(&self) -> Vec<u32> {
+        (0..self.entries.len() as u32).filter(|&i| self.entries[i as usize].held_out_family).collect()
     }
 
     /// The SA² classifier target of entry `id` (`None` unless it is a training sound).
@@ -262,6 +306,27 @@ impl SoundLibrary {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn held_out_families_leave_every_split_and_the_classifier() {
+        let lib = SoundLibrary::embedded();
+        let voice: Vec<u32> = (0..lib.entries().len() as u32).filter(|&i| lib.entries()[i as usize].family == "voice").collect();
+        assert!(voice.len() >= 3, "the embedded bank has voices");
+        let train_before = lib.train_class_count();
+        let voice_train = voice.iter().filter(|&&i| lib.entries()[i as usize].split == SoundSplit::Train).count() as u32;
+        let lib = lib.with_held_out_families(&["voice".to_string()]).unwrap();
+        assert_eq!(lib.held_out_family_ids(), voice);
+        assert_eq!(lib.train_class_count(), train_before - voice_train);
+        for split in [SoundSplit::Train, SoundSplit::Val, SoundSplit::Test] {
+            assert!(lib.in_split(split).iter().all(|i| !voice.contains(i)), "{split:?}");
+        }
+        assert!(voice.iter().all(|&i| lib.train_class_id(i).is_none()));
+        // Training ids stay dense over what is left.
+        let ids: Vec<u32> = (0..lib.entries().len() as u32).filter_map(|i| lib.train_class_id(i)).collect();
+        assert_eq!(ids, (0..lib.train_class_count()).collect::<Vec<_>>());
+        let e = SoundLibrary::embedded().with_held_out_families(&["voices".to_string()]).unwrap_err();
+        assert!(e.to_string().contains("\"voices\"") && e.to_string().contains("voice"), "{e}");
+    }
 
     #[test]
     fn user_sounds_are_namespaced_and_train_ids_stay_dense() {

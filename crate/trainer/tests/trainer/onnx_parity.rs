@@ -4,7 +4,7 @@
 use burn::tensor::Device;
 use sasavan_policy::{PolicyRunner, MODEL_CARD_METADATA_KEY};
 use sasavan_sim::rng::Pcg32;
-use sasavan_trainer::config::{EncoderStyle, ModelConfig};
+use sasavan_trainer::config::{DepthCnn, EncoderStyle, ModelConfig};
 use sasavan_trainer::eval::{BatchPolicy, BurnPolicy};
 use sasavan_trainer::model::{tensor2, tensor4, to_vec, AvNavNet, InputShapes};
 use sasavan_trainer::onnx_export::export_policy_bytes;
@@ -131,6 +131,7 @@ fn exported_plain_av_nav_exports_zero_heads_and_matches() {
         audio_channels: [4, 8, 8],
         hidden_size: 16,
         encoder_style: EncoderStyle::Sa2,
+        depth_cnn: DepthCnn::Reference,
         encoder_spectral_norm: true,
         num_classes: 7,
     };
@@ -141,6 +142,17 @@ fn exported_plain_av_nav_exports_zero_heads_and_matches() {
     model.depth_encoder.spectral_norm = true;
     let worst = check_parity(model, 7, 2);
     println!("plain small: max abs diff {worst:e}");
+}
+
+/// The spatial depth CNN (stride-1 last convolution) exports its own geometry.
+#[test]
+fn exported_av_nav_with_the_spatial_depth_cnn_matches() {
+    let device = Device::flex();
+    let config = ModelConfig { depth_cnn: DepthCnn::Spatial, ..ModelConfig::cpu() };
+    let model = AvNavNet::new(&config, shapes(64), false, false, 11, &device).unwrap();
+    assert_eq!(model.depth_encoder.flat_len, 32 * 4 * 4);
+    let worst = check_parity(perturbed(model, 4), 0, 2);
+    println!("spatial depth cnn: max abs diff {worst:e}");
 }
 
 #[test]

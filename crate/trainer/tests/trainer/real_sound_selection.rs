@@ -61,3 +61,42 @@ fn an_eval_bank_restricts_the_sounds_of_a_both_banks_model_to_that_bank() {
         }
     }
 }
+
+/// `data.held_out_families` removes whole families from training: no training, validation or
+/// unheard-test episode carries one of their sounds, the classifier loses their classes, and
+/// `test_unheard_family` gives the unheard tasks sounds of those families only. Asking for the
+/// family set without held-out families is an error naming the field.
+#[test]
+fn held_out_families_are_never_trained_on_and_form_their_own_test_set() {
+    let families = vec!["voice".to_string(), "water".to_string()];
+    let config = DataConfig { held_out_families: families.clone(), ..DataConfig::default() };
+    let family_of = |d: &sasavan_trainer::data::Dataset, name: &str| {
+        let id = d.library.find(name).unwrap_or_else(|| panic!("{name} is in the library"));
+        d.library.entry(id).map(|e| e.family.clone()).unwrap_or_default()
+    };
+    let full = sound_library().train_class_count();
+    for split in ["train", "val_unheard", "test_heard", "test_unheard"] {
+        let d = load_split(&config, split, 0).unwrap_or_else(|e| panic!("{split}: {e}"));
+        assert!(d.library.train_class_count() < full, "{split}: held-out classes leave the classifier");
+        for e in &d.episodes {
+            let name = e.info.sound.as_deref().expect("every episode has a sound");
+            assert!(!families.contains(&family_of(&d, name)), "{split}: {name} is of a held-out family");
+        }
+    }
+    let family_set = load_split(&config, "test_unheard_family", 0).expect("the held-out-family test set");
+    let committed = load_split(&DataConfig::default(), "test_unheard", 0).expect("committed test_unheard");
+    assert_eq!(family_set.episodes.len(), committed.episodes.len());
+    let mut seen = std::collections::BTreeSet::new();
+    for (e, c) in family_set.episodes.iter().zip(&committed.episodes) {
+        assert_eq!((e.start_position, e.goals[0].position), (c.start_position, c.goals[0].position), "same tasks");
+        let name = e.info.sound.as_deref().expect("every episode has a sound");
+        seen.insert(family_of(&family_set, name));
+    }
+    assert_eq!(seen.into_iter().collect::<Vec<_>>(), families, "both families are drawn");
+    let e = load_split(&DataConfig::default(), "test_unheard_family", 0).unwrap_err().to_string();
+    assert!(e.contains("held_out_families"), "{e}");
+    let e = load_split(&DataConfig { held_out_families: vec!["voices".into()], ..DataConfig::default() }, "train", 0)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("data.held_out_families") && e.contains("voices"), "{e}");
+}
