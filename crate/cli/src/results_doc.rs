@@ -288,7 +288,48 @@ fn table_one(out: &mut String, e: &Evaluations, family: &str, dataset: &str) {
             );
         }
     }
+    family_table(out, e, family);
     per_seed_table(out, e, family);
+}
+
+/// The harder unheard test, for the runs of `family` that hold whole sound families out of
+/// training: their unheard SR / SPL next to the same tasks with sounds of the held-out
+/// families. Nothing when no run has that cell.
+fn family_table(out: &mut String, e: &Evaluations, family: &str) {
+    let has = |r: &&RunResults| r.results.iter().any(|c| c.hearing == Hearing::UnheardFamily);
+    let runs: Vec<&RunResults> = runs_of_family(e, family).filter(has).collect();
+    if runs.is_empty() {
+        return;
+    }
+    let mut families: Vec<&str> = runs.iter().flat_map(|r| r.held_out_families.iter().map(String::as_str)).collect();
+    families.sort_unstable();
+    families.dedup();
+    let _ = writeln!(
+        out,
+        "Sounds of whole families never trained on (`test_unheard_family`: the unheard tasks with sounds of the \
+         families {} that these runs hold out of training, `data.held_out_families`), next to the unheard split, \
+         whose held-out clusters come from families the agent did hear:\n",
+        families.iter().map(|f| format!("`{f}`")).collect::<Vec<_>>().join(", ")
+    );
+    let _ = writeln!(
+        out,
+        "| Method | Bank | Unheard SR | Unheard SPL | Unheard-family SR | Unheard-family SPL | Family − unheard SR |"
+    );
+    let _ = writeln!(out, "|---|---|---|---|---|---|---|");
+    let mut methods: Vec<&str> = runs.iter().map(|r| r.method.as_str()).collect();
+    methods.dedup();
+    for method in ABLATION_METHODS.iter().filter(|m| methods.contains(m)) {
+        let of: Vec<&RunResults> = runs.iter().copied().filter(|r| r.method == *method).collect();
+        for bank in Bank::ALL {
+            let (unheard, fam) = (cell(&of, bank, Hearing::Unheard), cell(&of, bank, Hearing::UnheardFamily));
+            let (Some(u), Some(f)) = (&unheard, &fam) else { continue };
+            let gap = signed(f.mean(0) - u.mean(0));
+            let ([u_sr, u_spl, _], [f_sr, f_spl, _]) = (cell_text(&unheard), cell_text(&fam));
+            let label = format!("{} (ours, {})", method_label(method), seeds_label(of.len()));
+            row(out, &label, &[bank.name().to_string(), u_sr, u_spl, f_sr, f_spl, gap]);
+        }
+    }
+    let _ = writeln!(out);
 }
 
 /// Every evaluated run of `family`, one row per run and bank: the seeds behind Table I's spread
@@ -1663,6 +1704,7 @@ mod tests {
             method: method.into(),
             seed,
             trained_sounds: "both".into(),
+            held_out_families: Vec::new(),
             git_commit: None,
             checkpoint: String::new(),
             selected: point,
@@ -1741,6 +1783,32 @@ mod tests {
             shipped: Vec::new(),
             baselines: Vec::new(),
         }
+    }
+
+    /// Runs that hold sound families out get the held-out-family table next to their unheard
+    /// cells; a doc without such runs has no such table.
+    #[test]
+    fn the_held_out_family_table_shows_only_for_runs_with_that_cell() {
+        let mut out = String::new();
+        table_one(&mut out, &evaluations(group("av_nav", &[0.4])), "apartment", "Replica");
+        assert!(!out.contains("test_unheard_family"), "{out}");
+        let mut runs = group("av_nav", &[0.4, 0.5]);
+        for r in &mut runs {
+            r.held_out_families = vec!["voice".into(), "water".into()];
+            r.results.push(SplitResult {
+                bank: Bank::Embedded,
+                hearing: Hearing::UnheardFamily,
+                episodes: 1000,
+                mean: EpisodeMetrics { success: 0.25, spl: 0.125, ..EpisodeMetrics::default() },
+            });
+        }
+        let mut out = String::new();
+        table_one(&mut out, &evaluations(runs), "apartment", "Replica");
+        assert!(out.contains("families `voice`, `water`"), "{out}");
+        let row =
+            "| AV-Nav (ours, n = 2 seeds) | embedded | 0.450 ± 0.071 [0.400–0.500] | 0.225 ± 0.035 [0.200–0.250] | \
+                   0.250 ± 0.000 [0.250–0.250] | 0.125 ± 0.000 [0.125–0.125] | −0.200 |";
+        assert!(out.contains(row), "{out}");
     }
 
     /// Every seed an ablation ran with gets its block of the four methods, and a method with

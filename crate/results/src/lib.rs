@@ -72,21 +72,28 @@ impl Bank {
 }
 
 /// Heard (training categories, SoundSpaces `test_multiple`) or unheard (held-out categories,
-/// `test_multiple_unheard`) sounds.
+/// `test_multiple_unheard`) sounds; for runs that hold whole sound families out of training
+/// (`data.held_out_families`), also the unheard tasks with sounds of those families.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Hearing {
     Heard,
     Unheard,
+    /// Sounds of families absent from training (`test_unheard_family`): a harder unheard test
+    /// than held-out clusters of families the agent did hear. Only runs that hold families out
+    /// have it, so it is not in [`Hearing::ALL`], the cells of every run.
+    UnheardFamily,
 }
 
 impl Hearing {
+    /// The cells every run and baseline is evaluated on.
     pub const ALL: [Hearing; 2] = [Hearing::Heard, Hearing::Unheard];
 
     pub fn name(self) -> &'static str {
         match self {
             Hearing::Heard => "heard",
             Hearing::Unheard => "unheard",
+            Hearing::UnheardFamily => "unheard family",
         }
     }
 
@@ -95,6 +102,7 @@ impl Hearing {
         match self {
             Hearing::Heard => "test_heard",
             Hearing::Unheard => "test_unheard",
+            Hearing::UnheardFamily => "test_unheard_family",
         }
     }
 }
@@ -144,6 +152,10 @@ pub struct RunResults {
     pub seed: u64,
     /// The banks it trained on (`data.sounds` of its config: `embedded`, `real` or `both`).
     pub trained_sounds: String,
+    /// The sound families it never trained on (`data.held_out_families`); its results then
+    /// have [`Hearing::UnheardFamily`] cells. Absent in files of runs without.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub held_out_families: Vec<String>,
     pub git_commit: Option<String>,
     /// The checkpoint file evaluated, relative to the run folder.
     pub checkpoint: String,
@@ -482,6 +494,7 @@ mod tests {
                 method: "av_nav".into(),
                 seed: 0,
                 trained_sounds: "both".into(),
+                held_out_families: Vec::new(),
                 git_commit: None,
                 checkpoint: "checkpoints/ckpt-000250.ckpt".into(),
                 selected: point,

@@ -424,6 +424,7 @@ fn sound_choice(hearing: Hearing) -> SoundChoice {
     match hearing {
         Hearing::Heard => SoundChoice::Heard,
         Hearing::Unheard => SoundChoice::Unheard,
+        Hearing::UnheardFamily => SoundChoice::UnheardFamily,
     }
 }
 
@@ -505,7 +506,25 @@ pub fn collect(options: &CollectOptions) -> Result<Vec<PathBuf>> {
     Ok(written)
 }
 
-/// Evaluates one checkpoint on the four test cells (bank × heard / unheard).
+/// The test cells of a run with `config` in `bank`: heard and unheard, and the held-out-family
+/// set when the run holds families out and `bank` has sounds of them.
+fn hearings_of(config: &TrainConfig, bank: Bank) -> Result<Vec<Hearing>> {
+    let mut out = Hearing::ALL.to_vec();
+    if !config.data.held_out_families.is_empty() {
+        let library = data::sound_library_for(&config.data)?;
+        let in_bank = library
+            .held_out_family_ids()
+            .into_iter()
+            .any(|i| library.entry(i).is_some_and(|e| to_eval_bank(bank).holds(&e.name)));
+        if in_bank {
+            out.push(Hearing::UnheardFamily);
+        }
+    }
+    Ok(out)
+}
+
+/// Evaluates one checkpoint on its test cells (bank × heard / unheard, and the held-out
+/// families when the run has them).
 fn evaluate_cells(
     name: &str,
     ckpt: &Checkpoint,
@@ -517,7 +536,7 @@ fn evaluate_cells(
     let mut policy = burn_policy(ckpt, file)?;
     let mut results = Vec::new();
     for bank in Bank::ALL {
-        for hearing in Hearing::ALL {
+        for hearing in hearings_of(cfg, bank)? {
             let started = Instant::now();
             let data = test_data(cfg, hearing, Some(bank))
                 .with_context(|| format!("{name}: {} bank, {}", bank.name(), hearing.test_dataset()))?;
@@ -587,6 +606,13 @@ fn evaluations(runs: &[Run], shipped: Vec<ShippedModel>, options: &CollectOption
     }
     let cells = Bank::ALL.len() * Hearing::ALL.len();
     let to_do = plan.iter().filter(|p| p.4.is_none()).count();
+    // Runs that hold families out have one more cell per bank that holds some of them.
+    let mut cell_count = 0usize;
+    for p in plan.iter().filter(|p| p.4.is_none()) {
+        for bank in Bank::ALL {
+            cell_count += hearings_of(&p.0.config, bank)?.len();
+        }
+    }
     eprintln!(
         "evaluations: {} runs ({} cached, {to_do} to evaluate: {} cells × {} episodes each), {} pending",
         plan.len(),
@@ -595,7 +621,7 @@ fn evaluations(runs: &[Run], shipped: Vec<ShippedModel>, options: &CollectOption
         options.episodes,
         pending.len()
     );
-    let mut progress = Progress::new("evaluations", (to_do * cells) as u64 * u64::from(options.episodes));
+    let mut progress = Progress::new("evaluations", cell_count as u64 * u64::from(options.episodes));
     let mut out = Vec::new();
     for (run, chosen, key, mut memo, cached) in plan {
         let result = match cached {
@@ -622,6 +648,7 @@ fn evaluations(runs: &[Run], shipped: Vec<ShippedModel>, options: &CollectOption
                     method: run.method.to_string(),
                     seed: run.config.run.seed,
                     trained_sounds: format!("{:?}", run.config.data.sounds).to_lowercase(),
+                    held_out_families: run.config.data.held_out_families.clone(),
                     git_commit: ckpt.header.git_commit.clone(),
                     checkpoint: key.checkpoint.clone(),
                     selected: TrainingPoint { update: p.updates, env_steps: p.env_steps, wall_clock_s: p.wall_clock_s },

@@ -54,6 +54,9 @@ pub struct RunConfig {
     /// instead of its first `validation_episodes` (which lie in one scene). The same fixed subset
     /// at every validation, so validations are comparable.
     pub validation_spread: bool,
+    /// Stop once this many validations in a row have not beaten the best one (0: never): a run
+    /// trains until validation stops improving, within `num_updates`.
+    pub early_stop_validations: u32,
     /// Evaluation picks actions greedily instead of sampling (the reference samples for AV-Nav).
     pub deterministic_eval: bool,
     /// Episodes whose metrics the progress bar averages.
@@ -73,6 +76,7 @@ impl Default for RunConfig {
             validation_interval: 100,
             validation_episodes: 100,
             validation_spread: false,
+            early_stop_validations: 0,
             deterministic_eval: false,
             metrics_window: 50,
         }

@@ -81,8 +81,15 @@ pub struct SplitName {
 }
 
 impl SplitName {
-    pub const ALL: [&'static str; 7] =
-        ["train", "val_heard", "val_unheard", "test_heard", "test_unheard", "val_unheard_family", "test_unheard_family"];
+    pub const ALL: [&'static str; 7] = [
+        "train",
+        "val_heard",
+        "val_unheard",
+        "test_heard",
+        "test_unheard",
+        "val_unheard_family",
+        "test_unheard_family",
+    ];
 
     pub fn parse(name: &str) -> Result<SplitName, DataError> {
         let (scenes, unheard, held_out_family) = match name {
@@ -164,7 +171,7 @@ pub enum EvalBank {
 
 impl EvalBank {
     /// Whether library entry `name` belongs to this bank.
-    fn holds(self, name: &str) -> bool {
+    pub fn holds(self, name: &str) -> bool {
         name.starts_with(REAL_PREFIX) == (self == EvalBank::Real)
     }
 }
@@ -210,7 +217,9 @@ pub fn load_split_from_bank(
     if split.held_out_family && config.held_out_families.is_empty() {
         return Err(DataError::Config {
             field: "held_out_families",
-            reason: format!("{split_name} draws sounds of the families held out of training, but the config holds none out"),
+            reason: format!(
+                "{split_name} draws sounds of the families held out of training, but the config holds none out"
+            ),
         });
     }
     let config = &DataConfig { sounds: selection_with(config.sounds, bank), ..config.clone() };
@@ -315,8 +324,7 @@ fn generated(
     }
     // Sounds as the committed datasets get them: training sounds, or the split's held-out ones.
     let library = sound_library_for(config)?;
-    let sound_ids =
-        if config.generated_sounds { split_sound_ids(&library, name, bank) } else { Vec::new() };
+    let sound_ids = if config.generated_sounds { split_sound_ids(&library, name, bank) } else { Vec::new() };
     assign_sounds(&mut episodes, &library, &sound_ids, seed ^ 0x50_0a_d5);
     let source = format!(
         "generated {family}/{split}: {count} scenes × {} episodes{}",

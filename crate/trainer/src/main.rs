@@ -463,9 +463,8 @@ fn main() -> Result<()> {
                 eval_samples.len(),
                 started.elapsed().as_secs_f64()
             );
-            let report =
-                sasavan_trainer::probe::train_and_score(&cfg, &train_samples, &eval_samples, epochs, seed)
-                    .map_err(anyhow::Error::msg)?;
+            let report = sasavan_trainer::probe::train_and_score(&cfg, &train_samples, &eval_samples, epochs, seed)
+                .map_err(anyhow::Error::msg)?;
             eprintln!(
                 "  on the goal vs one hop away: balanced accuracy {:.3}, AUC {:.3} ({} goal, {} one-hop poses); \
                  direction error {:.1}°; distance correlation {:.3} ({:.0} s in all)",

@@ -41,7 +41,12 @@ pub struct ProbeSample {
 /// observation: the shortest-path action with probability 0.7, else a random move or turn,
 /// never STOP; on the goal the walk turns on the spot a few times before it goes on. Each walk
 /// lasts twice the shortest path plus 8 steps.
-pub fn collect_samples(data: &Dataset, env_config: &EnvConfig, episodes: u32, seed: u64) -> Result<Vec<ProbeSample>, String> {
+pub fn collect_samples(
+    data: &Dataset,
+    env_config: &EnvConfig,
+    episodes: u32,
+    seed: u64,
+) -> Result<Vec<ProbeSample>, String> {
     let config = EnvConfig { episode_order: EpisodeOrder::Sequential, ..env_config.clone() };
     let mut env =
         AudioGoalEnv::with_library(data.scenes.clone(), data.library.clone(), &data.episodes, config, &data.source)
@@ -94,8 +99,8 @@ pub struct ProbeNet {
 
 impl ProbeNet {
     pub fn new(config: &TrainConfig, seed: u64, device: &Device) -> Result<ProbeNet, String> {
-        let net =
-            AvNavNet::new(&config.model, input_shapes(config), false, false, seed, device).map_err(|e| e.to_string())?;
+        let net = AvNavNet::new(&config.model, input_shapes(config), false, false, seed, device)
+            .map_err(|e| e.to_string())?;
         let h = config.model.hidden_size;
         let head = new_linear(&mut Pcg32::new(seed, 0x9b0f), h, 4, LinearInit::PytorchDefault, device);
         Ok(ProbeNet { audio: net.audio_encoder, head })

@@ -532,6 +532,15 @@ impl Trainer {
     }
 }
 
+/// Whether a run has validated `run.early_stop_validations` times since its best validation
+/// (at `best_update`) without beating it, at update `update`.
+pub fn plateaued(run: &crate::config::RunConfig, best_update: Option<u64>, update: u64) -> bool {
+    let (Some(best), patience, interval) = (best_update, run.early_stop_validations, run.validation_interval) else {
+        return false;
+    };
+    patience > 0 && interval > 0 && update % interval == 0 && (update - best) / interval >= u64::from(patience)
+}
+
 /// The val episodes a validation runs: the first `count`, or (`spread`) `count` indices evenly
 /// spaced over all `len` episodes, so that every scene of the split is in the subset.
 pub fn validation_indices(len: usize, count: u32, spread: bool) -> Vec<u32> {
@@ -672,6 +681,7 @@ pub fn run_training(config: Option<TrainConfig>, options: &TrainOptions) -> Resu
     let session_start = Instant::now();
     let wall_before = trainer.progress.wall_clock_s;
     let ckpt_dir = out.join("checkpoints");
+    let mut stopped_early = false;
     while trainer.progress.updates < stop_at {
         let update_start = Instant::now();
         let (losses, times) = trainer.train_one_update()?;
@@ -720,6 +730,18 @@ pub fn run_training(config: Option<TrainConfig>, options: &TrainOptions) -> Resu
                 let _ = crate::plot::learning_curve(&records, &out.join("learning_curve.png"));
             }
         }
+        if plateaued(&cfg.run, trainer.progress.best_update, u) {
+            let ckpt = trainer.checkpoint();
+            ckpt.save(&latest)?;
+            bar.println(format!(
+                "{}: stopped at update {u}: {} validations in a row without a better validation SPL than update {}",
+                cfg.run.name,
+                cfg.run.early_stop_validations,
+                trainer.progress.best_update.unwrap_or(0)
+            ));
+            stopped_early = true;
+            break;
+        }
         bar.set_position(trainer.progress.env_steps);
         bar.set_message(format!(
             "{:.0} steps/s SR {:.2} SPL {:.2}{}",
@@ -730,7 +752,7 @@ pub fn run_training(config: Option<TrainConfig>, options: &TrainOptions) -> Resu
         ));
     }
     bar.finish_and_clear();
-    if options.export_at_end && trainer.progress.updates == total_updates {
+    if options.export_at_end && (trainer.progress.updates == total_updates || stopped_early) {
         let source = if best.exists() { &best } else { &latest };
         crate::publish::export_checkpoint(source, &out.join("policy.onnx"), "")?;
     }
@@ -824,6 +846,18 @@ mod tests {
             let diff = a.data.iter().zip(&b.data).map(|(x, y)| (x - y).abs()).fold(0.0, f32::max);
             assert!(diff <= 1e-6, "{}: parameters differ by {diff} after one update", a.path);
         }
+    }
+
+    #[test]
+    fn a_run_stops_after_its_patience_of_validations_without_a_better_one() {
+        let mut run =
+            crate::config::RunConfig { validation_interval: 50, early_stop_validations: 3, ..Default::default() };
+        assert!(!plateaued(&run, None, 500), "no validation yet");
+        assert!(!plateaued(&run, Some(400), 500), "two validations since the best");
+        assert!(plateaued(&run, Some(400), 550), "three");
+        assert!(!plateaued(&run, Some(400), 549), "not a validation update");
+        run.early_stop_validations = 0;
+        assert!(!plateaued(&run, Some(0), 5000), "off");
     }
 
     #[test]

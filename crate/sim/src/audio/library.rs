@@ -310,10 +310,12 @@ mod tests {
     #[test]
     fn held_out_families_leave_every_split_and_the_classifier() {
         let lib = SoundLibrary::embedded();
-        let voice: Vec<u32> = (0..lib.entries().len() as u32).filter(|&i| lib.entries()[i as usize].family == "voice").collect();
+        let voice: Vec<u32> =
+            (0..lib.entries().len() as u32).filter(|&i| lib.entries()[i as usize].family == "voice").collect();
         assert!(voice.len() >= 3, "the embedded bank has voices");
         let train_before = lib.train_class_count();
-        let voice_train = voice.iter().filter(|&&i| lib.entries()[i as usize].split == SoundSplit::Train).count() as u32;
+        let voice_train =
+            voice.iter().filter(|&&i| lib.entries()[i as usize].split == SoundSplit::Train).count() as u32;
         let lib = lib.with_held_out_families(&["voice".to_string()]).unwrap();
         assert_eq!(lib.held_out_family_ids(), voice);
         assert_eq!(lib.train_class_count(), train_before - voice_train);

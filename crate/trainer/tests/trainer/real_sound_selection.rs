@@ -93,10 +93,12 @@ fn held_out_families_are_never_trained_on_and_form_their_own_test_set() {
         seen.insert(family_of(&family_set, name));
     }
     assert_eq!(seen.into_iter().collect::<Vec<_>>(), families, "both families are drawn");
-    let e = load_split(&DataConfig::default(), "test_unheard_family", 0).unwrap_err().to_string();
-    assert!(e.contains("held_out_families"), "{e}");
-    let e = load_split(&DataConfig { held_out_families: vec!["voices".into()], ..DataConfig::default() }, "train", 0)
-        .unwrap_err()
-        .to_string();
+    let error = |config: &DataConfig, split: &str| match load_split(config, split, 0) {
+        Ok(_) => panic!("{split} loaded"),
+        Err(e) => e.to_string(),
+    };
+    let e = error(&DataConfig::default(), "test_unheard_family");
+    assert!(e.contains("data.held_out_families"), "{e}");
+    let e = error(&DataConfig { held_out_families: vec!["voices".into()], ..DataConfig::default() }, "train");
     assert!(e.contains("data.held_out_families") && e.contains("voices"), "{e}");
 }
