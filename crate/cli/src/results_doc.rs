@@ -4,8 +4,8 @@
 //! paper's own figures, quoted for reference from `shared/reference/soundspaces-spec.md` §7.
 
 use sasavan_results::{
-    method_label, Bank, BaselineResults, Consistency, CurvePoint, Evaluations, Hearing, LearningCurves, RunCurve,
-    RunResults, Spread, TaskRuns, Trajectories,
+    method_label, stratified_bootstrap_ci, Bank, BaselineResults, Consistency, CurvePoint, Evaluations, Hearing,
+    LearningCurves, RunCurve, RunResults, Spread, TaskRuns, Trajectories,
 };
 use sasavan_sim::metrics::EpisodeMetrics;
 use std::fmt::Write;
@@ -289,7 +289,59 @@ fn table_one(out: &mut String, e: &Evaluations, family: &str, dataset: &str) {
         }
     }
     family_table(out, e, family);
+    interval_table(out, e, family);
     per_seed_table(out, e, family);
+}
+
+/// Resamples of the seeds behind each interval estimate.
+const BOOTSTRAP_RESAMPLES: u32 = 2000;
+
+/// Interval estimates as the field recommends for few seeds (rliable's stratified bootstrap):
+/// for every method of `family` with several seeds, SR and SPL as the mean over the sound banks
+/// of each bank's seed mean, with a 95 % confidence interval from resampling the seeds within
+/// each bank. Nothing when no method has two seeds.
+fn interval_table(out: &mut String, e: &Evaluations, family: &str) {
+    let methods: Vec<(&str, Vec<&RunResults>)> =
+        ABLATION_METHODS.iter().map(|m| (*m, runs_of(e, family, m))).filter(|(_, runs)| runs.len() >= 2).collect();
+    if methods.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        out,
+        "Interval estimates over seeds, as the rliable library recommends for few runs: each figure is the mean \
+         over both sound banks of the bank's mean over seeds, with its 95 % stratified-bootstrap confidence \
+         interval ({} resamples of the seeds within each bank, seeded). With three seeds an interval is wide; two \
+         methods whose intervals overlap are not told apart by these runs.\n",
+        thousands(u64::from(BOOTSTRAP_RESAMPLES))
+    );
+    let _ = writeln!(out, "| Method | Seeds | Heard SR | Heard SPL | Unheard SR | Unheard SPL |");
+    let _ = writeln!(out, "|---|---|---|---|---|---|");
+    for (method, runs) in methods {
+        let mut cells = Vec::new();
+        for hearing in Hearing::ALL {
+            for k in [0usize, 1] {
+                let strata: Vec<Vec<f64>> = Bank::ALL
+                    .iter()
+                    .map(|bank| {
+                        runs.iter()
+                            .filter_map(|r| r.results.iter().find(|c| c.bank == *bank && c.hearing == hearing))
+                            .map(|c| triple(&c.mean)[k])
+                            .collect()
+                    })
+                    .collect();
+                let mean = strata.iter().map(|s| s.iter().sum::<f64>() / s.len().max(1) as f64).sum::<f64>()
+                    / strata.len() as f64;
+                cells.push(match stratified_bootstrap_ci(&strata, BOOTSTRAP_RESAMPLES, 0) {
+                    Some((lo, hi)) => format!("{} [{}, {}]", f3(mean), f3(lo), f3(hi)),
+                    None => "—".into(),
+                });
+            }
+        }
+        let mut row_cells = vec![runs.len().to_string()];
+        row_cells.extend(cells);
+        row(out, method_label(method), &row_cells);
+    }
+    let _ = writeln!(out);
 }
 
 /// The harder unheard test, for the runs of `family` that hold whole sound families out of
@@ -1783,6 +1835,31 @@ mod tests {
             shipped: Vec::new(),
             baselines: Vec::new(),
         }
+    }
+
+    /// A method with several seeds gets an interval estimate: the mean over banks with a 95 %
+    /// stratified-bootstrap interval inside the seeds' range; one seed gets none.
+    #[test]
+    fn several_seeds_get_stratified_bootstrap_intervals() {
+        let mut runs = group("av_nav", &[0.2, 0.4, 0.6]);
+        for r in &mut runs {
+            let mut real = r.results[0].clone();
+            real.bank = Bank::Real;
+            r.results.push(real);
+        }
+        let mut out = String::new();
+        interval_table(&mut out, &evaluations(runs), "apartment");
+        let line = out.lines().find(|l| l.starts_with("| AV-Nav | 3 |")).unwrap_or_else(|| panic!("{out}"));
+        let cells: Vec<&str> = line.split(" | ").collect();
+        assert_eq!(cells[2], "—", "no heard cells: {line}");
+        let unheard_sr = cells[4];
+        assert!(unheard_sr.starts_with("0.400 [") && unheard_sr.ends_with(']'), "{line}");
+        let (lo, hi) = unheard_sr[7..unheard_sr.len() - 1].split_once(", ").unwrap();
+        let (lo, hi): (f64, f64) = (lo.parse().unwrap(), hi.parse().unwrap());
+        assert!((0.2..0.4).contains(&lo) && hi > 0.4 && hi <= 0.6, "{line}");
+        let mut out = String::new();
+        interval_table(&mut out, &evaluations(group("av_nav", &[0.2])), "apartment");
+        assert!(out.is_empty(), "{out}");
     }
 
     /// Runs that hold sound families out get the held-out-family table next to their unheard

@@ -468,6 +468,31 @@ impl Spread {
     }
 }
 
+/// A 95 % stratified-bootstrap confidence interval of a mean over runs, as the rliable library
+/// computes interval estimates for few-run deep RL results (Agarwal et al., 2021): each of
+/// `resamples` draws picks, within every stratum (a task: here a sound bank), as many runs as it
+/// has, with replacement; the statistic is the mean over strata of each stratum's mean; the
+/// interval is the 2.5th and 97.5th percentile of the draws. Seeded, so a doc renders the same
+/// every time. `None` when a stratum is empty or there are none.
+pub fn stratified_bootstrap_ci(strata: &[Vec<f64>], resamples: u32, seed: u64) -> Option<(f64, f64)> {
+    if strata.is_empty() || strata.iter().any(Vec::is_empty) || resamples == 0 {
+        return None;
+    }
+    let mut rng = sasavan_sim::rng::Pcg32::new(seed, 0xb007);
+    let mut draws: Vec<f64> = (0..resamples)
+        .map(|_| {
+            let per_stratum = strata.iter().map(|runs| {
+                let n = runs.len() as u32;
+                (0..n).map(|_| runs[rng.below(n) as usize]).sum::<f64>() / f64::from(n)
+            });
+            per_stratum.sum::<f64>() / strata.len() as f64
+        })
+        .collect();
+    draws.sort_by(f64::total_cmp);
+    let at = |q: f64| draws[((q * f64::from(resamples - 1)).round() as usize).min(draws.len() - 1)];
+    Some((at(0.025), at(0.975)))
+}
+
 /// A human-readable name of a method, as the paper writes it.
 pub fn method_label(method: &str) -> &str {
     match method {
@@ -482,6 +507,19 @@ pub fn method_label(method: &str) -> &str {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_stratified_bootstrap_interval_holds_the_mean_and_shrinks_to_a_point_for_equal_runs() {
+        let strata = vec![vec![0.2, 0.4, 0.6], vec![0.5, 0.5, 0.8]];
+        let (lo, hi) = stratified_bootstrap_ci(&strata, 2000, 7).unwrap();
+        let mean = (0.4 + 0.6) / 2.0;
+        assert!(lo < mean && mean < hi, "{lo} {mean} {hi}");
+        // Bounded by the most extreme resample: every stratum's lowest (highest) run drawn.
+        assert!(lo >= (0.2 + 0.5) / 2.0 - 1e-12 && hi <= (0.6 + 0.8) / 2.0 + 1e-12, "{lo} {hi}");
+        assert_eq!(stratified_bootstrap_ci(&strata, 2000, 7), Some((lo, hi)), "seeded");
+        assert_eq!(stratified_bootstrap_ci(&[vec![0.3, 0.3]], 100, 1), Some((0.3, 0.3)));
+        assert_eq!(stratified_bootstrap_ci(&[vec![0.3], vec![]], 100, 1), None);
+    }
 
     fn evaluations() -> Evaluations {
         let point = TrainingPoint { update: 250, env_steps: 300_000, wall_clock_s: 2.0 };

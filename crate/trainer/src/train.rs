@@ -50,6 +50,11 @@ pub enum TrainError {
     Eval(String),
     #[error("resuming {file}: {reason}")]
     Resume { file: String, reason: String },
+    #[error(
+        "update {update}: the {what} is {value}, not a finite number; training stopped, and {latest} still holds the \
+         last good checkpoint (resume from it with another seed or a lower lr)"
+    )]
+    NotFinite { update: u64, what: &'static str, value: f32, latest: String },
 }
 
 fn io_err(path: &Path, e: impl std::fmt::Display) -> TrainError {
@@ -532,6 +537,21 @@ impl Trainer {
     }
 }
 
+/// The first loss (or the gradient norm) of an update that is NaN or infinite: the weights it
+/// produced are then garbage, and no checkpoint may be written from them.
+pub fn first_non_finite(s: &UpdateStats) -> Option<(&'static str, f32)> {
+    [
+        ("value loss", s.value_loss),
+        ("action loss", s.action_loss),
+        ("entropy", s.entropy),
+        ("classifier loss", s.classifier_loss),
+        ("location loss", s.location_loss),
+        ("gradient norm", s.grad_norm),
+    ]
+    .into_iter()
+    .find(|(_, v)| !v.is_finite())
+}
+
 /// Whether a run has validated `run.early_stop_validations` times since its best validation
 /// (at `best_update`) without beating it, at update `update`.
 pub fn plateaued(run: &crate::config::RunConfig, best_update: Option<u64>, update: u64) -> bool {
@@ -686,6 +706,9 @@ pub fn run_training(config: Option<TrainConfig>, options: &TrainOptions) -> Resu
         let update_start = Instant::now();
         let (losses, times) = trainer.train_one_update()?;
         let u = trainer.progress.updates;
+        if let Some((what, value)) = first_non_finite(&losses) {
+            return Err(TrainError::NotFinite { update: u, what, value, latest: latest.display().to_string() });
+        }
         let mut val = None;
         if cfg.run.validation_interval > 0 && (u % cfg.run.validation_interval == 0 || u == total_updates) {
             if let Some(report) = trainer.validate()? {
@@ -846,6 +869,15 @@ mod tests {
             let diff = a.data.iter().zip(&b.data).map(|(x, y)| (x - y).abs()).fold(0.0, f32::max);
             assert!(diff <= 1e-6, "{}: parameters differ by {diff} after one update", a.path);
         }
+    }
+
+    #[test]
+    fn a_nan_or_infinite_loss_is_named() {
+        let ok = UpdateStats { value_loss: 1.0, grad_norm: 0.3, ..UpdateStats::default() };
+        assert_eq!(first_non_finite(&ok), None);
+        let bad = UpdateStats { location_loss: f32::NAN, grad_norm: f32::INFINITY, ..ok };
+        let (what, value) = first_non_finite(&bad).unwrap();
+        assert!(what == "location loss" && value.is_nan());
     }
 
     #[test]
