@@ -558,7 +558,7 @@ pub fn plateaued(run: &crate::config::RunConfig, best_update: Option<u64>, updat
     let (Some(best), patience, interval) = (best_update, run.early_stop_validations, run.validation_interval) else {
         return false;
     };
-    patience > 0 && interval > 0 && update % interval == 0 && (update - best) / interval >= u64::from(patience)
+    patience > 0 && interval > 0 && update.is_multiple_of(interval) && (update - best) / interval >= u64::from(patience)
 }
 
 /// The val episodes a validation runs: the first `count`, or (`spread`) `count` indices evenly
