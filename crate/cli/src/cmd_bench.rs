@@ -468,18 +468,30 @@ fn bench_audio(args: AudioBenchArgs) -> Result<()> {
         start.elapsed().as_secs_f64()
     };
     let mut cold_runs = Vec::new();
+    let mut caches = sasavan_sim::env::AudioCacheStats::default();
     for _ in 0..args.repeats {
         let mut env = AudioGoalEnv::with_library(scenes.to_vec(), library.clone(), &episodes, config.clone(), "bench")?;
         cold_runs.push(replay(&mut env, cold_steps));
+        caches = env.audio_cache_stats();
     }
     let cold = Summary::of(cold_runs.iter().map(|secs| f64::from(cold_steps) / secs));
     table.row("cold env steps with audio (fresh caches)".into(), "steps/s", &cold);
+    let lookups = (caches.spectrogram_hits + caches.spectrogram_misses).max(1) as f64;
+    let spectrogram_hit_rate = caches.spectrogram_hits as f64 / lookups;
+    let rir_reuse_rate = caches.rir_reuses as f64 / caches.spectrogram_misses.max(1) as f64;
+    let caches_line = format!(
+        "caches over {cold_steps} cold steps (random walk, 1 % STOP): spectrogram hits {:.1} %, RIRs reused on {:.1} % \
+         of the misses (turns on a node)",
+        100.0 * spectrogram_hit_rate,
+        100.0 * rir_reuse_rate
+    );
     let mut env = AudioGoalEnv::with_library(scenes.to_vec(), library, &episodes, config, "bench")?;
     replay(&mut env, args.steps);
     let warm =
         Summary::of((0..args.repeats).map(|_| replay(&mut env, args.steps)).map(|secs| f64::from(args.steps) / secs));
     table.row("warm env steps with audio".into(), "steps/s", &warm);
     table.print();
+    println!("{caches_line}");
     println!(
         "goals: cold RIR {:.3} ms (goal ≤ {GOAL_COLD_RIR_MS}); spectrogram {:.3} ms (goal ≤ {GOAL_SPECTROGRAM_MS}); warm env {:.0}/s = {:.2}× of {GOAL_ENV_STEPS_PER_S:.0}",
         rir_ms.median,
@@ -497,6 +509,8 @@ fn bench_audio(args: AudioBenchArgs) -> Result<()> {
         "binaural_convolution_ms": round3(conv_ms.median),
         "spectrogram_ms": round3(spec_ms.median),
         "cold_env_steps_per_s": round1(cold.median),
+        "cold_spectrogram_cache_hit_rate": round3(spectrogram_hit_rate),
+        "cold_rir_reuse_rate": round3(rir_reuse_rate),
         "warm_env_steps_per_s": round1(warm.median),
         "goal_cold_rir_ms": GOAL_COLD_RIR_MS,
         "goal_spectrogram_ms": GOAL_SPECTROGRAM_MS,

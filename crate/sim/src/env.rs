@@ -233,6 +233,21 @@ pub struct AudioGoalEnv {
     spectrograms: BTreeMap<(SourceKey, u32), Arc<[f32]>>,
     /// RIRs of the four headings at the last rendered node.
     last_rirs: Option<(SourceKey, NodeId, Box<[BinauralRir; 4]>)>,
+    /// What the audio caches saved so far (counts only; they never change an observation).
+    cache_stats: AudioCacheStats,
+}
+
+/// How often an env's audio caches answered, since it was built: the spectrogram cache per
+/// (source, pose), and the four-heading RIRs kept while the agent turns on a node. A cold step
+/// pays for a spectrogram (a convolution and an STFT) and, on a new node, for four RIRs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct AudioCacheStats {
+    pub spectrogram_hits: u64,
+    pub spectrogram_misses: u64,
+    /// Misses whose node's RIRs were already rendered (the agent turned on the spot).
+    pub rir_reuses: u64,
+    /// Misses that rendered the four RIRs of a node.
+    pub rir_renders: u64,
 }
 
 /// One sound source of one episode setup: scene, sound, variant, position bits.
@@ -324,6 +339,7 @@ impl AudioGoalEnv {
             hearing: Hearing::new(config.audio.pad_mode),
             spectrograms: BTreeMap::new(),
             last_rirs: None,
+            cache_stats: AudioCacheStats::default(),
             silent_spectrogram: {
                 let shape = SpectrogramShape::binaural_one_second(config.audio.acoustics.sample_rate_hz);
                 Tensor {
@@ -429,6 +445,11 @@ impl AudioGoalEnv {
         Observation { depth: Tensor { shape: depth_shape, data }, spectrogram }
     }
 
+    /// What the audio caches have saved since the env was built.
+    pub fn audio_cache_stats(&self) -> AudioCacheStats {
+        self.cache_stats
+    }
+
     /// The library this env draws its sounds from.
     pub fn library(&self) -> &Arc<SoundLibrary> {
         &self.library
@@ -472,8 +493,10 @@ impl AudioGoalEnv {
         let slot = pose.node.0 * 4 + pose.rotation.quarter_turns();
         let shape = self.silent_spectrogram.shape;
         if let Some(data) = self.spectrograms.get(&(key, slot)) {
+            self.cache_stats.spectrogram_hits += 1;
             return Tensor { shape, data: data.clone() };
         }
+        self.cache_stats.spectrogram_misses += 1;
         let sample_rate_hz = self.config.audio.acoustics.sample_rate_hz;
         let Some(clip) = self.library.clip(sound, variant, sample_rate_hz) else {
             return self.silent_spectrogram.clone();
@@ -483,7 +506,10 @@ impl AudioGoalEnv {
         // The four headings of a node share their acoustic paths: render their RIRs together and
         // keep them while the agent turns on that node; convolve only the heading it faces.
         let rirs_fresh = matches!(&self.last_rirs, Some((k, n, _)) if *k == key && *n == pose.node);
-        if !rirs_fresh {
+        if rirs_fresh {
+            self.cache_stats.rir_reuses += 1;
+        } else {
+            self.cache_stats.rir_renders += 1;
             let rirs = self.renderer(scene_index).render_all_headings(source, pose.node);
             self.last_rirs = Some((key, pose.node, Box::new(rirs)));
         }

@@ -131,3 +131,25 @@ fn shortest_path_oracle_has_sr_and_spl_one_on_every_committed_test_episode() {
         assert!(sna_sum / ds.episodes.len() as f32 > 0.97, "{family}: oracle SNA {}", sna_sum / 1000.0);
     }
 }
+
+/// The audio cache counters count what the caches did: a new pose renders its node's four RIRs
+/// once, a turn on the spot reuses them, and a pose seen before in the episode is a hit.
+#[test]
+fn audio_cache_stats_count_renders_reuses_and_hits() {
+    use sasavan_sim::audio::bank::SoundSplit;
+    use sasavan_sim::audio::library::SoundLibrary;
+    let scene = Arc::new(Scene::from_file(generate_scene(Family::Apartment, Split::Train, 0), "gen").unwrap());
+    let mut episodes = generate_episodes(&scene, 4, 3, 0);
+    let library = Arc::new(SoundLibrary::embedded());
+    sasavan_sim::episode::assign_sounds(&mut episodes, &library, &library.in_split(SoundSplit::Train), 1);
+    let mut env = AudioGoalEnv::with_library(vec![scene], library, &episodes, EnvConfig::default(), "gen").unwrap();
+    env.reset(Some(0));
+    let s = env.audio_cache_stats();
+    assert_eq!((s.spectrogram_misses, s.rir_renders, s.rir_reuses, s.spectrogram_hits), (1, 1, 0, 0));
+    env.step(Action::TurnLeft);
+    let s = env.audio_cache_stats();
+    assert_eq!((s.spectrogram_misses, s.rir_renders, s.rir_reuses, s.spectrogram_hits), (2, 1, 1, 0));
+    env.step(Action::TurnRight);
+    let s = env.audio_cache_stats();
+    assert_eq!((s.spectrogram_misses, s.rir_renders, s.rir_reuses, s.spectrogram_hits), (2, 1, 1, 1));
+}
