@@ -28,14 +28,7 @@ const REFERENCE: Rgba = Rgba::rgb(110, 110, 110);
 /// The training budget's vertical line on the learning curves.
 const BUDGET: Rgba = Rgba::rgb(40, 40, 40);
 /// Colours of the sounds in the overlay figure, and their names for the caption.
-const SOUND_COLOURS: [Rgba; 6] = [
-    Rgba::rgb(31, 119, 180),
-    Rgba::rgb(230, 85, 13),
-    Rgba::rgb(117, 80, 180),
-    Rgba::rgb(20, 160, 160),
-    Rgba::rgb(214, 39, 160),
-    Rgba::rgb(140, 86, 45),
-];
+const SOUND_COLOURS: [Rgba; 6] = sasavan_results::chart::CATEGORICAL;
 pub const SOUND_COLOUR_NAMES: [&str; 6] = ["blue", "orange", "purple", "teal", "magenta", "brown"];
 const PX_PER_M: f32 = 30.0;
 const GAP_PX: u32 = 8;

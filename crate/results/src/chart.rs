@@ -57,6 +57,17 @@ pub struct Chart {
     pub y_label: fn(f64) -> String,
 }
 
+/// Colours for series that have no meaning of their own (sounds in an overlay, runs of a study),
+/// in order; callers repeat them past the list.
+pub const CATEGORICAL: [Rgba; 6] = [
+    Rgba::rgb(31, 119, 180),
+    Rgba::rgb(230, 85, 13),
+    Rgba::rgb(117, 80, 180),
+    Rgba::rgb(20, 160, 160),
+    Rgba::rgb(214, 39, 160),
+    Rgba::rgb(140, 86, 45),
+];
+
 const LEFT_PX: f32 = 64.0;
 const RIGHT_PX: f32 = 16.0;
 const TOP_PX: f32 = 14.0;

@@ -33,12 +33,7 @@ impl StudyRun {
     }
 
     fn method(&self) -> &'static str {
-        match (self.config.sa2.classifier, self.config.sa2.location_predictor) {
-            (false, false) => "AV-Nav",
-            (true, true) => "SA²+AV-Nav",
-            (false, true) => "w/o AC",
-            (true, false) => "w/o LP",
-        }
+        sasavan_results::method_label(crate::publish::method_name(&self.config))
     }
 
     /// The best validation record by SPL, SoftSPL breaking ties (the trainer's own rule).
@@ -134,14 +129,7 @@ pub fn table(runs: &[StudyRun]) -> String {
 }
 
 /// One colour per run, in order (repeating past the list).
-const PALETTE: [Rgba; 6] = [
-    Rgba::rgb(210, 40, 40),
-    Rgba::rgb(40, 90, 200),
-    Rgba::rgb(40, 160, 60),
-    Rgba::rgb(200, 120, 20),
-    Rgba::rgb(130, 60, 170),
-    Rgba::rgb(60, 60, 60),
-];
+const PALETTE: [Rgba; 6] = sasavan_results::chart::CATEGORICAL;
 
 fn panel(
     title: &str,
