@@ -25,8 +25,22 @@ METHOD_NOTE = {
 HELD_OUT_FAMILIES = ["voice", "water", "nature_crowd"]
 
 
+# Configs whose runs started before `update_shards = 2` joined the recipe keep 1, so that
+# `--resume` and a rerun reproduce them bit for bit. The shards change only the order of the
+# gradient's float sums, not the algorithm (ppo.update_shards): 2 makes one run's update
+# 1.46x faster on this 2-core machine (sasavan-train bench --data files, trainings paused).
+STARTED_UNSHARDED = {"av_nav_v2", "sa2_av_nav_v2"}
+
+
 def config(name, method, family, seed, entropy, note, depth_cnn="reference", hold_out=True):
     classifier, location = HEADS[method]
+    unsharded = name in STARTED_UNSHARDED or not hold_out
+    update_shards = 1 if unsharded else 2
+    shards_note = (
+        "\n# - update_shards = 1: this run started before the recipe's 2 (same algorithm, other float-sum order)"
+        if unsharded else
+        "\n# - update_shards = 2: each minibatch's passes in two shards on two threads (execution only)"
+    )
     house = family == "house"
     # The reference's head weights: Replica `classifier_025_reg_10`, MP3D `classifier_10_reg_100`.
     lambda_cls, lambda_reg = (1.0, 10.0) if house else (0.25, 1.0)
@@ -72,7 +86,7 @@ held_out_families = [{quoted}]
 # - lr, clip and GRL-λ schedules span num_updates = 4,000 updates (4.8 M env steps), the
 #   budget a run is meant to train; stop earlier with --stop-after;
 # - validation on 200 episodes spread over every val scene, every 50 updates{stop_note};
-# - 64×64 depth, 17/32/32-channel CNNs and a 128-wide GRU (the cpu network){", with the spatial depth CNN" if depth_cnn == "spatial" else ""}.
+# - 64×64 depth, 17/32/32-channel CNNs and a 128-wide GRU (the cpu network){", with the spatial depth CNN" if depth_cnn == "spatial" else ""}.{shards_note}
 
 [run]
 name = "{name}"
@@ -127,6 +141,7 @@ use_linear_lr_decay = true
 max_grad_norm = 0.5
 gamma = 0.99
 gae_lambda = 0.95
+update_shards = {update_shards}
 
 {heads}"""
 
