@@ -322,6 +322,30 @@ pub struct Sa2Compat {
     pub double_lambda_scaling: bool,
 }
 
+/// The largest sizes a training config may ask for. Each is far above what any preset uses
+/// (paper: 10 envs, 150 steps, hidden 512, 64 channels, 128×128 depth) and low enough that one
+/// field alone cannot ask for more memory than a machine has; together they are checked against
+/// an estimate of the memory the run needs ([`crate::memory`]) before anything is allocated.
+pub mod limits {
+    /// `run.num_envs`.
+    pub const MAX_NUM_ENVS: u32 = 1024;
+    /// `run.env_threads`.
+    pub const MAX_ENV_THREADS: u32 = 1024;
+    /// `ppo.num_steps`.
+    pub const MAX_NUM_STEPS: usize = 10_000;
+    /// `ppo.ppo_epoch`.
+    pub const MAX_PPO_EPOCH: usize = 1_000;
+    /// `model.hidden_size`.
+    pub const MAX_HIDDEN_SIZE: usize = 8_192;
+    /// Each of `model.depth_channels` and `model.audio_channels`.
+    pub const MAX_CHANNELS: usize = 2_048;
+    /// `model.num_classes` (a non-zero value must also equal the sound library's count).
+    pub const MAX_NUM_CLASSES: usize = 100_000;
+    /// Each side of `env.depth` (`width`, `height`), in pixels; the simulator alone allows
+    /// `sasavan_sim::depth::MAX_IMAGE_SIDE_PX`.
+    pub const MAX_DEPTH_SIDE_PX: u32 = 1_024;
+}
+
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
     #[error("reading config {file}: {reason}")]
@@ -330,6 +354,11 @@ pub enum ConfigError {
     Parse { file: String, reason: String },
     #[error("config {file}: {field}: {reason}")]
     Invalid { file: String, field: &'static str, reason: String },
+    #[error(
+        "config {file}: {field}: a run of this size needs about {needed} ({breakdown}), more than this machine's \
+         {available} of memory; make {field} smaller"
+    )]
+    Memory { file: String, field: &'static str, needed: String, breakdown: String, available: String },
 }
 
 impl TrainConfig {
@@ -356,18 +385,31 @@ impl TrainConfig {
         let bad =
             |field: &'static str, reason: String| Err(ConfigError::Invalid { file: file.to_string(), field, reason });
         let (r, p, m, s) = (&self.run, &self.ppo, &self.model, &self.sa2);
-        if r.num_envs == 0 {
-            return bad("run.num_envs", "must be at least 1".into());
-        }
+        let within = |field: &'static str, v: u64, lo: u64, hi: u64| {
+            if (lo..=hi).contains(&v) {
+                Ok(())
+            } else {
+                bad(field, format!("{v} must lie in {lo}..={hi}"))
+            }
+        };
+        within("run.num_envs", r.num_envs.into(), 1, limits::MAX_NUM_ENVS.into())?;
+        within("run.env_threads", r.env_threads.into(), 0, limits::MAX_ENV_THREADS.into())?;
         if r.num_updates == 0 {
             return bad("run.num_updates", "must be at least 1".into());
         }
-        if p.num_steps == 0 {
-            return bad("ppo.num_steps", "must be at least 1".into());
+        within("ppo.num_steps", p.num_steps as u64, 1, limits::MAX_NUM_STEPS as u64)?;
+        within("ppo.ppo_epoch", p.ppo_epoch as u64, 1, limits::MAX_PPO_EPOCH as u64)?;
+        within("model.hidden_size", m.hidden_size as u64, 1, limits::MAX_HIDDEN_SIZE as u64)?;
+        for (field, channels) in
+            [("model.depth_channels", m.depth_channels), ("model.audio_channels", m.audio_channels)]
+        {
+            if let Some(c) = channels.iter().find(|c| !(1..=limits::MAX_CHANNELS).contains(c)) {
+                return bad(field, format!("{c} channels: each must lie in 1..={}", limits::MAX_CHANNELS));
+            }
         }
-        if p.ppo_epoch == 0 {
-            return bad("ppo.ppo_epoch", "must be at least 1".into());
-        }
+        within("model.num_classes", m.num_classes as u64, 0, limits::MAX_NUM_CLASSES as u64)?;
+        within("env.depth.width", self.env.depth.width.into(), 1, limits::MAX_DEPTH_SIDE_PX.into())?;
+        within("env.depth.height", self.env.depth.height.into(), 1, limits::MAX_DEPTH_SIDE_PX.into())?;
         if p.num_mini_batch == 0 || !(r.num_envs as usize).is_multiple_of(p.num_mini_batch) {
             return bad(
                 "ppo.num_mini_batch",
@@ -412,9 +454,6 @@ impl TrainConfig {
             if !(0.0..=1.0).contains(&v) {
                 return bad(field, format!("{v} must lie in [0, 1]"));
             }
-        }
-        if m.hidden_size == 0 || m.depth_channels.contains(&0) || m.audio_channels.contains(&0) {
-            return bad("model", "hidden_size and every channel count must be at least 1".into());
         }
         if let Err(e) = self.env.depth.validate() {
             return bad("env.depth", e.to_string());
@@ -501,5 +540,28 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("ppo.num_mini_batch"), "{e}");
+    }
+
+    /// Sizes past [`limits`] are refused by the field alone, before any memory estimate: a
+    /// config asking for 4 billion envs or a GRU of 10¹² units never reaches an allocation.
+    #[test]
+    fn absurd_sizes_are_refused_naming_the_file_and_the_field() {
+        for (toml, field) in [
+            ("[run]\nnum_envs = 4294967295\n", "run.num_envs"),
+            ("[run]\nnum_envs = 0\n", "run.num_envs"),
+            ("[run]\nenv_threads = 100000\n", "run.env_threads"),
+            ("[ppo]\nnum_steps = 100000000\n", "ppo.num_steps"),
+            ("[ppo]\nppo_epoch = 100000000\n", "ppo.ppo_epoch"),
+            ("[model]\nhidden_size = 1000000000000\n", "model.hidden_size"),
+            ("[model]\nhidden_size = 0\n", "model.hidden_size"),
+            ("[model]\ndepth_channels = [32, 1000000, 64]\n", "model.depth_channels"),
+            ("[model]\naudio_channels = [0, 64, 64]\n", "model.audio_channels"),
+            ("[model]\nnum_classes = 1000000000\n", "model.num_classes"),
+            ("[env.depth]\nwidth = 4096\n", "env.depth.width"),
+            ("[env.depth]\nheight = 2048\n", "env.depth.height"),
+        ] {
+            let e = TrainConfig::from_toml_str(toml, "absurd.toml").unwrap_err().to_string();
+            assert!(e.contains("absurd.toml") && e.contains(field), "{toml}: {e}");
+        }
     }
 }

@@ -8,7 +8,8 @@
 //! [`model`] (AV-Nav network) + [`sa2`] (auxiliary heads) → [`ppo`] (rollouts, losses) +
 //! [`optim`] (Adam, global clip) → [`train`] (the run, [`checkpoint`]s, [`plot`]) →
 //! [`eval`] / [`onnx_export`] / [`bench`] → [`publish`] (ONNX + model card + `models/index.json`).
-//! [`init`] holds the deterministic initialisers. [`collect`] evaluates everything the results
+//! [`init`] holds the deterministic initialisers; [`memory`] estimates what a config needs before a
+//! run allocates it. [`collect`] evaluates everything the results
 //! doc reports (`sasavan-train results collect`). [`study`] compares the runs of a recipe study
 //! from their metrics alone (`sasavan-train study`); [`probe`] measures what one observation tells
 //! (`sasavan-train probe`).
@@ -24,6 +25,7 @@ pub mod config;
 pub mod data;
 pub mod eval;
 pub mod init;
+pub mod memory;
 pub mod model;
 pub mod onnx_export;
 pub mod optim;

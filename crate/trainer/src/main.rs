@@ -7,7 +7,7 @@ use sasavan_policy::{ModelCard, PolicyRunner, MODEL_CARD_METADATA_KEY};
 use sasavan_trainer::checkpoint::{apply_parameters, write_atomic, Checkpoint};
 use sasavan_trainer::eval::{self, BatchPolicy, BurnPolicy, EvalOptions, OnnxPolicy};
 use sasavan_trainer::train::{build_model, read_run_metrics, run_training, TrainOptions};
-use sasavan_trainer::{bench, collect, data, publish, TrainConfig};
+use sasavan_trainer::{bench, collect, data, memory, publish, TrainConfig};
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -274,6 +274,10 @@ fn main() -> Result<()> {
             }
             if let (Some(c), Some(t)) = (cfg.as_mut(), env_threads) {
                 c.run.env_threads = t;
+            }
+            if let (Some(c), Some(p), false) = (&cfg, &config, resume) {
+                // Before anything is allocated, naming the file (the trainer checks again).
+                memory::check_fits(c, &p.display().to_string(), memory::physical_memory_bytes())?;
             }
             let out_dir = match (&out, &cfg) {
                 (Some(o), _) => o.clone(),

@@ -249,6 +249,7 @@ impl Trainer {
     /// A new run from `config`.
     pub fn new(mut config: TrainConfig) -> Result<Trainer, TrainError> {
         config.validate("(config)")?;
+        crate::memory::check_fits(&config, "(config)", crate::memory::physical_memory_bytes())?;
         resolve_num_classes(&mut config, "(config)")?;
         let device = Device::flex().autodiff();
         let model = build_model(&config, &device)?;
@@ -290,6 +291,7 @@ impl Trainer {
     pub fn resume(checkpoint: Checkpoint, file: &str) -> Result<Trainer, TrainError> {
         let config = checkpoint.header.config.clone();
         config.validate(file)?;
+        crate::memory::check_fits(&config, file, crate::memory::physical_memory_bytes())?;
         let device = Device::flex().autodiff();
         let model = apply_parameters(build_model(&config, &device)?, &checkpoint.parameters, file)?;
         let train_data = data::load_split(&config.data, &config.data.train_split, config.run.seed)?;
