@@ -55,7 +55,7 @@ try {
   // spot), plus the shortest-path oracle, which always walks. A policy that stops before its
   // first step forward gets another seed (at most 8 runs); every agent that walked must be on
   // the map in its own colour.
-  await page.uncheck('#greedy');
+  check(!(await page.isChecked('#greedy')), 'actions are sampled by default, as the evaluation protocol does (greedy is an option)', 'greedy box unchecked at load');
   await page.check('#agents label:has-text("Oracle") input');
   await page.evaluate(() => { document.getElementById('speed').value = 60; });
   const walked = await runUntilWalked(page, 3, { attempts: 8, timeout: 120000 });
@@ -108,6 +108,14 @@ try {
   const divergence = await page.evaluate(() => window.sasavan.across.filter((a) => 'divergence_m' in a));
   await shot(page, '2-across-sounds');
   check(cells === 6 && oraclePixels.every((n) => n > 40), 'across-sounds grid: 3 agents × 2 sounds, trajectories drawn', `${cells} maps, oracle cells ${oraclePixels.join(', ')} pixels`);
+  // The grid, its divergence column included, fits windows from 1100 to 1400 px.
+  for (const width of [1400, 1100]) {
+    await page.setViewportSize({ width, height: wide.height });
+    const o = await sidewaysOverflow(page, ['#across-grid']);
+    const lastRight = await page.evaluate(() => Math.max(...[...document.querySelectorAll('#across-grid > *')].map((c) => c.getBoundingClientRect().right)));
+    check(Object.values(o).every((px) => px === 0) && lastRight <= width, `at ${width} px the across-sounds grid fits, divergence column included`, `${JSON.stringify(o)}; rightmost cell ends at ${Math.round(lastRight)} px`);
+  }
+  await page.setViewportSize(wide);
   const oracleDivergence = divergence.find((d) => d.agent.startsWith('Oracle'))?.divergence_m;
   check(oracleDivergence === 0 && divergence.every((d) => Number.isFinite(d.divergence_m)), 'cross-sound divergence: finite for every agent, 0 for the oracle (same path whatever the sound)', divergence.map((d) => `${d.agent}: ${d.divergence_m.toFixed(3)} m`).join('; '));
 

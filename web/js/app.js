@@ -580,7 +580,8 @@ $('across-run').onclick = guarded(async () => {
   const agents = state.agents.filter((a) => a.checked);
   const grid = $('across-grid');
   grid.innerHTML = '';
-  grid.style.gridTemplateColumns = `140px repeat(${sounds.length}, 1fr) 120px`;
+  // Cells shrink with the window (the maps scale with them), so the grid fits 1100 px and up.
+  grid.style.gridTemplateColumns = `minmax(64px, 120px) repeat(${sounds.length}, minmax(0, 1fr)) minmax(72px, 96px)`;
   grid.append(Object.assign(document.createElement('div'), { className: 'rowhead', textContent: '' }));
   for (const s of sounds) {
     const info = state.sounds.find((x) => x.name === s);
