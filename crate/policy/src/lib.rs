@@ -2,10 +2,12 @@
 //!
 //! What a trained sasavan policy looks like from outside: the ONNX I/O [`contract`], a
 //! tract-onnx [`PolicyRunner`] that loads an exported file and steps it (native and wasm32; no
-//! threads, no filesystem), and the [`ModelCard`] that describes how it was trained. The trainer
+//! threads, no filesystem), the [`ModelCard`] that describes how it was trained, and the [`integrity`]
+//! digests that exported graphs and the trainer's checkpoints carry. The trainer
 //! writes these files; the CLI evaluator and the browser viewer read them.
 
 pub mod contract;
+pub mod integrity;
 pub mod model_card;
 pub mod runner;
 

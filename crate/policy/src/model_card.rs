@@ -28,6 +28,13 @@ pub struct ModelCard {
     /// written before it existed.
     #[serde(default)]
     pub notes: String,
+    /// SHA-256 (hex) of the exported graph ([`crate::integrity::graph_sha256`]): every node and
+    /// weight, not the metadata that holds this card. The runner checks it when it loads the file
+    /// ([`crate::PolicyRunner::from_bytes`]), so flipped bytes are an error; the card next to the
+    /// `.onnx` carries it too, to tell which model it describes. Absent in cards written before it
+    /// existed (those models load unchecked).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub graph_sha256: Option<String>,
 }
 
 /// Which sounds the policy heard in training and which were held out.

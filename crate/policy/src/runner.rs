@@ -20,6 +20,11 @@ pub enum PolicyError {
     BatchMismatch { file: String, name: &'static str, depth: usize, other: usize },
     #[error("{file}: running the policy failed: {reason}")]
     Run { file: String, reason: String },
+    #[error(
+        "{file}: the model is damaged: its graph's SHA-256 is {computed}, its model card says {stored} (flipped or \
+         missing bytes; export it again)"
+    )]
+    Checksum { file: String, stored: String, computed: String },
 }
 
 /// What one step returns, flat row-major, for a batch of `batch`.
@@ -68,6 +73,29 @@ pub struct PolicyRunner {
     output_slots: [usize; 5],
     plans: Vec<(usize, Arc<TypedSimplePlan>)>,
     properties: Vec<(String, String)>,
+    graph_sha256: Option<String>,
+}
+
+/// Checks the graph against the digest its embedded model card carries, and returns that
+/// digest. A card without one (or no card, or one that is not JSON: its readers report that)
+/// passes unchecked, as models exported before the digest existed do.
+fn verify_graph_digest(
+    proto: &pb::ModelProto,
+    graph: &pb::GraphProto,
+    file: &str,
+) -> Result<Option<String>, PolicyError> {
+    let Some(card) = proto.metadata_props.iter().find(|p| p.key == crate::MODEL_CARD_METADATA_KEY) else {
+        return Ok(None);
+    };
+    let stored = serde_json::from_str::<serde_json::Value>(&card.value)
+        .ok()
+        .and_then(|v| v.get("graph_sha256").and_then(|d| d.as_str()).map(str::to_string));
+    let Some(stored) = stored else { return Ok(None) };
+    let computed = crate::integrity::graph_sha256(graph);
+    if computed != stored {
+        return Err(PolicyError::Checksum { file: file.to_string(), stored, computed });
+    }
+    Ok(Some(computed))
 }
 
 fn panic_text(p: Box<dyn std::any::Any + Send>) -> String {
@@ -92,6 +120,7 @@ impl PolicyRunner {
         let decode_err = |reason: String| PolicyError::Decode { file: file.to_string(), reason };
         let dims = PolicyDims::from_model_proto(proto, file)?;
         let graph = proto.graph.as_ref().ok_or_else(|| decode_err("no graph".into()))?;
+        let graph_sha256 = verify_graph_digest(proto, graph, file)?;
         let initializers: Vec<&str> = graph.initializer.iter().map(|t| t.name.as_str()).collect();
         let input_order: Vec<&str> =
             graph.input.iter().map(|v| v.name.as_str()).filter(|n| !initializers.contains(n)).collect();
@@ -117,7 +146,14 @@ impl PolicyRunner {
             output_slots,
             plans: Vec::new(),
             properties,
+            graph_sha256,
         })
+    }
+
+    /// The graph's SHA-256 (hex), checked against the embedded model card's on load; `None` for a
+    /// model whose card carries none (exported before the digest existed, or without a card).
+    pub fn graph_sha256(&self) -> Option<&str> {
+        self.graph_sha256.as_deref()
     }
 
     pub fn dims(&self) -> &PolicyDims {

@@ -4,8 +4,15 @@
 //!
 //! Format: `SASAVAN-CKPT\0\0\0\0` (16 bytes), a little-endian u64 header length, the header as
 //! JSON ([`CheckpointHeader`]), then the tensors as little-endian f32 at the offsets the header
-//! lists. Files are written to a temporary name and renamed, so a killed run never leaves a
+//! lists, then a 40-byte checksum trailer: [`CHECKSUM_TAG`] and the SHA-256 of every byte before
+//! it. Files are written to a temporary name and renamed, so a killed run never leaves a
 //! half-written checkpoint behind.
+//!
+//! The trailer came later (issue 23) and is why the format is still version 1: files written
+//! before it end right after the tensors and load as before, unchecked; readers from before it
+//! ignore the trailer (it is whole f32 values past the last tensor), so either build resumes
+//! from either's files. A file with the trailer whose digest does not match, or with bytes
+//! after the tensors that are not a trailer, is an error naming the file.
 
 use crate::config::TrainConfig;
 use crate::optim::{Adam, Moments, NamedTensor};
@@ -17,6 +24,10 @@ use std::path::Path;
 
 const MAGIC: &[u8; 16] = b"SASAVAN-CKPT\0\0\0\0";
 pub const FORMAT_VERSION: u32 = 1;
+/// Starts the checksum trailer; the 32-byte SHA-256 follows.
+pub const CHECKSUM_TAG: &[u8; 8] = b"CKSHA256";
+/// Tag + digest: a whole number of f32 values, so that readers without the trailer skip it.
+const TRAILER_LEN: usize = CHECKSUM_TAG.len() + 32;
 
 /// How to bring an env back to where it was: replay its resets and the current episode.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -82,6 +93,11 @@ pub enum CheckpointError {
     Io { file: String, reason: String },
     #[error("{file}: not a sasavan checkpoint: {reason}")]
     Format { file: String, reason: String },
+    #[error(
+        "{file}: the checkpoint is damaged: its SHA-256 is {computed}, its trailer says {stored} (flipped or \
+         missing bytes); resume from an earlier checkpoint"
+    )]
+    Checksum { file: String, stored: String, computed: String },
 }
 
 impl Checkpoint {
@@ -112,11 +128,36 @@ impl Checkpoint {
         for v in blob {
             out.extend_from_slice(&v.to_le_bytes());
         }
+        let digest = sasavan_policy::integrity::sha256(&out);
+        out.extend_from_slice(CHECKSUM_TAG);
+        out.extend_from_slice(&digest);
         out
+    }
+
+    /// The file without its checksum trailer, once the trailer's digest is checked; a file
+    /// without one (written before the trailer existed) as it is.
+    fn verified_body<'a>(bytes: &'a [u8], file: &str) -> Result<&'a [u8], CheckpointError> {
+        let Some(split) = bytes.len().checked_sub(TRAILER_LEN) else { return Ok(bytes) };
+        let (body, trailer) = bytes.split_at(split);
+        let (tag, stored) = trailer.split_at(CHECKSUM_TAG.len());
+        if tag != CHECKSUM_TAG {
+            return Ok(bytes);
+        }
+        let computed = sasavan_policy::integrity::sha256(body);
+        if computed != stored {
+            let hex = sasavan_policy::integrity::hex;
+            return Err(CheckpointError::Checksum {
+                file: file.to_string(),
+                stored: hex(stored),
+                computed: hex(&computed),
+            });
+        }
+        Ok(body)
     }
 
     pub fn from_bytes(bytes: &[u8], file: &str) -> Result<Checkpoint, CheckpointError> {
         let bad = |reason: String| CheckpointError::Format { file: file.to_string(), reason };
+        let bytes = Self::verified_body(bytes, file)?;
         if bytes.len() < 24 || &bytes[..16] != MAGIC {
             return Err(bad("missing the SASAVAN-CKPT magic".into()));
         }
@@ -137,6 +178,24 @@ impl Checkpoint {
             return Err(bad("tensor data is not a whole number of f32 values".into()));
         }
         let values = blob.len() / 4;
+        // Exactly the tensors: anything after them would be a damaged checksum trailer.
+        let listed = header.tensors.iter().try_fold(0usize, |end, e| {
+            e.shape
+                .iter()
+                .try_fold(1usize, |n, &d| n.checked_mul(d))
+                .and_then(|n| n.checked_add(e.offset))
+                .map(|x| end.max(x))
+        });
+        match listed {
+            Some(listed) if listed < values => {
+                return Err(bad(format!(
+                    "{} bytes follow the last tensor that are not a checksum trailer (a damaged trailer?)",
+                    (values - listed) * 4
+                )))
+            }
+            None => return Err(bad("a tensor's shape or offset overflows".into())),
+            _ => {}
+        }
         let read = |e: &TensorEntry| -> Result<Vec<f32>, CheckpointError> {
             let len: usize = e.shape.iter().product();
             let end = e.offset.checked_add(len).filter(|&x| x <= values).ok_or_else(|| {
@@ -282,6 +341,75 @@ mod tests {
         assert_eq!(back.header.rng, c.header.rng);
         assert_eq!(back.header.envs, c.header.envs);
         assert_eq!(back.to_bytes(), bytes);
+    }
+
+    /// A checkpoint as every build before the checksum trailer wrote it (and the long v2 runs'
+    /// files are): magic, header length, JSON header, the tensors in header order, nothing after.
+    fn legacy_bytes(c: &Checkpoint) -> Vec<u8> {
+        let mut header = c.header.clone();
+        header.adam_steps = c.adam.steps;
+        let mut blob: Vec<f32> = Vec::new();
+        let mut entry = |name: String, shape: Vec<usize>, data: &[f32]| {
+            let e = TensorEntry { name, shape, offset: blob.len() };
+            blob.extend_from_slice(data);
+            e
+        };
+        let mut tensors: Vec<TensorEntry> =
+            c.parameters.iter().map(|p| entry(format!("model/{}", p.path), p.shape.clone(), &p.data)).collect();
+        for (path, m) in &c.adam.moments {
+            tensors.push(entry(format!("adam.first/{path}"), vec![m.first.len()], &m.first));
+            tensors.push(entry(format!("adam.second/{path}"), vec![m.second.len()], &m.second));
+        }
+        tensors.push(entry("gru_state".into(), vec![c.gru_state.len()], &c.gru_state));
+        header.tensors = tensors;
+        let json = serde_json::to_vec(&header).unwrap();
+        let mut out = b"SASAVAN-CKPT\0\0\0\0".to_vec();
+        out.extend_from_slice(&(json.len() as u64).to_le_bytes());
+        out.extend_from_slice(&json);
+        out.extend(blob.iter().flat_map(|v| v.to_le_bytes()));
+        out
+    }
+
+    #[test]
+    fn a_legacy_checkpoint_without_a_checksum_still_loads_exactly() {
+        let c = sample();
+        let legacy = legacy_bytes(&c);
+        let mut back = Checkpoint::from_bytes(&legacy, "old.ckpt").unwrap();
+        assert_eq!(back.header.tensors.len(), 4);
+        back.header.tensors.clear();
+        assert_eq!(back, c);
+        // Today's file is the legacy layout with the 40-byte trailer appended: readers from before
+        // the trailer, which ignore whole f32 values past the last tensor, read it unchanged.
+        let current = c.to_bytes();
+        assert_eq!(&current[..legacy.len()], &legacy[..]);
+        assert_eq!(current.len(), legacy.len() + TRAILER_LEN);
+        assert_eq!(&current[legacy.len()..legacy.len() + 8], CHECKSUM_TAG);
+    }
+
+    #[test]
+    fn a_flipped_byte_anywhere_is_an_error_naming_the_file() {
+        let bytes = sample().to_bytes();
+        // Every byte of the file, header, tensors and trailer alike.
+        for i in 0..bytes.len() {
+            let mut damaged = bytes.clone();
+            damaged[i] ^= 0x10;
+            let e = Checkpoint::from_bytes(&damaged, "flipped.ckpt").map(|_| ()).unwrap_err().to_string();
+            assert!(e.contains("flipped.ckpt"), "byte {i}: {e}");
+        }
+        let mut damaged = bytes.clone();
+        let tensor_byte = bytes.len() - TRAILER_LEN - 5;
+        damaged[tensor_byte] ^= 0x01;
+        let e = Checkpoint::from_bytes(&damaged, "flipped.ckpt").unwrap_err();
+        assert!(matches!(e, CheckpointError::Checksum { .. }), "{e}");
+        assert!(e.to_string().contains("damaged"), "{e}");
+    }
+
+    #[test]
+    fn bytes_after_a_legacy_checkpoints_tensors_are_an_error() {
+        let mut legacy = legacy_bytes(&sample());
+        legacy.extend_from_slice(&[0; 8]);
+        let e = Checkpoint::from_bytes(&legacy, "padded.ckpt").unwrap_err().to_string();
+        assert!(e.contains("padded.ckpt") && e.contains("8 bytes follow"), "{e}");
     }
 
     #[test]

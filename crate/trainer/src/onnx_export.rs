@@ -160,7 +160,8 @@ pub fn policy_dims(model: &AvNavNet, num_classes: usize) -> PolicyDims {
 }
 
 /// Builds the ONNX model of one policy step. `num_classes` sizes `class_logits` when the model
-/// has no classifier; `card` is embedded as metadata.
+/// has no classifier; `card` is embedded as metadata, with `graph_sha256` set to the graph's
+/// digest (a model exported without a card carries no digest).
 pub fn export_policy(model: &AvNavNet, num_classes: usize, card: Option<&ModelCard>) -> pb::ModelProto {
     let model = model.valid();
     let h = model.hidden_size();
@@ -229,8 +230,13 @@ pub fn export_policy(model: &AvNavNet, num_classes: usize, card: Option<&ModelCa
         output: dims.outputs().iter().map(value_info).collect(),
         ..Default::default()
     };
+    // The embedded card carries the graph's digest, which the runner checks on load.
+    let graph_sha256 = sasavan_policy::integrity::graph_sha256(&graph);
     let metadata_props = card
-        .map(|c| vec![pb::StringStringEntryProto { key: MODEL_CARD_METADATA_KEY.into(), value: c.to_json() }])
+        .map(|c| {
+            let card = ModelCard { graph_sha256: Some(graph_sha256), ..c.clone() };
+            vec![pb::StringStringEntryProto { key: MODEL_CARD_METADATA_KEY.into(), value: card.to_json() }]
+        })
         .unwrap_or_default();
     pb::ModelProto {
         ir_version: 8,

@@ -137,6 +137,7 @@ pub fn card_for_checkpoint(ckpt: &Checkpoint, run_dir: Option<&Path>, notes: &st
         parameters: 0,
         metrics: BTreeMap::new(),
         notes: notes.to_string(),
+        graph_sha256: None,
     };
     let as_map = |m: &EpisodeMetrics| -> BTreeMap<String, f64> {
         serde_json::to_value(m)
@@ -179,7 +180,10 @@ pub fn export_checkpoint(checkpoint: &Path, out: &Path, notes: &str) -> Result<(
         std::fs::create_dir_all(dir)
             .map_err(|e| TrainError::Io { file: dir.display().to_string(), reason: e.to_string() })?;
     }
-    let bytes = crate::onnx_export::export_policy_bytes(&model, cfg.model.num_classes, Some(&card));
+    let proto = crate::onnx_export::export_policy(&model, cfg.model.num_classes, Some(&card));
+    // The card next to the file names the graph it describes, as the embedded one does.
+    card.graph_sha256 = proto.graph.as_ref().map(sasavan_policy::integrity::graph_sha256);
+    let bytes = prost::Message::encode_to_vec(&proto);
     write_atomic(out, &bytes)?;
     write_atomic(&card_path(out), card.to_json().as_bytes())?;
     Ok((card, bytes.len() as u64))

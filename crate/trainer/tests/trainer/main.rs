@@ -2,6 +2,7 @@
 //! of code), so one binary instead of four saves three large links in every `cargo xtask test`.
 
 mod learning_beats_random;
+mod model_integrity;
 mod onnx_parity;
 mod real_sound_selection;
 mod resume_is_bit_exact;

@@ -165,7 +165,11 @@ fn burn_policy_wrapper_and_model_card_metadata_survive_export() {
     let bytes = export_policy_bytes(&model, 73, Some(&card));
     let runner = PolicyRunner::from_bytes(&bytes, "card.onnx").unwrap();
     let text = runner.metadata(MODEL_CARD_METADATA_KEY).unwrap();
-    assert_eq!(sasavan_policy::ModelCard::from_json(text, "card").unwrap(), card);
+    // The embedded card is the given one plus the digest of the graph, which loading checked.
+    let digest = runner.graph_sha256().map(str::to_string);
+    assert!(digest.is_some());
+    let with_digest = sasavan_policy::ModelCard { graph_sha256: digest, ..card };
+    assert_eq!(sasavan_policy::ModelCard::from_json(text, "card").unwrap(), with_digest);
     let mut policy = BurnPolicy::new(&model);
     let out = policy.step(1, &vec![0.5; 64 * 64], &vec![0.0; 65 * 26 * 2], &vec![0.0; 128]).unwrap();
     assert_eq!((out.logits.len(), out.state.len(), out.location.len()), (4, 128, 3));
