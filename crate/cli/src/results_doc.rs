@@ -201,11 +201,23 @@ fn bank_text(bank: Bank) -> &'static str {
     }
 }
 
-/// "the budget of 250 updates" or "no budget".
+/// "250 updates", "to convergence (…)" or "no budget".
 fn budget_text(e: &Evaluations) -> String {
     match e.settings.budget_updates {
         Some(b) => format!("{b} updates"),
+        None if e.settings.to_convergence => {
+            "to convergence (each run until its validation SPL stopped improving, or to its last update)".into()
+        }
         None => "no budget (all validated updates)".into(),
+    }
+}
+
+/// Where a run's cost is read: at the shared budget, or where the run ended.
+fn cost_point(e: &Evaluations) -> &'static str {
+    if e.settings.to_convergence {
+        "at its end"
+    } else {
+        "at the budget"
     }
 }
 
@@ -501,10 +513,11 @@ fn table_two(out: &mut String, e: &Evaluations) {
 
 /// Every run: what it is, which checkpoint was selected and what training it took.
 fn runs_table(out: &mut String, e: &Evaluations) {
+    let at = cost_point(e);
     let _ = writeln!(
         out,
         "| Run | Family | Method | Seed | Trained on | Selected update (env steps) | Its validation SPL / SoftSPL | Env \
-         steps at the budget | Wall-clock at the budget | Commit |"
+         steps {at} | Wall-clock {at} | Commit |"
     );
     let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|");
     for r in &e.runs {
@@ -550,12 +563,13 @@ fn runs_table(out: &mut String, e: &Evaluations) {
     let _ = writeln!(out);
     let _ = writeln!(
         out,
-        "*Wall-clock is the run's own training time up to the budget, summed over resumes, on a shared 2-core CPU \
+        "*Wall-clock is the run's own training time {}, summed over resumes, on a shared 2-core CPU \
          machine with other jobs running (two trainings side by side at most times), so it says what a run cost here, \
          not how fast the code is. Commit is what the run's trainer recorded: trainers built before 8bdf3be recorded \
          the working directory's HEAD when the run started, later ones the commit they were built on. Every run \
          computes the same network and PPO update; trainers from 272961e on compute the convolutions as im2col + \
-         matmul (the same sums in another order, about 1.8× faster).*\n"
+         matmul (the same sums in another order, about 1.8× faster).*\n",
+        if e.settings.to_convergence { "up to where it ended" } else { "up to the budget" }
     );
     if !e.shipped.is_empty() {
         let _ = writeln!(
@@ -1126,11 +1140,15 @@ fn analysis(out: &mut String, data: &ResultsData) {
             .collect();
         let _ = writeln!(
             out,
-            "- **Scale.** These are short CPU runs with one budget, {}: {range} env steps per run (at most {} of \
+            "- **Scale.** These are {}: {range} env steps per run (at most {} of \
              wall-clock each on a shared 2-core machine). The reference trains AV-Nav and SA² for {}, so these runs \
              have {} of that. Every test number comes from the first {} episodes of each split; a success rate p \
              from n episodes has a standard error of √(p(1−p)/n), up to {} here.",
-            budget_text(e),
+            if e.settings.to_convergence {
+                format!("CPU runs trained {}", budget_text(e))
+            } else {
+                format!("short CPU runs with one budget, {}", budget_text(e))
+            },
             hours(wall),
             and_list(&budgets.iter().map(|(reference, _)| reference.as_str()).collect::<Vec<_>>()),
             and_list(&budgets.iter().map(|(_, share)| share.as_str()).collect::<Vec<_>>()),
@@ -1652,14 +1670,29 @@ pub fn markdown(data: &ResultsData, figures: &[String]) -> String {
          from the JSON that `sasavan results collect` wrote (`{folder}/`); re-run both to refresh it.\n"
     );
     let _ = writeln!(out, "## Setup\n");
+    let runs_bullet = if e.settings.to_convergence {
+        format!(
+            "- **Runs**: every configuration trains with the same recipe (recipe v2, `docs/recipe-study/`), {}; the \
+             sound set is the union of the training categories of the embedded bank and the recorded pack \
+             (`data.sounds = \"both\"`), less the families a config holds out (`data.held_out_families`). Each \
+             run's checkpoint is the one with the best validation-unheard SPL (SoftSPL breaking ties) among all its \
+             checkpoints, chosen on validation only; test numbers never select, tune or stop anything.",
+            budget_text(e)
+        )
+    } else {
+        format!(
+            "- **Runs**: every configuration trains with the same settings and budget ({}: the schedules of lr \
+             and PPO clip decay as for a 5,000-update run, so every run's first updates are comparable); the sound \
+             set is the union of the training categories of the embedded bank and the recorded pack (`data.sounds = \
+             \"both\"`). Each run's checkpoint is the one with the best validation-unheard SPL (SoftSPL breaking \
+             ties, while no episode succeeds yet) among its checkpoints up to the budget, chosen on validation only; \
+             test numbers never select, tune or stop anything.",
+            budget_text(e)
+        )
+    };
     let _ = writeln!(
         out,
-        "- **Runs**: every configuration trains with the same settings and budget ({}: the schedules of lr \
-         and PPO clip decay as for a 5,000-update run, so every run's first updates are comparable); the sound set \
-         is the union of the training categories of the embedded bank and the recorded pack (`data.sounds = \
-         \"both\"`). Each run's checkpoint is the one with the best validation-unheard SPL (SoftSPL breaking ties, \
-         while no episode succeeds yet) among its checkpoints up to the budget, chosen on validation only; test \
-         numbers never select, tune or stop anything.\n\
+        "{runs_bullet}\n\
          - **Episodes**: the first {} episodes of the committed `test_heard` and `test_unheard` splits \
          (`scenes/episodes/<family>/`) per run, sound bank and split; actions sampled from the policy (seed {}) as \
          the reference evaluates, each episode with its own random stream, so every run meets the same episodes.\n\
@@ -1671,7 +1704,6 @@ pub fn markdown(data: &ResultsData, figures: &[String]) -> String {
          `sasavan_sim::metrics` (success distance 0.2 m, 500-step limit). Random, random with an oracle stop and the \
          shortest-path oracle run on the same episodes of each family.\n\
          - **Seeds**: where a method has several seeds, a cell reads {SPREAD_TEXT}.\n",
-        budget_text(e),
         thousands(u64::from(e.settings.episodes)),
         e.settings.seed
     );
@@ -1716,6 +1748,9 @@ pub fn markdown(data: &ResultsData, figures: &[String]) -> String {
     }
     if let Some(b) = e.settings.budget_updates {
         let _ = write!(collect, " --budget-updates {b}");
+    }
+    if e.settings.to_convergence {
+        collect.push_str(" --to-convergence");
     }
     for r in e.runs.iter().map(|r| &r.run).chain(e.pending.iter().map(|p| &p.run)) {
         let _ = write!(collect, " --run runs/{r}");
@@ -1829,12 +1864,35 @@ mod tests {
     fn evaluations(runs: Vec<RunResults>) -> Evaluations {
         Evaluations {
             format: 1,
-            settings: CollectSettings { episodes: 1000, seed: 0, deterministic: false, budget_updates: Some(250) },
+            settings: CollectSettings {
+                episodes: 1000,
+                seed: 0,
+                deterministic: false,
+                budget_updates: Some(250),
+                to_convergence: false,
+            },
             runs,
             pending: Vec::new(),
             shipped: Vec::new(),
             baselines: Vec::new(),
         }
+    }
+
+    /// Runs compared to convergence are described so: no budget, each run's cost where it ended.
+    #[test]
+    fn runs_to_convergence_say_so_instead_of_a_budget() {
+        let mut e = evaluations(group("av_nav", &[0.4]));
+        e.settings.budget_updates = None;
+        e.settings.to_convergence = true;
+        assert!(budget_text(&e).starts_with("to convergence ("), "{}", budget_text(&e));
+        let mut out = String::new();
+        runs_table(&mut out, &e);
+        assert!(out.contains("Env steps at its end | Wall-clock at its end"), "{out}");
+        assert!(out.contains("training time up to where it ended"), "{out}");
+        e.settings.to_convergence = false;
+        let mut out = String::new();
+        runs_table(&mut out, &e);
+        assert!(out.contains("Env steps at the budget") && out.contains("time up to the budget"), "{out}");
     }
 
     /// A method with several seeds gets an interval estimate: the mean over banks with a 95 %

@@ -119,6 +119,11 @@ pub struct CollectSettings {
     /// Checkpoints were selected among updates ≤ this, so that every run is compared at the same
     /// training budget; `None`: among all validated updates.
     pub budget_updates: Option<u64>,
+    /// Every run trained to convergence (until its validation stopped improving, or to its last
+    /// update) and was evaluated only once it had; each checkpoint is selected among all of its
+    /// validated updates, and each run's cost is what it took to get there.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub to_convergence: bool,
 }
 
 /// Metrics of one (bank, heard/unheard) evaluation.
@@ -525,7 +530,13 @@ mod tests {
         let point = TrainingPoint { update: 250, env_steps: 300_000, wall_clock_s: 2.0 };
         Evaluations {
             format: FORMAT,
-            settings: CollectSettings { episodes: 10, seed: 0, deterministic: false, budget_updates: Some(250) },
+            settings: CollectSettings {
+                episodes: 10,
+                seed: 0,
+                deterministic: false,
+                budget_updates: Some(250),
+                to_convergence: false,
+            },
             runs: vec![RunResults {
                 run: "av_nav_cpu_union".into(),
                 family: "apartment".into(),

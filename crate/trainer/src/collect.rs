@@ -75,6 +75,10 @@ pub struct CollectOptions {
     pub runs: Vec<PathBuf>,
     /// Checkpoints are selected among updates ≤ this; runs short of it are pending.
     pub budget_updates: Option<u64>,
+    /// Compare the runs trained to convergence instead of at one budget: a run counts once it
+    /// has ended ([`at_convergence`]) and its checkpoint is selected among all its validated
+    /// updates; runs still training are pending. Excludes `budget_updates`.
+    pub to_convergence: bool,
     pub curve_episodes: u32,
     /// At most this many checkpoints per run, evenly spaced (the first and the last included).
     pub curve_points: u32,
@@ -176,7 +180,8 @@ struct Run {
     config: TrainConfig,
     method: &'static str,
     records: Vec<UpdateRecord>,
-    /// The run at the budget; `None` while it has not reached it.
+    /// The run at the budget (or where it ended, to convergence); `None` while it has not got
+    /// there.
     at_budget: Option<TrainingPoint>,
 }
 
@@ -185,7 +190,7 @@ fn training_point(r: &UpdateRecord) -> TrainingPoint {
 }
 
 /// Reads a run folder (`config.toml`, `metrics.jsonl`); errors name the file and field.
-fn load_run(dir: &Path, budget: Option<u64>) -> Result<Run> {
+fn load_run(dir: &Path, budget: Option<u64>, to_convergence: bool) -> Result<Run> {
     let name = dir
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -193,7 +198,7 @@ fn load_run(dir: &Path, budget: Option<u64>) -> Result<Run> {
     let config = TrainConfig::from_file(&dir.join("config.toml"))
         .with_context(|| format!("run {name}: the run folder's config.toml names its method, family and seed"))?;
     let records = read_run_metrics(dir)?;
-    let at_budget = at_budget(&records, budget);
+    let at_budget = if to_convergence { at_convergence(&config, &records) } else { at_budget(&records, budget) };
     Ok(Run { dir: dir.to_path_buf(), name, method: publish::method_name(&config), config, records, at_budget })
 }
 
@@ -204,6 +209,29 @@ fn at_budget(records: &[UpdateRecord], budget: Option<u64>) -> Option<TrainingPo
         None => records.last().map(training_point),
         Some(b) => records.iter().find(|r| r.update == b).map(training_point),
     }
+}
+
+/// Where the run ended, once it has trained to convergence: its last update is the config's
+/// `num_updates`, or its validation plateaued there (`train::plateaued`, the rule the trainer
+/// stops by); `None` while it is still training (or was stopped by hand before either).
+fn at_convergence(config: &TrainConfig, records: &[UpdateRecord]) -> Option<TrainingPoint> {
+    let last = records.last()?;
+    let ended = last.update >= config.run.num_updates
+        || crate::train::plateaued(&config.run, best_validated_update(records), last.update);
+    ended.then(|| training_point(last))
+}
+
+/// The update of the best validation in `records`, by the trainer's own rule
+/// (`publish::better_validation`: SPL, SoftSPL breaking ties), first one on ties.
+fn best_validated_update(records: &[UpdateRecord]) -> Option<u64> {
+    let mut best: Option<(u64, f32, f32)> = None;
+    for r in records {
+        let Some(v) = &r.val else { continue };
+        if publish::better_validation(v, best.map(|(_, spl, softspl)| (spl, softspl))) {
+            best = Some((r.update, v.spl, v.softspl));
+        }
+    }
+    best.map(|(update, _, _)| update)
 }
 
 /// A run's selected checkpoint, loaded, with the digest that keys its cached evaluation.
@@ -452,7 +480,11 @@ fn first(n: u32, data: &Dataset) -> Vec<u32> {
 /// Runs every selected part and writes its file; returns the files written.
 pub fn collect(options: &CollectOptions) -> Result<Vec<PathBuf>> {
     let models = load_models(&options.models_index)?;
-    let runs: Vec<Run> = options.runs.iter().map(|d| load_run(d, options.budget_updates)).collect::<Result<_>>()?;
+    let runs: Vec<Run> = options
+        .runs
+        .iter()
+        .map(|d| load_run(d, options.budget_updates, options.to_convergence))
+        .collect::<Result<_>>()?;
     let mut written = Vec::new();
     for part in &options.parts {
         let started = Instant::now();
@@ -576,11 +608,15 @@ fn evaluations(runs: &[Run], shipped: Vec<ShippedModel>, options: &CollectOption
     for run in runs {
         if run.at_budget.is_none() {
             let updates = run.records.last().map_or(0, |r| r.update);
-            eprintln!(
-                "{}: at update {updates} of the budget {}: pending, not evaluated",
-                run.name,
-                budget.map_or("—".into(), |b| b.to_string())
-            );
+            if options.to_convergence {
+                eprintln!("{}: at update {updates}, still training (not converged): pending, not evaluated", run.name);
+            } else {
+                eprintln!(
+                    "{}: at update {updates} of the budget {}: pending, not evaluated",
+                    run.name,
+                    budget.map_or("—".into(), |b| b.to_string())
+                );
+            }
             pending.push(PendingRun {
                 run: run.name.clone(),
                 family: run.config.data.family.clone(),
@@ -671,6 +707,7 @@ fn evaluations(runs: &[Run], shipped: Vec<ShippedModel>, options: &CollectOption
             seed: options.seed,
             deterministic: false,
             budget_updates: budget,
+            to_convergence: options.to_convergence,
         },
         runs: out,
         pending,
@@ -1174,15 +1211,47 @@ mod tests {
     }
 
     #[test]
+    fn a_run_counts_as_converged_once_validation_plateaued_or_its_last_update_is_done() {
+        let mut config = TrainConfig::default();
+        config.run.num_updates = 400;
+        config.run.validation_interval = 50;
+        config.run.early_stop_validations = 3;
+        // Validation SPL rises to update 100, then stays lower: plateaued at 250 (150, 200, 250).
+        let spl_at = |u: u64| if u <= 100 { u as f32 / 200.0 } else { 0.3 };
+        let records = |last: u64| -> Vec<UpdateRecord> {
+            (1..=last)
+                .map(|u| {
+                    let mut r = record(u);
+                    if u % 50 == 0 {
+                        r.val = Some(EpisodeMetrics { spl: spl_at(u), softspl: 0.5, ..Default::default() });
+                    }
+                    r
+                })
+                .collect()
+        };
+        assert_eq!(best_validated_update(&records(300)), Some(100));
+        assert_eq!(at_convergence(&config, &records(249)), None, "two validations without a better one: training");
+        assert_eq!(
+            at_convergence(&config, &records(250)).map(|p| p.update),
+            Some(250),
+            "plateaued: the trainer stops here"
+        );
+        config.run.early_stop_validations = 0;
+        assert_eq!(at_convergence(&config, &records(399)), None, "no early stop: training until num_updates");
+        let end = at_convergence(&config, &records(400)).expect("its last update");
+        assert_eq!((end.update, end.env_steps), (400, 480_000), "the cost is the whole run's");
+    }
+
+    #[test]
     fn a_run_folder_without_its_files_is_an_error_naming_them() {
         let dir = temp_dir("run");
-        let err = format!("{:#}", load_run(&dir, Some(250)).err().expect("no config.toml"));
+        let err = format!("{:#}", load_run(&dir, Some(250), false).err().expect("no config.toml"));
         assert!(err.contains(&dir.join("config.toml").display().to_string()), "{err}");
         std::fs::write(dir.join("config.toml"), TrainConfig::default().to_toml()).unwrap();
-        let err = format!("{:#}", load_run(&dir, Some(250)).err().expect("no metrics.jsonl"));
+        let err = format!("{:#}", load_run(&dir, Some(250), false).err().expect("no metrics.jsonl"));
         assert!(err.contains(&dir.join("metrics.jsonl").display().to_string()), "{err}");
         std::fs::write(dir.join("metrics.jsonl"), "{\"update\": \"one\"}\n").unwrap();
-        let err = format!("{:#}", load_run(&dir, Some(250)).err().expect("a malformed line"));
+        let err = format!("{:#}", load_run(&dir, Some(250), false).err().expect("a malformed line"));
         assert!(err.contains("metrics.jsonl") && err.contains("line 1") && err.contains("update"), "{err}");
         let _ = std::fs::remove_dir_all(&dir);
     }

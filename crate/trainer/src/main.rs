@@ -236,9 +236,14 @@ enum ResultsCommand {
         #[arg(long = "run")]
         runs: Vec<PathBuf>,
         /// Select each run's checkpoint among updates ≤ N, and evaluate only runs that reached N
-        /// (so every row has the same training budget). Required with --run.
-        #[arg(long)]
+        /// (so every row has the same training budget). With --run, this or --to-convergence.
+        #[arg(long, conflicts_with = "to_convergence")]
         budget_updates: Option<u64>,
+        /// Compare the runs trained to convergence: evaluate only runs that ended (validation
+        /// plateaued for the config's early_stop_validations, or all num_updates done), each at
+        /// its best validated checkpoint over the whole run; runs still training are pending.
+        #[arg(long)]
+        to_convergence: bool,
         /// Test-unheard episodes per checkpoint on the learning curves.
         #[arg(long, default_value_t = 100)]
         curve_episodes: u32,
@@ -407,6 +412,7 @@ fn main() -> Result<()> {
                     episodes,
                     runs,
                     budget_updates,
+                    to_convergence,
                     curve_episodes,
                     curve_points,
                     consistency_tasks,
@@ -415,8 +421,11 @@ fn main() -> Result<()> {
                     parallel,
                 },
         } => {
-            if !runs.is_empty() && budget_updates.is_none() {
-                bail!("--budget-updates is required with --run: the runs are compared at one training budget");
+            if !runs.is_empty() && budget_updates.is_none() && !to_convergence {
+                bail!(
+                    "--run needs --budget-updates N (the runs compared at one training budget) or --to-convergence \
+                     (each run once it has ended)"
+                );
             }
             let parts = if only.is_empty() {
                 vec![
@@ -435,6 +444,7 @@ fn main() -> Result<()> {
                 episodes,
                 runs,
                 budget_updates,
+                to_convergence,
                 curve_episodes,
                 curve_points,
                 consistency_tasks,
