@@ -4,7 +4,7 @@
 use std::collections::{BTreeMap, BTreeSet};
 
 use sasavan_sim::audio::bank::{bank_digest, SoundBank, SoundFamily, SoundSplit, CLIP_PEAK};
-use sasavan_sim::audio::decode::{category_from_path, decode_clip, resample, DecodeError};
+use sasavan_sim::audio::decode::{category_from_path, decode_clip, resample, DecodeError, DecodeFailure};
 use sasavan_sim::rng::Pcg32;
 
 const SR: u32 = 16_000;
@@ -448,6 +448,147 @@ fn corrupt_truncated_and_empty_files_are_errors_not_panics() {
             let mut junk = prefix.to_vec();
             junk.extend((0..len).map(|_| rng.next_u32() as u8));
             assert!(decode_clip(&junk, "junk", SR).is_err());
+        }
+    }
+}
+
+/// A WAV file from its parts: `fmt ` fields, extra chunks before `data`, and sizes that may lie.
+struct WavParts {
+    tag: u16,
+    channels: u16,
+    rate: u32,
+    block_align: u16,
+    bits: u16,
+    before_data: Vec<u8>,
+    data: Vec<u8>,
+    data_size: Option<u32>,
+}
+
+impl WavParts {
+    fn mono16() -> Self {
+        let data = (0..8_000u32).flat_map(|k| ((k % 100) as i16 * 100).to_le_bytes()).collect();
+        WavParts {
+            tag: 1,
+            channels: 1,
+            rate: SR,
+            block_align: 2,
+            bits: 16,
+            before_data: Vec::new(),
+            data,
+            data_size: None,
+        }
+    }
+
+    fn bytes(&self) -> Vec<u8> {
+        let mut body = b"WAVEfmt ".to_vec();
+        body.extend(16u32.to_le_bytes());
+        body.extend(self.tag.to_le_bytes());
+        body.extend(self.channels.to_le_bytes());
+        body.extend(self.rate.to_le_bytes());
+        body.extend((self.rate.wrapping_mul(u32::from(self.block_align))).to_le_bytes());
+        body.extend(self.block_align.to_le_bytes());
+        body.extend(self.bits.to_le_bytes());
+        body.extend(&self.before_data);
+        body.extend(b"data");
+        body.extend(self.data_size.unwrap_or(self.data.len() as u32).to_le_bytes());
+        body.extend(&self.data);
+        let mut out = b"RIFF".to_vec();
+        out.extend((body.len() as u32).to_le_bytes());
+        out.extend(body);
+        out
+    }
+}
+
+#[test]
+fn malformed_wav_headers_are_errors_not_panics() {
+    let good = WavParts::mono16();
+    assert!(decode_clip(&good.bytes(), "good.wav", SR).is_ok());
+    let absurd_chunk = [b"junk".as_slice(), &0xFFFF_FFF0u32.to_le_bytes(), b"xx"].concat();
+    let cases: Vec<(&str, Vec<u8>, &str)> = vec![
+        ("truncated.wav", good.bytes()[..20].to_vec(), "fmt.size"),
+        ("riff-only.wav", good.bytes()[..10].to_vec(), "RIFF"),
+        ("zero-channels.wav", WavParts { channels: 0, ..WavParts::mono16() }.bytes(), "fmt.channels"),
+        ("many-channels.wav", WavParts { channels: 65_535, ..WavParts::mono16() }.bytes(), "fmt.channels"),
+        ("rate-0.wav", WavParts { rate: 0, ..WavParts::mono16() }.bytes(), "fmt.sample_rate"),
+        ("rate-huge.wav", WavParts { rate: u32::MAX, ..WavParts::mono16() }.bytes(), "fmt.sample_rate"),
+        ("bits-7.wav", WavParts { bits: 7, block_align: 1, ..WavParts::mono16() }.bytes(), "fmt.bits_per_sample"),
+        ("bits-0.wav", WavParts { bits: 0, block_align: 0, ..WavParts::mono16() }.bytes(), "fmt.bits_per_sample"),
+        ("float-16.wav", WavParts { tag: 3, ..WavParts::mono16() }.bytes(), "fmt.bits_per_sample"),
+        ("align-0.wav", WavParts { block_align: 0, ..WavParts::mono16() }.bytes(), "fmt.block_align"),
+        ("align-3.wav", WavParts { block_align: 3, ..WavParts::mono16() }.bytes(), "fmt.block_align"),
+        ("absurd-chunk.wav", WavParts { before_data: absurd_chunk, ..WavParts::mono16() }.bytes(), "chunk.size"),
+        ("data-past-end.wav", WavParts { data_size: Some(10_000_000), ..WavParts::mono16() }.bytes(), "data.size"),
+        ("huge-length.wav", WavParts { data_size: Some(u32::MAX), ..WavParts::mono16() }.bytes(), "data.size"),
+    ];
+    for (name, bytes, field) in cases {
+        let err = decode_clip(&bytes, name, SR).expect_err(name);
+        let text = err.to_string();
+        assert!(text.contains(name) && text.contains(field), "{name}: {text}");
+        assert!(matches!(err.reason, DecodeFailure::Header { .. }), "{name}: {text}");
+    }
+    // A declared length past the bound is refused from the header, before any decoding.
+    let mut long = WavParts { rate: 1_000, ..WavParts::mono16() };
+    long.data = vec![0; 2 * 1_000 * 601];
+    let err = decode_clip(&long.bytes(), "long.wav", SR).expect_err("601 s");
+    assert_eq!(err.reason, DecodeFailure::TooLong);
+}
+
+#[test]
+fn malformed_flac_and_ogg_headers_name_the_field() {
+    let mut flac = TONE_FLAC.to_vec();
+    // STREAMINFO bytes 10..: sample rate (20 bits) = 0.
+    flac[8 + 10] = 0;
+    flac[8 + 11] = 0;
+    flac[8 + 12] &= 0x0f;
+    let err = decode_clip(&flac, "rate-0.flac", SR).expect_err("rate 0");
+    assert!(err.to_string().contains("STREAMINFO.sample_rate"), "{err}");
+    let mut flac = TONE_FLAC.to_vec();
+    flac[8] = 0;
+    flac[9] = 0;
+    let err = decode_clip(&flac, "block-0.flac", SR).expect_err("block 0");
+    assert!(err.to_string().contains("STREAMINFO.block_size"), "{err}");
+
+    let body = 27 + usize::from(TONE_OGG[26]);
+    assert_eq!(&TONE_OGG[body..body + 7], b"\x01vorbis");
+    let mut ogg = TONE_OGG.to_vec();
+    ogg[body + 11] = 0;
+    let err = decode_clip(&ogg, "mono-0.ogg", SR).expect_err("0 channels");
+    assert!(err.to_string().contains("vorbis.audio_channels"), "{err}");
+    let mut ogg = TONE_OGG.to_vec();
+    ogg[body + 12..body + 16].copy_from_slice(&0u32.to_le_bytes());
+    let err = decode_clip(&ogg, "rate-0.ogg", SR).expect_err("rate 0");
+    assert!(err.to_string().contains("vorbis.audio_sample_rate"), "{err}");
+}
+
+/// Every single-byte and 32-bit-field corruption of the first 64 bytes of a WAV, FLAC and Ogg
+/// file, and random multi-byte ones, decodes or is an error; none panics.
+#[test]
+fn corrupted_sound_headers_never_panic() {
+    let wav = WavParts::mono16().bytes();
+    let mut rng = Pcg32::new(23, 1);
+    for (seed, name) in [(wav.as_slice(), "x.wav"), (TONE_FLAC, "x.flac"), (TONE_OGG, "x.ogg")] {
+        let head = seed.len().min(64);
+        for at in 0..head {
+            for value in [0u8, 1, 2, 7, 0x7f, 0x80, 0xfe, 0xff] {
+                let mut bad = seed.to_vec();
+                bad[at] = value;
+                let _ = decode_clip(&bad, name, SR);
+            }
+            for value in [0u32, 1, 0x7fff_ffff, 0xffff_ffff] {
+                let mut bad = seed.to_vec();
+                let end = (at + 4).min(bad.len());
+                bad[at..end].copy_from_slice(&value.to_le_bytes()[..end - at]);
+                let _ = decode_clip(&bad, name, SR);
+            }
+        }
+        for _ in 0..300 {
+            let mut bad = seed.to_vec();
+            for _ in 0..1 + rng.below(6) {
+                let at = rng.below(head as u32) as usize;
+                bad[at] = rng.next_u32() as u8;
+            }
+            let cut = bad.len() - rng.below(bad.len() as u32 / 2) as usize;
+            let _ = decode_clip(&bad[..cut], name, SR);
         }
     }
 }

@@ -26,6 +26,13 @@ use symphonia::core::probe::Hint;
 
 /// Files longer than this are refused (a compressed file can expand enormously).
 pub const MAX_FILE_SECONDS: u32 = 600;
+/// Most decoded frames a file may give, whatever its rate: 600 s at 48 kHz, so that a 384 kHz
+/// file cannot take 0.9 GB of samples (128 MiB of `f32` at most).
+pub const MAX_DECODED_FRAMES: u64 = 600 * 48_000;
+/// Largest sound file accepted, bytes (10 minutes of 48 kHz stereo 32-bit float is 230 MB).
+pub const MAX_FILE_BYTES: u64 = 256 << 20;
+/// Most channels a file may have (the container formats' own limit is 32 or fewer).
+pub const MAX_CHANNELS: u16 = 32;
 /// Sample rates accepted for files and targets.
 pub const SAMPLE_RATE_RANGE_HZ: core::ops::RangeInclusive<u32> = 1_000..=384_000;
 /// Copies of a short file start at least this far apart.
@@ -48,6 +55,10 @@ pub enum DecodeFailure {
     Empty,
     #[error("not a supported audio file (WAV, OGG Vorbis, FLAC): {0}")]
     Format(String),
+    #[error("the file is {0} bytes; at most {MAX_FILE_BYTES} are accepted")]
+    FileTooLarge(u64),
+    #[error("malformed header: {field}: {reason}")]
+    Header { field: &'static str, reason: String },
     #[error("it has no audio track")]
     NoTrack,
     #[error("unsupported codec: {0}")]
@@ -60,7 +71,7 @@ pub enum DecodeFailure {
     Truncated { expected: u64, got: u64 },
     #[error("it holds no audio samples")]
     NoSamples,
-    #[error("longer than {MAX_FILE_SECONDS} s")]
+    #[error("longer than {MAX_FILE_SECONDS} s (or {MAX_DECODED_FRAMES} frames)")]
     TooLong,
     #[error("unsupported target sample rate {0} Hz")]
     TargetRate(u32),
@@ -111,6 +122,10 @@ pub fn decode_mono(bytes: &[u8], file_name: &str) -> Result<(Vec<f32>, u32), Dec
     if bytes.is_empty() {
         return Err(DecodeFailure::Empty);
     }
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(DecodeFailure::FileTooLarge(bytes.len() as u64));
+    }
+    header::check(bytes)?;
     let source = MediaSourceStream::new(Box::new(Cursor::new(bytes.to_vec())), Default::default());
     let mut hint = Hint::new();
     if let Some((_, ext)) = file_name.rsplit_once('.') {
@@ -128,7 +143,7 @@ pub fn decode_mono(bytes: &[u8], file_name: &str) -> Result<(Vec<f32>, u32), Dec
         .sample_rate
         .filter(|r| SAMPLE_RATE_RANGE_HZ.contains(r))
         .ok_or(DecodeFailure::SampleRate(params.sample_rate))?;
-    let max_frames = u64::from(MAX_FILE_SECONDS) * u64::from(rate);
+    let max_frames = (u64::from(MAX_FILE_SECONDS) * u64::from(rate)).min(MAX_DECODED_FRAMES);
     let mut decoder = symphonia::default::get_codecs()
         .make(&params, &DecoderOptions::default())
         .map_err(|e| DecodeFailure::Codec(e.to_string()))?;
@@ -173,6 +188,199 @@ pub fn decode_mono(bytes: &[u8], file_name: &str) -> Result<(Vec<f32>, u32), Dec
         return Err(DecodeFailure::Corrupt("non-finite samples".into()));
     }
     Ok((mono, rate))
+}
+
+/// Header checks run before symphonia sees the bytes: it panics on some malformed headers (a WAV
+/// sample rate of 0 divides by zero in its time base), and a panic in wasm aborts the page. Each
+/// failure names the header field.
+mod header {
+    use super::{DecodeFailure, MAX_CHANNELS, MAX_DECODED_FRAMES, MAX_FILE_SECONDS, SAMPLE_RATE_RANGE_HZ};
+
+    fn bad(field: &'static str, reason: impl Into<String>) -> DecodeFailure {
+        DecodeFailure::Header { field, reason: reason.into() }
+    }
+
+    fn u16_le(b: &[u8], at: usize) -> u16 {
+        u16::from_le_bytes([b[at], b[at + 1]])
+    }
+
+    fn u32_le(b: &[u8], at: usize) -> u32 {
+        u32::from_le_bytes([b[at], b[at + 1], b[at + 2], b[at + 3]])
+    }
+
+    fn rate(field: &'static str, hz: u32) -> Result<(), DecodeFailure> {
+        if SAMPLE_RATE_RANGE_HZ.contains(&hz) {
+            Ok(())
+        } else {
+            Err(bad(field, format!("{hz} Hz is outside {SAMPLE_RATE_RANGE_HZ:?}")))
+        }
+    }
+
+    fn length(frames: u64, hz: u32) -> Result<(), DecodeFailure> {
+        if frames > MAX_DECODED_FRAMES || frames > u64::from(MAX_FILE_SECONDS) * u64::from(hz) {
+            return Err(DecodeFailure::TooLong);
+        }
+        Ok(())
+    }
+
+    /// Checks the header of a WAV, FLAC or Ogg Vorbis file; other bytes are left to the probe.
+    pub(super) fn check(b: &[u8]) -> Result<(), DecodeFailure> {
+        if b.starts_with(b"RIFF") {
+            wav(b)
+        } else if b.starts_with(b"fLaC") {
+            flac(b)
+        } else if b.starts_with(b"OggS") {
+            ogg(b)
+        } else {
+            Ok(())
+        }
+    }
+
+    /// RIFF/WAVE: every chunk inside the file, one valid `fmt ` before `data`.
+    fn wav(b: &[u8]) -> Result<(), DecodeFailure> {
+        if b.len() < 12 {
+            return Err(bad("RIFF", format!("the file is {} bytes, shorter than a RIFF header (12)", b.len())));
+        }
+        if &b[8..12] != b"WAVE" {
+            return Err(bad("RIFF.form", "not WAVE"));
+        }
+        let mut at = 12usize;
+        let mut block_align = None;
+        let mut rate_hz = 0;
+        while at < b.len() {
+            if b.len() - at < 8 {
+                return Err(bad(
+                    "chunk",
+                    format!("{} stray bytes at offset {at}, too few for a chunk header", b.len() - at),
+                ));
+            }
+            let id = &b[at..at + 4];
+            let size = u64::from(u32_le(b, at + 4));
+            let body = at + 8;
+            let left = (b.len() - body) as u64;
+            match id {
+                b"fmt " => {
+                    if size > left {
+                        return Err(bad("fmt.size", format!("{size} bytes declared, {left} follow")));
+                    }
+                    let (align, hz) = wav_fmt(&b[body..body + size as usize])?;
+                    block_align = Some(align);
+                    rate_hz = hz;
+                }
+                b"data" => {
+                    let Some(align) = block_align else {
+                        return Err(bad("data", "comes before the fmt chunk"));
+                    };
+                    if size > left {
+                        return Err(bad("data.size", format!("{size} bytes declared, {left} follow")));
+                    }
+                    return length(size / u64::from(align), rate_hz);
+                }
+                _ if size > left => {
+                    let name = String::from_utf8_lossy(id).into_owned();
+                    return Err(bad("chunk.size", format!("chunk \"{name}\" declares {size} bytes, {left} follow")));
+                }
+                _ => {}
+            }
+            // Chunks are padded to an even length.
+            at = body.saturating_add(size as usize + (size as usize & 1));
+        }
+        Err(bad("data", "no data chunk"))
+    }
+
+    /// The `fmt ` chunk: returns the block alignment and the sample rate.
+    fn wav_fmt(f: &[u8]) -> Result<(u16, u32), DecodeFailure> {
+        if f.len() < 16 {
+            return Err(bad("fmt.size", format!("{} bytes, at least 16 needed", f.len())));
+        }
+        let mut tag = u16_le(f, 0);
+        let channels = u16_le(f, 2);
+        let hz = u32_le(f, 4);
+        let align = u16_le(f, 12);
+        let bits = u16_le(f, 14);
+        if channels == 0 || channels > MAX_CHANNELS {
+            return Err(bad("fmt.channels", format!("{channels}, expected 1 to {MAX_CHANNELS}")));
+        }
+        rate("fmt.sample_rate", hz)?;
+        if tag == 0xFFFE {
+            // WAVE_FORMAT_EXTENSIBLE: the coded bits here, the valid bits and real tag after.
+            if f.len() < 40 {
+                return Err(bad("fmt.size", format!("{} bytes, an extensible fmt chunk needs 40", f.len())));
+            }
+            let valid = u16_le(f, 18);
+            if valid == 0 || valid > bits {
+                return Err(bad("fmt.valid_bits_per_sample", format!("{valid} with {bits} bits per sample")));
+            }
+            tag = u16_le(f, 24);
+        }
+        let ok = match tag {
+            1 => matches!(bits, 8 | 16 | 24 | 32),
+            3 => matches!(bits, 32 | 64),
+            6 | 7 => bits == 8,
+            _ => return Err(DecodeFailure::Codec(format!("WAV format tag {tag:#06x}"))),
+        };
+        if !ok {
+            return Err(bad("fmt.bits_per_sample", format!("{bits} is not valid for format tag {tag}")));
+        }
+        let want = u32::from(channels) * u32::from(bits / 8);
+        if u32::from(align) != want {
+            return Err(bad("fmt.block_align", format!("{align}, but {channels} channels of {bits} bits need {want}")));
+        }
+        Ok((align, hz))
+    }
+
+    /// FLAC: the STREAMINFO block that must come first.
+    fn flac(b: &[u8]) -> Result<(), DecodeFailure> {
+        if b.len() < 8 + 34 {
+            return Err(bad("STREAMINFO", "the file ends before its stream info"));
+        }
+        if b[4] & 0x7f != 0 || u32::from_be_bytes([0, b[5], b[6], b[7]]) != 34 {
+            return Err(bad("STREAMINFO", "the first metadata block is not a 34-byte stream info"));
+        }
+        let s = &b[8..42];
+        let (min_block, max_block) = (u16::from_be_bytes([s[0], s[1]]), u16::from_be_bytes([s[2], s[3]]));
+        if min_block < 16 || max_block < min_block {
+            return Err(bad(
+                "STREAMINFO.block_size",
+                format!("{min_block}..{max_block} samples, expected 16 ≤ min ≤ max"),
+            ));
+        }
+        let packed = u64::from_be_bytes([s[10], s[11], s[12], s[13], s[14], s[15], s[16], s[17]]);
+        let hz = (packed >> 44) as u32;
+        let bits = ((packed >> 36) & 0x1f) as u32 + 1;
+        let frames = packed & 0xf_ffff_ffff;
+        rate("STREAMINFO.sample_rate", hz)?;
+        if bits < 4 {
+            return Err(bad("STREAMINFO.bits_per_sample", format!("{bits}, expected 4 to 32")));
+        }
+        length(frames, hz)
+    }
+
+    /// Ogg: the first page must carry a whole Vorbis identification header.
+    fn ogg(b: &[u8]) -> Result<(), DecodeFailure> {
+        if b.len() < 27 {
+            return Err(bad("page", "the file ends inside the first page header"));
+        }
+        let segments = usize::from(b[26]);
+        let body = 27 + segments;
+        if b.len() < body {
+            return Err(bad("page.segments", "the file ends inside the first segment table"));
+        }
+        let packet = &b[body..];
+        if !packet.starts_with(b"\x01vorbis") {
+            // Not Vorbis: the probe reports what it is.
+            return Ok(());
+        }
+        if packet.len() < 30 {
+            return Err(bad("vorbis.identification", "the file ends inside the identification header"));
+        }
+        let channels = packet[11];
+        let hz = u32_le(packet, 12);
+        if channels == 0 || u16::from(channels) > MAX_CHANNELS {
+            return Err(bad("vorbis.audio_channels", format!("{channels}, expected 1 to {MAX_CHANNELS}")));
+        }
+        rate("vorbis.audio_sample_rate", hz)
+    }
 }
 
 /// Exactly one second at `to_hz` from `mono` at `from_hz` (rates already validated), by the
