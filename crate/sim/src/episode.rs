@@ -19,6 +19,8 @@ use std::io::{Read, Write};
 /// SoundSpaces' filters (sound-spaces issue #12).
 pub const MIN_GEODESIC_M: f32 = 4.0;
 pub const MIN_GEODESIC_TO_EUCLIDEAN: f32 = 1.1;
+/// Largest accepted |‖start_rotation‖ − 1| (files round to about 7 digits).
+pub const MAX_QUATERNION_NORM_ERROR: f32 = 1e-3;
 /// Range of sound-source heights above the floor, metres.
 pub const SOURCE_HEIGHT_RANGE_M: (f32, f32) = (0.2, 2.2);
 
@@ -146,9 +148,25 @@ fn node_of(scene: &Scene, p: [f32; 3], file: &str, field: &str) -> Result<NodeId
     })
 }
 
-/// Checks an episode against `scene` and resolves its nodes. `field` prefixes error paths,
-/// e.g. `episodes[12]`.
+/// Checks an episode against `scene` and resolves its nodes. Every value a metric reads is
+/// checked against the graph: start ≠ goal, `geodesic_distance` (SPL), `num_action` (SNA), a
+/// unit `start_rotation`. `field` prefixes error paths, e.g. `episodes[12]`.
 pub fn resolve_episode(
+    scene: &Scene,
+    scene_index: u32,
+    episode: &Episode,
+    file: &str,
+    field: &str,
+) -> Result<ResolvedEpisode, EpisodeError> {
+    resolve(scene, scene_index, episode, file, field).map_err(|e| match e {
+        EpisodeError::Invalid { file, field, reason } => {
+            EpisodeError::Invalid { file, field, reason: format!("{reason} (episode_id \"{}\")", episode.episode_id) }
+        }
+        other => other,
+    })
+}
+
+fn resolve(
     scene: &Scene,
     scene_index: u32,
     episode: &Episode,
@@ -163,6 +181,15 @@ pub fn resolve_episode(
         ));
     }
     let start_node = node_of(scene, episode.start_position, file, &format!("{field}.start_position"))?;
+    let q = episode.start_rotation;
+    let norm = libm::sqrtf(q.iter().map(|v| v * v).sum::<f32>());
+    if !norm.is_finite() || (norm - 1.0).abs() > MAX_QUATERNION_NORM_ERROR {
+        return Err(invalid(
+            file,
+            format!("{field}.start_rotation"),
+            format!("{q:?} is not a unit quaternion (norm {norm})"),
+        ));
+    }
     let rotation = Rotation::from_quaternion(episode.start_rotation).ok_or_else(|| {
         invalid(
             file,
@@ -173,6 +200,13 @@ pub fn resolve_episode(
     let goal_field = format!("{field}.goals");
     let goal = episode.goals.first().ok_or_else(|| invalid(file, &goal_field, "an episode needs one goal"))?;
     let goal_node = node_of(scene, goal.position, file, &format!("{goal_field}[0].position"))?;
+    if goal_node == start_node {
+        return Err(invalid(
+            file,
+            format!("{goal_field}[0].position"),
+            "is the start's node; an episode must need at least one move",
+        ));
+    }
     let h = episode.info.source_height_m;
     if !h.is_finite() || !(0.0..=scene.ceiling_height_m()).contains(&h) {
         return Err(invalid(
@@ -189,11 +223,25 @@ pub fn resolve_episode(
             format!("is {} but the scene's graph gives {geodesic}", episode.info.geodesic_distance),
         ));
     }
+    let start = Pose { node: start_node, rotation };
+    // SNA divides by it, so a wrong value skews the metric silently.
+    let fewest = min_actions(scene, start, goal_node);
+    if fewest != Some(episode.info.num_action) {
+        return Err(invalid(
+            file,
+            format!("{field}.info.num_action"),
+            format!(
+                "is {} but the scene's graph needs {} (turns, moves and the final STOP)",
+                episode.info.num_action,
+                fewest.map_or("more than any path: unreachable".into(), |a| a.to_string())
+            ),
+        ));
+    }
     let g = scene.nav.position(goal_node);
     Ok(ResolvedEpisode {
         episode: episode.clone(),
         scene_index,
-        start: Pose { node: start_node, rotation },
+        start,
         goal: goal_node,
         source_position: Vec3::new(g.x, h, g.y),
     })

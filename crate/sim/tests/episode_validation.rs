@@ -1,0 +1,92 @@
+//! Pins the checks an episode passes when it is loaded against its scenes: every value a metric
+//! reads agrees with the navigation graph, and every committed dataset passes them.
+
+use sasavan_sim::env::{AudioGoalEnv, EnvConfig};
+use sasavan_sim::episode::{generate_episodes, Episode, EpisodeDataset};
+use sasavan_sim::scene_gen::{generate_scene, Family, Split};
+use sasavan_sim::Scene;
+use std::path::Path;
+use std::sync::Arc;
+
+fn scene() -> Arc<Scene> {
+    Arc::new(Scene::from_file(generate_scene(Family::Apartment, Split::Train, 0), "gen").expect("scene"))
+}
+
+/// The error of loading `episodes` with the second one changed by `tamper`.
+fn error_with(tamper: impl Fn(&mut Episode)) -> String {
+    let scene = scene();
+    let mut episodes = generate_episodes(&scene, 3, 7, 0);
+    tamper(&mut episodes[1]);
+    let mut config = EnvConfig::default();
+    config.audio.enabled = false;
+    match AudioGoalEnv::new(vec![scene], &episodes, config, "tampered.json") {
+        Ok(_) => panic!("the tampered episode was accepted: {:?}", episodes[1]),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn episode_values_that_feed_metrics_are_checked_against_the_graph() {
+    let named = |e: &str, field: &str| {
+        assert!(e.starts_with("tampered.json: ") && e.contains(field) && e.contains("episode_id \"1\""), "{e}");
+    };
+    // A num_action above the truth would let a perfect agent score SNA below 1, one below it above 1.
+    for delta in [1i64, -1, 1000] {
+        let e = error_with(|ep| ep.info.num_action = (i64::from(ep.info.num_action) + delta).max(0) as u32);
+        named(&e, "episodes[1].info.num_action");
+        assert!(e.contains("the scene's graph needs"), "{e}");
+    }
+    let e = error_with(|ep| {
+        ep.goals[0].position = ep.start_position;
+        ep.info.geodesic_distance = 0.0;
+        ep.info.num_action = 1;
+    });
+    named(&e, "episodes[1].goals[0].position");
+    assert!(e.contains("start's node"), "{e}");
+    // Scaled quaternions encode the same yaw, but the file is not what Habitat writes.
+    for scale in [0.5f32, 2.0, 0.0] {
+        let e = error_with(|ep| ep.start_rotation = ep.start_rotation.map(|v| v * scale));
+        named(&e, "episodes[1].start_rotation");
+        assert!(e.contains("unit quaternion"), "{e}");
+    }
+    let e = error_with(|ep| ep.start_rotation = [f32::NAN, 0.0, 0.0, 1.0]);
+    named(&e, "episodes[1].start_rotation");
+    let e = error_with(|ep| ep.info.geodesic_distance += 0.5);
+    named(&e, "episodes[1].info.geodesic_distance");
+}
+
+#[test]
+fn every_committed_episode_passes_the_checks_against_its_split_scenes() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
+    for family in ["apartment", "house"] {
+        for (split, datasets) in [
+            ("train", &["train"][..]),
+            ("val", &["val_heard", "val_unheard"]),
+            ("test", &["test_heard", "test_unheard"]),
+        ] {
+            let mut paths: Vec<_> = std::fs::read_dir(root.join(family).join(split))
+                .expect("scene folder")
+                .map(|e| e.expect("entry").path())
+                .collect();
+            paths.sort();
+            let scenes: Vec<Arc<Scene>> = paths
+                .iter()
+                .map(|p| {
+                    let bytes = std::fs::read(p).expect("scene");
+                    Arc::new(Scene::from_json(&bytes, &p.display().to_string()).unwrap_or_else(|e| panic!("{e}")))
+                })
+                .collect();
+            for name in datasets {
+                let path = root.join("episodes").join(family).join(format!("{name}.json.gz"));
+                let file = path.display().to_string();
+                let bytes = std::fs::read(&path).expect("episodes");
+                let ds = EpisodeDataset::from_bytes(&bytes, &file).unwrap_or_else(|e| panic!("{e}"));
+                let mut config = EnvConfig::default();
+                config.audio.enabled = false;
+                if let Err(e) = AudioGoalEnv::new(scenes.clone(), &ds.episodes, config, &file) {
+                    panic!("{e}");
+                }
+            }
+        }
+    }
+}
