@@ -25,6 +25,18 @@ pub enum PolicyError {
          missing bytes; export it again)"
     )]
     Checksum { file: String, stored: String, computed: String },
+    #[error(
+        "{file}: weight \"{tensor}\" holds {value} at index {index}: a model with NaN or infinite weights cannot \
+         be evaluated (a diverged training run, or a damaged file)"
+    )]
+    NonFiniteWeight { file: String, tensor: String, index: usize, value: f64 },
+    #[error("{file}: input \"{name}\" of batch item {item} is {value}; the inputs must be finite")]
+    NonFiniteInput { file: String, name: &'static str, item: usize, value: f32 },
+    #[error(
+        "{file}: output \"{name}\" of batch item {item} is {value}: the policy's arithmetic overflowed on finite \
+         inputs; its actions and metrics would be meaningless, so the step is refused"
+    )]
+    NonFiniteOutput { file: String, name: &'static str, item: usize, value: f32 },
 }
 
 /// What one step returns, flat row-major, for a batch of `batch`.
@@ -76,6 +88,21 @@ pub struct PolicyRunner {
     graph_sha256: Option<String>,
 }
 
+/// Refuses NaN or infinite values in the graph's initializers and in its `Constant` nodes.
+fn check_weights_finite(graph: &pb::GraphProto, file: &str) -> Result<(), PolicyError> {
+    let constants = graph.node.iter().flat_map(|n| n.attribute.iter().filter_map(move |a| Some((n, a.t.as_ref()?))));
+    let tensors = graph.initializer.iter().map(|t| (t.name.clone(), t)).chain(constants.map(|(n, t)| {
+        let name = if n.name.is_empty() { format!("{} node constant", n.op_type) } else { n.name.clone() };
+        (name, t)
+    }));
+    for (tensor, t) in tensors {
+        if let Some((index, value)) = crate::integrity::first_non_finite_in_tensor(t) {
+            return Err(PolicyError::NonFiniteWeight { file: file.to_string(), tensor, index, value });
+        }
+    }
+    Ok(())
+}
+
 /// Checks the graph against the digest its embedded model card carries, and returns that
 /// digest. A card without one (or no card, or one that is not JSON: its readers report that)
 /// passes unchecked, as models exported before the digest existed do.
@@ -121,6 +148,7 @@ impl PolicyRunner {
         let dims = PolicyDims::from_model_proto(proto, file)?;
         let graph = proto.graph.as_ref().ok_or_else(|| decode_err("no graph".into()))?;
         let graph_sha256 = verify_graph_digest(proto, graph, file)?;
+        check_weights_finite(graph, file)?;
         let initializers: Vec<&str> = graph.initializer.iter().map(|t| t.name.as_str()).collect();
         let input_order: Vec<&str> =
             graph.input.iter().map(|v| v.name.as_str()).filter(|n| !initializers.contains(n)).collect();
@@ -227,6 +255,12 @@ impl PolicyRunner {
                 });
             }
         }
+        for (spec, data) in specs.iter().zip([depth, spectrogram, state]) {
+            if let Some((i, value)) = crate::integrity::first_non_finite(data) {
+                let (file, name, item) = (self.file.clone(), spec.name, i / spec.len(1).max(1));
+                return Err(PolicyError::NonFiniteInput { file, name, item, value });
+            }
+        }
         let plan = self.plan(batch)?;
         let run_err = |reason: String| PolicyError::Run { file: self.file.clone(), reason };
         let mut inputs: Vec<Option<TValue>> = vec![None, None, None];
@@ -252,7 +286,12 @@ impl PolicyRunner {
                     spec.shape(batch)
                 )));
             }
-            flat.push(view.iter().copied().collect());
+            let values: Vec<f32> = view.iter().copied().collect();
+            if let Some((i, value)) = crate::integrity::first_non_finite(&values) {
+                let (file, name, item) = (self.file.clone(), spec.name, i / spec.len(1).max(1));
+                return Err(PolicyError::NonFiniteOutput { file, name, item, value });
+            }
+            flat.push(values);
         }
         let mut it = flat.into_iter();
         let mut next = || it.next().unwrap_or_default();

@@ -212,6 +212,10 @@ impl Checkpoint {
         let mut gru_state = None;
         for e in &header.tensors {
             let data = read(e)?;
+            // Training stops before it saves non-finite weights, so these mean a damaged file.
+            if let Some((i, v)) = sasavan_policy::integrity::first_non_finite(&data) {
+                return Err(bad(format!("tensor \"{}\" holds {v} at index {i}: NaN or infinite values", e.name)));
+            }
             if let Some(path) = e.name.strip_prefix("model/") {
                 parameters.push(NamedTensor { path: path.to_string(), shape: e.shape.clone(), data });
             } else if let Some(path) = e.name.strip_prefix("adam.first/") {
@@ -402,6 +406,20 @@ mod tests {
         let e = Checkpoint::from_bytes(&damaged, "flipped.ckpt").unwrap_err();
         assert!(matches!(e, CheckpointError::Checksum { .. }), "{e}");
         assert!(e.to_string().contains("damaged"), "{e}");
+    }
+
+    /// NaN weights with a matching checksum (or in a legacy file) are still refused: training never
+    /// saves them, so they mean a damaged file.
+    #[test]
+    fn nan_or_infinite_tensors_are_an_error_naming_the_file_and_tensor() {
+        let mut c = sample();
+        c.parameters[0].data[1] = f32::NAN;
+        let e = Checkpoint::from_bytes(&c.to_bytes(), "nan.ckpt").unwrap_err().to_string();
+        assert!(e.contains("nan.ckpt") && e.contains("model/a.weight") && e.contains("NaN"), "{e}");
+        let mut c = sample();
+        c.gru_state[0] = f32::NEG_INFINITY;
+        let e = Checkpoint::from_bytes(&legacy_bytes(&c), "inf.ckpt").unwrap_err().to_string();
+        assert!(e.contains("inf.ckpt") && e.contains("gru_state"), "{e}");
     }
 
     #[test]

@@ -215,6 +215,25 @@ fn position(env: &AudioGoalEnv, info: &StepInfo) -> [f32; 2] {
     [p.x, p.y]
 }
 
+/// Stops an evaluation whose policy produced NaN or infinite outputs: every action and metric
+/// after that would be noise, so none is reported.
+fn check_outputs_finite(policy: &str, out: &BatchOutput, active: &[usize], slots: &[Slot]) -> Result<(), String> {
+    let parts =
+        [("action logits", &out.logits), ("recurrent state", &out.state), ("location prediction", &out.location)];
+    for (what, values) in parts {
+        let per_item = values.len() / active.len().max(1);
+        if let Some((i, value)) = sasavan_policy::integrity::first_non_finite(values) {
+            let episode = active.get(i / per_item.max(1)).and_then(|&k| slots[k].active.as_ref());
+            let index = episode.map_or(0, |r| r.index);
+            return Err(format!(
+                "{policy}: its {what} are {value} in episode {index}: evaluation stopped, no metrics are reported \
+                 for a policy with NaN or infinite outputs"
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Evaluates `policy` on episodes `indices` of the given scenes/episodes.
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate(
@@ -278,6 +297,7 @@ pub fn evaluate(
             }
         }
         let out = policy.step(active.len(), &depth, &spec, &state)?;
+        check_outputs_finite(&policy.name(), &out, &active, &slots)?;
         for (b, &k) in active.iter().enumerate() {
             states[k * hidden..(k + 1) * hidden].copy_from_slice(&out.state[b * hidden..(b + 1) * hidden]);
             let slot = &mut slots[k];

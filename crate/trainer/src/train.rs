@@ -923,6 +923,48 @@ mod tests {
         assert_eq!(d.stops_on_goal, successes, "{d:?}");
     }
 
+    /// A learning rate of 10³⁰ makes the first update's weights huge but finite, and the second
+    /// update's losses infinite or NaN: training stops there with `NotFinite`, and `latest.ckpt`
+    /// still holds update 1, finite, loadable and resumable.
+    #[test]
+    fn a_non_finite_loss_stops_training_and_keeps_the_last_good_checkpoint() {
+        let out = std::env::temp_dir().join(format!("sasavan-nan-guard-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&out);
+        let mut config = small_config();
+        config.ppo.lr = 1e30;
+        config.ppo.use_linear_lr_decay = false;
+        // One Adam step per update, so that update 1's losses all come from the initial weights.
+        config.ppo.ppo_epoch = 1;
+        config.run.checkpoint_interval = 1;
+        config.run.num_updates = 6;
+        let options = TrainOptions { out_dir: out.clone(), progress_bar: false, ..TrainOptions::default() };
+        let e = run_training(Some(config), &options).err().unwrap();
+        let TrainError::NotFinite { update, .. } = &e else { panic!("{e}") };
+        assert!(e.to_string().contains("latest.ckpt") && e.to_string().contains("last good checkpoint"), "{e}");
+        let latest = Checkpoint::load(&out.join("latest.ckpt")).unwrap();
+        assert_eq!(latest.header.progress.updates, update - 1, "no checkpoint from the failing update");
+        assert!(latest.parameters.iter().all(|p| p.data.iter().all(|v| v.is_finite())));
+        let periodic = out.join("checkpoints").join(format!("ckpt-{update:06}.ckpt"));
+        assert!(!periodic.exists(), "{} was written from non-finite weights", periodic.display());
+        assert!(Trainer::resume(latest, "latest.ckpt").is_ok());
+        let _ = std::fs::remove_dir_all(&out);
+    }
+
+    /// Validation stops with a clear message when the policy's outputs are not finite, instead
+    /// of sampling from NaN logits and reporting the metrics.
+    #[test]
+    fn non_finite_policy_outputs_stop_validation_with_a_clear_message() {
+        let mut config = small_config();
+        config.run.validation_interval = 2;
+        let mut trainer = Trainer::new(config).unwrap();
+        assert!(trainer.validate().unwrap().is_some());
+        trainer.model = crate::optim::map_parameters(trainer.model.clone(), |path, _, v| {
+            Some(if path == "actor.bias" { vec![f32::NAN; v.len()] } else { v })
+        });
+        let e = trainer.validate().err().map(|e| e.to_string()).unwrap_or_default();
+        assert!(e.contains("action logits") && e.contains("NaN") && e.contains("evaluation stopped"), "{e}");
+    }
+
     #[test]
     fn a_num_classes_that_disagrees_with_the_library_is_rejected() {
         let mut config = small_config();
