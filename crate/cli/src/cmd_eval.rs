@@ -27,7 +27,8 @@ pub struct EvalArgs {
     /// Agent: random, random-oracle-stop, shortest-path, or all.
     #[arg(long, default_value = "all")]
     agent: String,
-    /// Evaluate only the first N episodes (default: all of the split).
+    /// Evaluate only the first N episodes (default: all of the split); only those are read
+    /// from the file.
     #[arg(long)]
     limit: Option<u32>,
     /// An episode file (.json or .json.gz) instead of the committed split.
@@ -85,7 +86,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
             } else {
                 args.scene.iter().map(|p| data::load_scene(p).map(Arc::new)).collect::<Result<_>>()?
             };
-            (scenes, data::load_episodes(path)?, path.display().to_string())
+            (scenes, data::load_first_episodes(path, args.limit)?, path.display().to_string())
         }
         None => {
             let dataset = match (args.split.as_str(), args.sounds.as_str()) {
@@ -98,7 +99,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
             let scenes = data::load_scenes(&args.family, &args.split)?;
             (
                 scenes,
-                data::load_episodes(&path).context("run `sasavan episodes generate`?")?,
+                data::load_first_episodes(&path, args.limit).context("run `sasavan episodes generate`?")?,
                 path.display().to_string(),
             )
         }

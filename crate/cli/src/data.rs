@@ -2,8 +2,10 @@
 //! datasets under `scenes/episodes/{family}/{split}.json.gz`.
 
 use anyhow::{bail, Context, Result};
-use sasavan_sim::episode::{Episode, EpisodeDataset};
+use sasavan_sim::episode::{Episode, EpisodeDataset, MAX_EPISODE_FILE_BYTES};
+use sasavan_sim::scene::MAX_SCENE_FILE_BYTES;
 use sasavan_sim::Scene;
+use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -35,7 +37,7 @@ pub fn check_family_split(family: &str, split: &str) -> Result<()> {
 
 /// Loads and validates one scene file.
 pub fn load_scene(path: &Path) -> Result<Scene> {
-    let bytes = std::fs::read(path).with_context(|| format!("reading scene {}", path.display()))?;
+    let bytes = read_bounded(path, MAX_SCENE_FILE_BYTES as u64, "scene")?;
     Ok(Scene::from_json(&bytes, &path.display().to_string())?)
 }
 
@@ -66,8 +68,32 @@ pub fn episodes_path(family: &str, dataset: &str) -> PathBuf {
 
 /// Reads an episode dataset file (JSON or gzip JSON).
 pub fn load_episodes(path: &Path) -> Result<Vec<Episode>> {
-    let bytes = std::fs::read(path).with_context(|| format!("reading episodes {}", path.display()))?;
-    Ok(EpisodeDataset::from_bytes(&bytes, &path.display().to_string())?.episodes)
+    load_first_episodes(path, None)
+}
+
+/// Reads the first `limit` episodes of a dataset file (all without one); parsing and
+/// decompression stop at the limit.
+pub fn load_first_episodes(path: &Path, limit: Option<u32>) -> Result<Vec<Episode>> {
+    let bytes = read_bounded(path, MAX_EPISODE_FILE_BYTES, "episodes")?;
+    let file = path.display().to_string();
+    let dataset = match limit {
+        Some(n) => EpisodeDataset::first_from_bytes(&bytes, &file, n)?,
+        None => EpisodeDataset::from_bytes(&bytes, &file)?,
+    };
+    Ok(dataset.episodes)
+}
+
+/// Reads at most `max` bytes of `path` (through `Read::take`); a longer file is an error that
+/// names it, before anything is parsed.
+fn read_bounded(path: &Path, max: u64, what: &str) -> Result<Vec<u8>> {
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(max + 1).read_to_end(&mut bytes))
+        .with_context(|| format!("reading {what} {}", path.display()))?;
+    if bytes.len() as u64 > max {
+        bail!("{}: larger than {max} bytes, the most a {what} file may have", path.display());
+    }
+    Ok(bytes)
 }
 
 /// Writes `bytes` atomically (temporary file + rename), creating parent folders.

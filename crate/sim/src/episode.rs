@@ -21,6 +21,12 @@ pub const MIN_GEODESIC_M: f32 = 4.0;
 pub const MIN_GEODESIC_TO_EUCLIDEAN: f32 = 1.1;
 /// Largest accepted |‖start_rotation‖ − 1| (files round to about 7 digits).
 pub const MAX_QUATERNION_NORM_ERROR: f32 = 1e-3;
+/// Most bytes of JSON an episode file may hold after decompression, read through
+/// `Read::take` so that a small gzip bomb cannot fill memory (the committed 20,000-episode
+/// training sets are 5.5 MB).
+pub const MAX_EPISODE_FILE_BYTES: u64 = 128 << 20;
+/// Most episodes a file may hold (20× the committed training sets; about 100 MB in memory).
+pub const MAX_EPISODES: usize = 400_000;
 /// Range of sound-source heights above the floor, metres.
 pub const SOURCE_HEIGHT_RANGE_M: (f32, f32) = (0.2, 2.2);
 
@@ -82,6 +88,8 @@ pub enum EpisodeError {
     Invalid { file: String, field: String, reason: String },
     #[error("{file}: not a gzip file or corrupt gzip data: {reason}")]
     Gzip { file: String, reason: String },
+    #[error("{file}: more than {MAX_EPISODE_FILE_BYTES} bytes of JSON (after decompression), the most an episode file may hold")]
+    TooLarge { file: String },
 }
 
 fn invalid(file: &str, field: impl Into<String>, reason: impl Into<String>) -> EpisodeError {
@@ -91,22 +99,13 @@ fn invalid(file: &str, field: impl Into<String>, reason: impl Into<String>) -> E
 impl EpisodeDataset {
     /// Parses JSON or gzip-compressed JSON (detected by the gzip magic bytes).
     pub fn from_bytes(bytes: &[u8], file: &str) -> Result<EpisodeDataset, EpisodeError> {
-        let json;
-        let text: &[u8] = if bytes.starts_with(&[0x1f, 0x8b]) {
-            let mut out = Vec::new();
-            flate2::read::GzDecoder::new(bytes)
-                .read_to_end(&mut out)
-                .map_err(|e| EpisodeError::Gzip { file: file.to_string(), reason: e.to_string() })?;
-            json = out;
-            &json
-        } else {
-            bytes
-        };
-        let mut de = serde_json::Deserializer::from_slice(text);
-        serde_path_to_error::deserialize(&mut de).map_err(|e| {
-            let path = e.path().to_string();
-            invalid(file, if path == "." { "(document)".to_string() } else { path }, e.into_inner().to_string())
-        })
+        read_dataset(bytes, file, None)
+    }
+
+    /// The first `count` episodes only: parsing (and decompression) stops there, so the rest of
+    /// the file is neither read nor checked.
+    pub fn first_from_bytes(bytes: &[u8], file: &str, count: u32) -> Result<EpisodeDataset, EpisodeError> {
+        read_dataset(bytes, file, Some(count as usize))
     }
 
     /// Canonical JSON text (one episode per line, so diffs stay readable).
@@ -126,6 +125,135 @@ impl EpisodeDataset {
         // Writing to a Vec cannot fail.
         let _ = enc.write_all(self.to_json().as_bytes());
         enc.finish().unwrap_or_default()
+    }
+}
+
+fn read_dataset(bytes: &[u8], file: &str, limit: Option<usize>) -> Result<EpisodeDataset, EpisodeError> {
+    if !bytes.starts_with(&[0x1f, 0x8b]) {
+        if bytes.len() as u64 > MAX_EPISODE_FILE_BYTES {
+            return Err(EpisodeError::TooLarge { file: file.to_string() });
+        }
+        return parse_dataset(&mut serde_json::Deserializer::from_slice(bytes), file, limit);
+    }
+    // Streamed: the JSON text is never held, and a limit stops the decompression too.
+    let mut capped = flate2::read::GzDecoder::new(bytes).take(MAX_EPISODE_FILE_BYTES + 1);
+    let parsed =
+        parse_dataset(&mut serde_json::Deserializer::from_reader(std::io::BufReader::new(&mut capped)), file, limit);
+    if capped.limit() == 0 {
+        return Err(EpisodeError::TooLarge { file: file.to_string() });
+    }
+    parsed
+}
+
+fn parse_dataset<'de, R: serde_json::de::Read<'de>>(
+    de: &mut serde_json::Deserializer<R>,
+    file: &str,
+    limit: Option<usize>,
+) -> Result<EpisodeDataset, EpisodeError> {
+    let mut episodes = Vec::new();
+    let mut stopped = false;
+    let mut track = serde_path_to_error::Track::new();
+    let seed = DatasetSeed { limit, episodes: &mut episodes, stopped: &mut stopped };
+    let parsed =
+        serde::de::DeserializeSeed::deserialize(seed, serde_path_to_error::Deserializer::new(&mut *de, &mut track));
+    let parsed = match parsed {
+        Err(_) if stopped => Ok(()),
+        Ok(()) => de.end(),
+        Err(e) => Err(e),
+    };
+    match parsed {
+        Ok(()) => Ok(EpisodeDataset { episodes }),
+        Err(e) if e.is_io() => Err(EpisodeError::Gzip { file: file.to_string(), reason: e.to_string() }),
+        Err(e) => {
+            let path = track.path().to_string();
+            Err(invalid(file, if path == "." { "(document)".to_string() } else { path }, e.to_string()))
+        }
+    }
+}
+
+/// `{"episodes": [...]}` read into `episodes`, at most `limit` of them and never more than
+/// [`MAX_EPISODES`]. Reaching `limit` sets `stopped` and returns an error, the one way to end a
+/// serde parse early.
+struct DatasetSeed<'a> {
+    limit: Option<usize>,
+    episodes: &'a mut Vec<Episode>,
+    stopped: &'a mut bool,
+}
+
+impl<'de> serde::de::DeserializeSeed<'de> for DatasetSeed<'_> {
+    type Value = ();
+
+    fn deserialize<D: serde::Deserializer<'de>>(self, deserializer: D) -> Result<(), D::Error> {
+        deserializer.deserialize_map(self)
+    }
+}
+
+impl<'de> serde::de::Visitor<'de> for DatasetSeed<'_> {
+    type Value = ();
+
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("an object {\"episodes\": [...]}")
+    }
+
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<(), A::Error> {
+        let mut seen = false;
+        while let Some(key) = map.next_key::<String>()? {
+            if key != "episodes" {
+                map.next_value::<serde::de::IgnoredAny>()?;
+                continue;
+            }
+            if seen {
+                return Err(serde::de::Error::duplicate_field("episodes"));
+            }
+            seen = true;
+            map.next_value_seed(EpisodeList {
+                limit: self.limit,
+                episodes: &mut *self.episodes,
+                stopped: &mut *self.stopped,
+            })?;
+        }
+        if !seen {
+            return Err(serde::de::Error::missing_field("episodes"));
+        }
+        Ok(())
+    }
+}
+
+struct EpisodeList<'a> {
+    limit: Option<usize>,
+    episodes: &'a mut Vec<Episode>,
+    stopped: &'a mut bool,
+}
+
+impl<'de> serde::de::DeserializeSeed<'de> for EpisodeList<'_> {
+    type Value = ();
+
+    fn deserialize<D: serde::Deserializer<'de>>(self, deserializer: D) -> Result<(), D::Error> {
+        deserializer.deserialize_seq(self)
+    }
+}
+
+impl<'de> serde::de::Visitor<'de> for EpisodeList<'_> {
+    type Value = ();
+
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a list of episodes")
+    }
+
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<(), A::Error> {
+        loop {
+            if self.limit.is_some_and(|l| self.episodes.len() >= l) {
+                *self.stopped = true;
+                return Err(serde::de::Error::custom("episode limit reached"));
+            }
+            let Some(episode) = seq.next_element::<Episode>()? else { return Ok(()) };
+            if self.episodes.len() >= MAX_EPISODES {
+                return Err(serde::de::Error::custom(format!(
+                    "more than {MAX_EPISODES} episodes, the most a file may hold"
+                )));
+            }
+            self.episodes.push(episode);
+        }
     }
 }
 

@@ -209,10 +209,24 @@ pub const MIN_NAV_NODES: usize = 10;
 /// Most grid points the rooms' bounding box may span; building the graph visits each one, so
 /// this bounds the work a hostile file can cause (a 700 m² house at 1 m has under 1,000).
 pub const MAX_GRID_POINTS: f64 = 4.0e6;
+/// Largest scene file, bytes (the committed scenes are under 40 KB).
+pub const MAX_SCENE_FILE_BYTES: usize = 16 << 20;
+/// Most rooms, walls and furniture pieces a scene may list (the committed maxima are 20, 61
+/// and 88); depth rays and acoustic paths test every wall and piece, so these bound the work.
+pub const MAX_ROOMS: usize = 1_000;
+pub const MAX_WALLS: usize = 10_000;
+pub const MAX_FURNITURE: usize = 10_000;
 
 impl Scene {
     /// Parses and validates scene JSON. `file` names the source in error messages.
     pub fn from_json(bytes: &[u8], file: &str) -> Result<Scene, SceneError> {
+        if bytes.len() > MAX_SCENE_FILE_BYTES {
+            return Err(SceneError {
+                file: file.to_string(),
+                field: "(document)".into(),
+                reason: format!("{} bytes; a scene file may have at most {MAX_SCENE_FILE_BYTES}", bytes.len()),
+            });
+        }
         let mut de = serde_json::Deserializer::from_slice(bytes);
         let parsed: Result<SceneFile, _> = serde_path_to_error::deserialize(&mut de);
         let scene_file = parsed.map_err(|e| {
@@ -316,6 +330,15 @@ impl Validator<'_> {
         }
         if file.name.trim().is_empty() {
             return Err(self.err("name", "must not be empty"));
+        }
+        for (field, count, max) in [
+            ("rooms", file.rooms.len(), MAX_ROOMS),
+            ("walls", file.walls.len(), MAX_WALLS),
+            ("furniture", file.furniture.len(), MAX_FURNITURE),
+        ] {
+            if count > max {
+                return Err(self.err(field, format!("{count} entries; at most {max} are supported")));
+            }
         }
         self.finite_in("grid_m", file.grid_m, 0.1, 2.0)?;
         self.finite_in("ceiling_height_m", file.ceiling_height_m, 2.0, 6.0)?;

@@ -90,3 +90,65 @@ fn every_committed_episode_passes_the_checks_against_its_split_scenes() {
         }
     }
 }
+
+fn gzip(text: &[u8]) -> Vec<u8> {
+    use std::io::Write;
+    let mut enc = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+    enc.write_all(text).expect("in memory");
+    enc.finish().expect("in memory")
+}
+
+#[test]
+fn a_gzip_bomb_is_refused_at_the_decompressed_size_limit() {
+    use sasavan_sim::episode::{EpisodeError, MAX_EPISODE_FILE_BYTES};
+    let mut text = b"{\"episodes\": [".to_vec();
+    text.resize(MAX_EPISODE_FILE_BYTES as usize + 1024, b' ');
+    text.extend(b"]}");
+    let bomb = gzip(&text);
+    assert!(bomb.len() < 1 << 20, "{} bytes", bomb.len());
+    let err = EpisodeDataset::from_bytes(&bomb, "bomb.json.gz").expect_err("too large");
+    assert_eq!(err, EpisodeError::TooLarge { file: "bomb.json.gz".into() });
+    assert!(err.to_string().starts_with("bomb.json.gz: more than"), "{err}");
+    // The same text uncompressed is refused by its length.
+    let err = EpisodeDataset::from_bytes(&text, "big.json").expect_err("too large");
+    assert_eq!(err, EpisodeError::TooLarge { file: "big.json".into() });
+}
+
+#[test]
+fn a_file_with_more_episodes_than_the_limit_is_refused() {
+    use sasavan_sim::episode::MAX_EPISODES;
+    let one = serde_json::to_string(&generate_episodes(&scene(), 1, 7, 0)[0]).expect("json");
+    let mut text = String::from("{\"episodes\": [");
+    text.push_str(&one);
+    for _ in 0..MAX_EPISODES {
+        text.push(',');
+        text.push_str(&one);
+    }
+    text.push_str("]}");
+    let err = EpisodeDataset::from_bytes(text.as_bytes(), "many.json").expect_err("too many");
+    let err = err.to_string();
+    assert!(err.starts_with(&format!("many.json: episodes: more than {MAX_EPISODES} episodes")), "{err}");
+}
+
+#[test]
+fn first_episodes_stop_the_parse_before_the_rest_of_the_file() {
+    // More than the 8 KiB a buffered reader reads ahead.
+    let episodes = generate_episodes(&scene(), 100, 7, 0);
+    assert_eq!(episodes.len(), 100);
+    let json = EpisodeDataset { episodes: episodes.clone() }.to_json();
+    // Cut inside the last episode: the whole file is an error, its first two are not.
+    let cut = &json[..json.rfind("\"scene_id\"").expect("a last episode")];
+    for (bytes, file) in [(cut.as_bytes().to_vec(), "cut.json"), (gzip(cut.as_bytes()), "cut.json.gz")] {
+        assert!(EpisodeDataset::from_bytes(&bytes, file).is_err(), "{file}");
+        let first = EpisodeDataset::first_from_bytes(&bytes, file, 2).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(first.episodes, episodes[..2]);
+    }
+    // A gzip stream corrupted after the first episodes: decompression never reaches the damage.
+    let mut gz = gzip(json.as_bytes());
+    let n = gz.len();
+    gz[n - 8..].fill(0);
+    assert!(EpisodeDataset::from_bytes(&gz, "crc.json.gz").is_err());
+    assert_eq!(EpisodeDataset::first_from_bytes(&gz, "crc.json.gz", 1).map(|d| d.episodes.len()), Ok(1));
+    let full = EpisodeDataset::first_from_bytes(json.as_bytes(), "all.json", 1000).expect("fewer than the limit");
+    assert_eq!(full.episodes, episodes);
+}

@@ -160,6 +160,21 @@ fn absurd_numbers_are_rejected() {
 }
 
 #[test]
+fn scene_size_limits_are_errors_naming_the_field() {
+    use sasavan_sim::scene::{MAX_FURNITURE, MAX_ROOMS, MAX_SCENE_FILE_BYTES, MAX_WALLS};
+    for (field, max) in [("rooms", MAX_ROOMS), ("walls", MAX_WALLS), ("furniture", MAX_FURNITURE)] {
+        let result = load_edited(|v| {
+            let first = v[field][0].clone();
+            v[field] = Value::Array(vec![first; max + 1]);
+        });
+        assert_rejected(result, field, "at most");
+    }
+    let mut huge = EXAMPLE.as_bytes().to_vec();
+    huge.resize(MAX_SCENE_FILE_BYTES + 1, b' ');
+    assert_rejected(Scene::from_json(&huge, FILE), "(document)", "at most");
+}
+
+#[test]
 fn wall_thickness_must_be_positive() {
     assert_rejected(load_edited(|v| v["walls"][2]["thickness_m"] = json!(-0.1)), "walls[2].thickness_m", "outside");
     assert_rejected(load_edited(|v| v["walls"][2]["thickness_m"] = json!(0.0)), "walls[2].thickness_m", "outside");
