@@ -175,7 +175,7 @@ pub fn rir(args: RirArgs) -> Result<()> {
     let fs = rir.sample_rate_hz;
     let arrivals = renderer.arrivals(args.pose.source, receiver);
     let count = |f: fn(&ArrivalKind) -> bool| arrivals.iter().filter(|a| f(&a.kind)).count();
-    println!(
+    say!(
         "source {:?} → listener {:?} facing {}°: {} samples ({:.3} s) at {fs} Hz",
         args.pose.source.to_array(),
         receiver.to_array(),
@@ -183,7 +183,7 @@ pub fn rir(args: RirArgs) -> Result<()> {
         rir.len(),
         rir.duration_s()
     );
-    println!(
+    say!(
         "paths: {} direct, {} reflections, {} door-diffracted, {} door-reflected, {} through walls",
         count(|k| *k == ArrivalKind::Direct),
         count(|k| matches!(k, ArrivalKind::Reflection { .. })),
@@ -196,7 +196,7 @@ pub fn rir(args: RirArgs) -> Result<()> {
         .filter(|a| !matches!(a.kind, ArrivalKind::Transmission { .. }))
         .min_by(|a, b| a.delay_s.total_cmp(&b.delay_s))
     {
-        println!(
+        say!(
             "first arrival: {:?}, {:.3} m, {:.2} ms (sample {})",
             first.kind,
             first.length_m,
@@ -208,20 +208,20 @@ pub fn rir(args: RirArgs) -> Result<()> {
     let edc = analysis::schroeder_decay_db(&energy_curve);
     let t30 = analysis::decay_time_from_edc(&edc, fs, -5.0, -35.0);
     match t30 {
-        Some(t) => println!("T30 (Schroeder, both ears): {t:.3} s"),
-        None => println!("T30: the response does not decay by 35 dB"),
+        Some(t) => say!("T30 (Schroeder, both ears): {t:.3} s"),
+        None => say!("T30: the response does not decay by 35 dB"),
     }
     let rooms = renderer.room_acoustics();
     for (name, point) in [("source", args.pose.source), ("listener", receiver)] {
         if let Some(r) = rooms.get(renderer.room_of(point) as usize) {
-            println!("{name} room \"{}\": {:.1} m³, RT60 125 Hz…4 kHz {:.2?} s", r.name, r.volume_m3, r.rt60_s);
+            say!("{name} room \"{}\": {:.1} m³, RT60 125 Hz…4 kHz {:.2?} s", r.name, r.volume_m3, r.rt60_s);
         }
     }
     draw_rir_png(&rir, &edc, t30, &args.output)?;
-    println!("wrote {}", args.output.display());
+    say!("wrote {}", args.output.display());
     if let Some(path) = &args.wav {
         write_wav(path, &[&rir.left, &rir.right], fs, WavFormat::Float32)?;
-        println!("wrote {}", path.display());
+        say!("wrote {}", path.display());
     }
     Ok(())
 }
@@ -235,7 +235,7 @@ pub fn listen(args: ListenArgs) -> Result<()> {
     let format = if args.pcm16 { WavFormat::Pcm16 } else { WavFormat::Float32 };
     write_wav(&args.output, &[&left, &right], fs, format)?;
     let peak = left.iter().chain(&right).fold(0.0f32, |m, v| m.max(v.abs()));
-    println!(
+    say!(
         "{} convolved with a {:.3} s binaural RIR: {} samples at {fs} Hz, peak {peak:.3}; wrote {}",
         args.sound,
         rir.duration_s(),
@@ -320,10 +320,7 @@ fn write_wav(path: &Path, channels: &[&[f32]], sample_rate_hz: u32, format: WavF
             }
         }
     }
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
-    std::fs::write(path, out).with_context(|| format!("writing {}", path.display()))
+    crate::output::write_atomic(path, &out)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -521,10 +518,7 @@ fn draw_rir_png(rir: &BinauralRir, edc_db: &[f32], t30_s: Option<f32>, path: &Pa
     canvas.text(p.x + 8.0, p.y + 8.0, "SPECTROGRAM (LEFT)", 2.0, Rgb(255, 255, 255));
 
     let bytes = canvas.pixmap.encode_png().context("encoding the PNG")?;
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
-    std::fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))
+    crate::output::write_atomic(path, &bytes)
 }
 
 /// Panel border and time ticks every 50/100/200 ms.

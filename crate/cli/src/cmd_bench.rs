@@ -79,7 +79,7 @@ fn bench_sim(args: SimBenchArgs) -> Result<()> {
     let (scenes, source) = bench_scenes(&args)?;
     let nodes: usize = scenes.iter().map(|s| s.nav.len()).sum();
     let solids: usize = scenes.iter().map(|s| s.solids.len()).sum();
-    println!(
+    say!(
         "sasavan bench sim — single thread, median of {} repeats\nscenes: {} {source} ({nodes} nodes, {solids} solids)",
         args.repeats,
         scenes.len()
@@ -114,7 +114,7 @@ fn bench_sim(args: SimBenchArgs) -> Result<()> {
     table.print();
 
     let depth128 = depth_fps[1].median;
-    println!(
+    say!(
         "goals: depth 128² {:.0}/s = {:.2}× of {GOAL_DEPTH128_FPS:.0}; env {:.0}/s = {:.2}× of {GOAL_ENV_STEPS_PER_S:.0}",
         depth128,
         depth128 / GOAL_DEPTH128_FPS,
@@ -138,7 +138,7 @@ fn bench_sim(args: SimBenchArgs) -> Result<()> {
         "goal_depth128_fps": GOAL_DEPTH128_FPS,
         "goal_env_steps_per_s": GOAL_ENV_STEPS_PER_S,
     });
-    println!("{figures}");
+    say!("{figures}");
     Ok(())
 }
 
@@ -307,7 +307,7 @@ impl Table {
                 .enumerate()
                 .map(|(k, (cell, w))| if k == 0 || k == 4 { format!("{cell:<w$}") } else { format!("{cell:>w$}") })
                 .collect();
-            println!("{}", cells.join("  ").trim_end());
+            say!("{}", cells.join("  ").trim_end());
         }
     }
 }
@@ -364,7 +364,7 @@ fn bench_audio(args: AudioBenchArgs) -> Result<()> {
         seed: args.seed,
     };
     let (scenes, source) = bench_scenes(&sim_args)?;
-    println!(
+    say!(
         "sasavan bench audio — single thread, {} Hz, median of {} repeats\nscenes: {} {source}",
         args.sample_rate,
         args.repeats,
@@ -382,7 +382,7 @@ fn bench_audio(args: AudioBenchArgs) -> Result<()> {
         }
         other => bail!("--hrtf {other}: expected spherical or measured"),
     }
-    println!("head model: {}", args.hrtf);
+    say!("head model: {}", args.hrtf);
     let base = AcousticRenderer::new(&scenes[0], acoustic.clone())?;
     let renderers: Vec<AcousticRenderer> = scenes.iter().map(|s| base.for_scene(s)).collect();
     let mut rng = Pcg32::new(args.seed, 0xa0d);
@@ -491,8 +491,8 @@ fn bench_audio(args: AudioBenchArgs) -> Result<()> {
         Summary::of((0..args.repeats).map(|_| replay(&mut env, args.steps)).map(|secs| f64::from(args.steps) / secs));
     table.row("warm env steps with audio".into(), "steps/s", &warm);
     table.print();
-    println!("{caches_line}");
-    println!(
+    say!("{caches_line}");
+    say!(
         "goals: cold RIR {:.3} ms (goal ≤ {GOAL_COLD_RIR_MS}); spectrogram {:.3} ms (goal ≤ {GOAL_SPECTROGRAM_MS}); warm env {:.0}/s = {:.2}× of {GOAL_ENV_STEPS_PER_S:.0}",
         rir_ms.median,
         spec_ms.median,
@@ -516,7 +516,7 @@ fn bench_audio(args: AudioBenchArgs) -> Result<()> {
         "goal_spectrogram_ms": GOAL_SPECTROGRAM_MS,
         "goal_env_steps_per_s": GOAL_ENV_STEPS_PER_S,
     });
-    println!("{figures}");
+    say!("{figures}");
     Ok(())
 }
 

@@ -157,8 +157,8 @@ pub fn run(args: EpisodesArgs) -> Result<()> {
             }
             let bytes =
                 if out.to_string_lossy().ends_with(".gz") { ds.to_json_gz() } else { ds.to_json().into_bytes() };
-            data::write_atomic(&out, &bytes)?;
-            println!("wrote {} episodes for {} to {}", ds.episodes.len(), scene.name(), out.display());
+            crate::output::write_atomic(&out, &bytes)?;
+            say!("wrote {} episodes for {} to {}", ds.episodes.len(), scene.name(), out.display());
             Ok(())
         }
         EpisodesCommand::Generate { family, scene: None, out, check, .. } => {
@@ -178,7 +178,7 @@ pub fn run(args: EpisodesArgs) -> Result<()> {
                     if check {
                         let old = std::fs::read(&path).unwrap_or_default();
                         let same = old == bytes;
-                        println!(
+                        say!(
                             "{:>9} {:<5} {:>6} episodes  {}",
                             fam,
                             split,
@@ -189,8 +189,8 @@ pub fn run(args: EpisodesArgs) -> Result<()> {
                             differing.push(path.display().to_string());
                         }
                     } else {
-                        data::write_atomic(&path, &bytes)?;
-                        println!(
+                        crate::output::write_atomic(&path, &bytes)?;
+                        say!(
                             "{:>9} {:<5} {:>6} episodes → {} ({} KiB)",
                             fam,
                             split,
@@ -219,16 +219,13 @@ pub fn run(args: EpisodesArgs) -> Result<()> {
             } else {
                 files
             };
-            println!(
-                "{:<48} {:>7} {:>8} {:>8} {:>8} {:>8}",
-                "file", "count", "geo min", "geo mean", "geo max", "na mean"
-            );
+            say!("{:<48} {:>7} {:>8} {:>8} {:>8} {:>8}", "file", "count", "geo min", "geo mean", "geo max", "na mean");
             for f in files {
                 let eps = data::load_episodes(&f)?;
                 let geo: Vec<f32> = eps.iter().map(|e| e.info.geodesic_distance).collect();
                 let n = geo.len().max(1) as f32;
                 let na_mean = eps.iter().map(|e| e.info.num_action as f32).sum::<f32>() / n;
-                println!(
+                say!(
                     "{:<48} {:>7} {:>8.2} {:>8.2} {:>8.2} {:>8.1}",
                     f.display(),
                     eps.len(),

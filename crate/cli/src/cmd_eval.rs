@@ -116,7 +116,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
     // Validate once up front so errors name the file before any work starts.
     AudioGoalEnv::with_library(scenes.clone(), library.clone(), &episodes, config.clone(), &source)?;
 
-    println!(
+    say!(
         "Evaluating on {source}: {count} episodes, {} scenes, success distance {} m",
         scenes.len(),
         args.success_distance
@@ -173,23 +173,37 @@ pub fn run(args: EvalArgs) -> Result<()> {
         });
     }
 
-    println!();
-    println!(
+    say!();
+    say!(
         "{:<20} {:>8} {:>7} {:>7} {:>7} {:>8} {:>7} {:>8}",
-        "agent", "episodes", "SR", "SPL", "SNA", "SoftSPL", "DTG", "NDTG"
+        "agent",
+        "episodes",
+        "SR",
+        "SPL",
+        "SNA",
+        "SoftSPL",
+        "DTG",
+        "NDTG"
     );
     for r in &reports {
         let m = &r.mean;
-        println!(
+        say!(
             "{:<20} {:>8} {:>7.3} {:>7.3} {:>7.3} {:>8.3} {:>7.2} {:>8.3}",
-            r.agent, r.episodes, m.success, m.spl, m.sna, m.softspl, m.distance_to_goal, m.normalized_distance_to_goal
+            r.agent,
+            r.episodes,
+            m.success,
+            m.spl,
+            m.sna,
+            m.softspl,
+            m.distance_to_goal,
+            m.normalized_distance_to_goal
         );
     }
-    println!("(SR success, SPL success weighted by path length, SNA success weighted by number of actions, DTG distance to goal in m)");
+    say!("(SR success, SPL success weighted by path length, SNA success weighted by number of actions, DTG distance to goal in m)");
     if let Some(out) = &args.out {
         let json = serde_json::to_vec_pretty(&reports)?;
-        data::write_atomic(out, &json)?;
-        println!("wrote per-episode results and trajectories to {}", out.display());
+        crate::output::write_atomic(out, &json)?;
+        say!("wrote per-episode results and trajectories to {}", out.display());
     }
     Ok(())
 }

@@ -193,13 +193,13 @@ fn render_command(args: RenderArgs) -> Result<()> {
                 stale.join(", ")
             );
         }
-        println!("{} and {} figures match {}", doc.display(), rendered.figures.len(), results.display());
+        say!("{} and {} figures match {}", doc.display(), rendered.figures.len(), results.display());
         return Ok(());
     }
-    crate::data::write_atomic(&doc, rendered.doc.as_bytes())?;
+    crate::output::write_atomic(&doc, rendered.doc.as_bytes())?;
     std::fs::create_dir_all(&figures_dir).with_context(|| format!("creating {}", figures_dir.display()))?;
     for (name, bytes) in &rendered.figures {
-        crate::data::write_atomic(&figures_dir.join(name), bytes)?;
+        crate::output::write_atomic(&figures_dir.join(name), bytes)?;
     }
     for name in existing_figures(&figures_dir) {
         if rendered.figures.iter().all(|(n, _)| *n != name) {
@@ -207,6 +207,6 @@ fn render_command(args: RenderArgs) -> Result<()> {
             std::fs::remove_file(&path).with_context(|| format!("removing the stale {}", path.display()))?;
         }
     }
-    println!("wrote {} and {} figures in {}", doc.display(), rendered.figures.len(), figures_dir.display());
+    say!("wrote {} and {} figures in {}", doc.display(), rendered.figures.len(), figures_dir.display());
     Ok(())
 }

@@ -160,10 +160,7 @@ fn generate(args: GenerateArgs) -> Result<()> {
             } else if same {
                 unchanged += 1;
             } else {
-                if let Some(dir) = path.parent() {
-                    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-                }
-                std::fs::write(&path, &json).with_context(|| format!("writing {}", path.display()))?;
+                crate::output::write_atomic(&path, json.as_bytes())?;
                 written += 1;
             }
         }
@@ -176,13 +173,13 @@ fn generate(args: GenerateArgs) -> Result<()> {
                     if args.check {
                         differing.push(format!("{} (not produced by the generator)", path.display()));
                     } else {
-                        eprintln!("warning: {} is not produced by the generator; remove it", path.display());
+                        warn!("warning: {} is not produced by the generator; remove it", path.display());
                     }
                 }
             }
         }
         bytes_total += family_bytes;
-        println!(
+        say!(
             "{family}: {} scenes generated in {:.2} s, {:.1} KiB of JSON",
             scenes.len(),
             elapsed.as_secs_f64(),
@@ -198,9 +195,9 @@ fn generate(args: GenerateArgs) -> Result<()> {
                 differing.join("\n  ")
             );
         }
-        println!("all scene files under {} match the generator", args.out.display());
+        say!("all scene files under {} match the generator", args.out.display());
     } else {
-        println!(
+        say!(
             "{written} written, {unchanged} unchanged under {} ({:.1} KiB in all)",
             args.out.display(),
             bytes_total as f64 / 1024.0
@@ -209,16 +206,11 @@ fn generate(args: GenerateArgs) -> Result<()> {
     Ok(())
 }
 
-fn load_scene(path: &Path) -> Result<Scene> {
-    let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
-    Ok(Scene::from_json(&bytes, &path.display().to_string())?)
-}
-
 fn validate(args: ValidateArgs) -> Result<()> {
     let mut failed = 0;
     for path in &args.files {
-        match load_scene(path) {
-            Ok(scene) => println!(
+        match crate::data::load_scene(path) {
+            Ok(scene) => say!(
                 "OK {}: {} rooms, {:.1} m², {} walls, {} furniture, {} nav nodes",
                 path.display(),
                 scene.rooms.len(),
@@ -229,7 +221,7 @@ fn validate(args: ValidateArgs) -> Result<()> {
             ),
             Err(e) => {
                 failed += 1;
-                println!("ERROR {e:#}");
+                say!("ERROR {e:#}");
             }
         }
     }
@@ -281,32 +273,38 @@ impl Figures {
 }
 
 fn stats(args: StatsArgs) -> Result<()> {
-    println!("each column: mean [min, max] over the scenes");
-    println!(
+    say!("each column: mean [min, max] over the scenes");
+    say!(
         "{:<10} {:<6} {:>6}  {:<22} {:<16} {:<16} {:<16}",
-        "family", "split", "scenes", "floor area (m²)", "rooms", "nav nodes", "furniture"
+        "family",
+        "split",
+        "scenes",
+        "floor area (m²)",
+        "rooms",
+        "nav nodes",
+        "furniture"
     );
     for family in args.family.families() {
         let mut all = Figures::default();
         for split in Split::ALL {
             let mut figures = Figures::default();
             for path in json_files(&args.dir.join(family.name()).join(split.name()))? {
-                let scene = load_scene(&path)?;
+                let scene = crate::data::load_scene(&path)?;
                 figures.add(&scene);
                 all.add(&scene);
             }
             if !figures.area_m2.is_empty() {
-                println!("{}", figures.row(family.name(), split.name()));
+                say!("{}", figures.row(family.name(), split.name()));
             }
         }
         if all.area_m2.is_empty() {
-            println!("{family}: no scenes under {}", args.dir.join(family.name()).display());
+            say!("{family}: no scenes under {}", args.dir.join(family.name()).display());
             continue;
         }
-        println!("{}", all.row(family.name(), "all"));
+        say!("{}", all.row(family.name(), "all"));
         let (mean, _, _) = summary(&all.area_m2);
         let target = f64::from(family.target_mean_area_m2());
-        println!(
+        say!(
             "{family}: mean floor area {mean:.1} m² vs target {target:.0} m² ({:+.1}%); expected {} scenes",
             (mean / target - 1.0) * 100.0,
             family.scene_counts().iter().map(|&(_, n)| n).sum::<u32>()
@@ -379,7 +377,7 @@ fn nearest_node(scene: &Scene, x: f32, z: f32) -> Option<NodeId> {
 
 fn show(args: ShowArgs) -> Result<()> {
     let path = find_scene(&args.scene, &args.scenes_dir)?;
-    let scene = load_scene(&path)?;
+    let scene = crate::data::load_scene(&path)?;
     let (lo, hi) = scene.bounds();
     let px_per_m = args.px_per_m.unwrap_or_else(|| (1200.0 / (hi - lo).max_element().max(1.0)).clamp(8.0, 120.0));
     let mut canvas = PlanCanvas::for_scene(&scene, px_per_m).with_context(|| format!("drawing {}", path.display()))?;
@@ -395,10 +393,10 @@ fn show(args: ShowArgs) -> Result<()> {
         canvas.draw_path(&points, Rgba(220, 40, 40, 230), 3.0);
         canvas.draw_marker(points[0], Rgba::rgb(40, 170, 60), 5.0);
         canvas.draw_marker(points[points.len() - 1], Rgba::rgb(220, 40, 40), 5.0);
-        println!("route: {} hops, geodesic {:.1} m", nodes.len() - 1, (nodes.len() - 1) as f32 * scene.grid_m());
+        say!("route: {} hops, geodesic {:.1} m", nodes.len() - 1, (nodes.len() - 1) as f32 * scene.grid_m());
     }
     canvas.save_png(&args.output)?;
-    println!(
+    say!(
         "{} → {} ({} × {} px, {px_per_m:.1} px/m)",
         path.display(),
         args.output.display(),

@@ -91,21 +91,28 @@ pub fn run(args: SoundsArgs) -> Result<()> {
             let start = Instant::now();
             match sasavan_sound_pack::fetch::fetch(&parsed, &text, &options)? {
                 FetchOutcome::UpToDate(index) => {
-                    println!(
+                    say!(
                         "sound pack up to date in {} ({} categories); --force rebuilds",
                         cache.display(),
                         index.categories.len()
                     );
                 }
-                FetchOutcome::Unavailable(why) => println!("sound pack not fetched: {why}"),
+                FetchOutcome::Unavailable(why) => say!("sound pack not fetched: {why}"),
                 FetchOutcome::Fetched { index, quality } => {
                     if quality_report {
-                        println!(
+                        say!(
                             "{:<18} {:>6} {:>7} {:>8} {:>6} {:>7} {:>7} {:>6}  member",
-                            "category", "Hz", "dur s", "RMS dB", "peak", "clip %", "DC", "tonal"
+                            "category",
+                            "Hz",
+                            "dur s",
+                            "RMS dB",
+                            "peak",
+                            "clip %",
+                            "DC",
+                            "tonal"
                         );
                         for q in &quality {
-                            println!(
+                            say!(
                                 "{:<18} {:>6} {:>7.2} {:>8.1} {:>6.3} {:>7.3} {:>7.4} {:>6.2}  {}",
                                 q.category,
                                 q.sample_rate_hz,
@@ -120,11 +127,11 @@ pub fn run(args: SoundsArgs) -> Result<()> {
                         }
                     }
                     for s in &index.skipped {
-                        eprintln!("skipped: {s}");
+                        warn!("skipped: {s}");
                     }
                     let count = |s: &str| index.categories.iter().filter(|c| c.split == s).count();
                     let clips: u32 = index.categories.iter().map(|c| c.variants).sum();
-                    println!(
+                    say!(
                         "sound pack: {} categories (train {}, val {}, test {}), {clips} clips at 16 and 44.1 kHz, \
                          measured HRTF {}, in {} ({:.1} s); credits in CREDITS.md",
                         index.categories.len(),
@@ -145,7 +152,7 @@ pub fn run(args: SoundsArgs) -> Result<()> {
             if let Some(dir) = &dir {
                 let (user, problems) = sasavan_sound_pack::load_sound_folder(dir, sample_rate)?;
                 for p in &problems {
-                    eprintln!("skipped: {p}");
+                    warn!("skipped: {p}");
                 }
                 library = library.with_user_sounds(user);
             }
@@ -156,10 +163,7 @@ pub fn run(args: SoundsArgs) -> Result<()> {
 }
 
 fn print_library(library: &SoundLibrary) {
-    println!(
-        "{:<28} {:<17} {:<6} {:>6} {:>6}  {:<44} licence",
-        "category", "family", "split", "clips", "class", "source"
-    );
+    say!("{:<28} {:<17} {:<6} {:>6} {:>6}  {:<44} licence", "category", "family", "split", "clips", "class", "source");
     for (i, e) in library.entries().iter().enumerate() {
         let i = i as u32;
         let (source, licence) = match &e.origin {
@@ -169,7 +173,7 @@ fn print_library(library: &SoundLibrary) {
         };
         let class = library.train_class_id(i).map_or("-".to_string(), |c| c.to_string());
         let split = format!("{:?}", e.split).to_lowercase();
-        println!(
+        say!(
             "{:<28} {:<17} {:<6} {:>6} {:>6}  {:<44} {licence}",
             e.name,
             e.family,
@@ -181,7 +185,7 @@ fn print_library(library: &SoundLibrary) {
     }
     let count = |s| library.in_split(s).len();
     use sasavan_sim::audio::bank::SoundSplit;
-    println!(
+    say!(
         "{} categories (train {}, val {}, test {}), {} training classes",
         library.entries().len(),
         count(SoundSplit::Train),

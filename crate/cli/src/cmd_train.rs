@@ -108,7 +108,7 @@ fn find_or_build_trainer() -> Result<PathBuf> {
         let exe = std::env::current_exe().ok()?;
         Some(exe.parent()?.parent()?.to_path_buf())
     });
-    eprintln!(
+    warn!(
         "{TRAINER_BIN} is not built yet: running `cargo build --release -p sasavan-trainer` (the first build of burn \
          takes ~20 CPU-minutes) ..."
     );

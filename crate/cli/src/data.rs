@@ -95,14 +95,3 @@ fn read_bounded(path: &Path, max: u64, what: &str) -> Result<Vec<u8>> {
     }
     Ok(bytes)
 }
-
-/// Writes `bytes` atomically (temporary file + rename), creating parent folders.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
-    let tmp = path.with_extension("tmp-write");
-    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))?;
-    Ok(())
-}

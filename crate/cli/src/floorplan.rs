@@ -277,9 +277,6 @@ impl PlanCanvas {
     /// Encodes the image as PNG and writes it to `path`.
     pub fn save_png(&self, path: &Path) -> Result<()> {
         let bytes = self.pixmap.encode_png().context("encoding the PNG")?;
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        }
-        std::fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))
+        crate::output::write_atomic(path, &bytes)
     }
 }

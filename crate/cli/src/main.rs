@@ -1,5 +1,7 @@
 //! `sasavan`: the command-line entry point of the lab.
 
+#[macro_use]
+mod output;
 mod cmd_audio;
 mod cmd_bench;
 mod cmd_episodes;
