@@ -66,6 +66,16 @@ pub const STEPS: &[Step] = &[
             "re-run one crate with `cargo test --release -p <crate>`, or this step with `cargo xtask test --only test`",
     },
     Step {
+        name: "py",
+        about: "crate/py (the `sasavan` Python package): fmt, clippy, maturin develop into target/py-venv, pytest \
+                (skips without python3)",
+        wasm: false,
+        preflight: None,
+        run: py,
+        hint: "re-run with `cargo xtask test --only py`; by hand: `target/py-venv/bin/maturin develop --release -m \
+               crate/py/Cargo.toml` then `target/py-venv/bin/python -m pytest crate/py/tests`",
+    },
+    Step {
         name: "wasm-node",
         about: "cargo test --release -p sasavan-sim --target wasm32-unknown-unknown --test wasm_node (Node)",
         wasm: true,
@@ -168,6 +178,31 @@ fn sound_pack(ctx: &mut Ctx) -> Result<()> {
     let sasavan = crate::web::target_dir(ctx).join("release").join(tools::exe("sasavan"));
     crate::sh::Cmd::new(&sasavan).args(["sounds", "fetch"]).dir(&ctx.root).run()
 }
+
+/// The Python package: its crate is a workspace member but not in [`TESTED_PACKAGES`] (its
+/// pyo3 and numpy would change the tested packages' feature set, and a Rust test binary would
+/// have to link libpython), so it is formatted and linted here, built by maturin into the
+/// step's venv (sharing `target/`) and tested with pytest. Skips, saying so, without python3.
+fn py(ctx: &mut Ctx) -> Result<()> {
+    let Some(python) = tools::find_python3() else {
+        crate::sh::note(
+            "python3 was not found on PATH: the py step is skipped (install CPython 3.9+ to test crate/py)",
+        );
+        return Ok(());
+    };
+    let mut fmt = ctx.cargo().args(["fmt", "-p", PY_PACKAGE, "--check"]);
+    if !crate::sh::color() {
+        fmt = fmt.args(["--", "--color", "never"]);
+    }
+    fmt.run()?;
+    ctx.cargo().args(["clippy", "--release", "-p", PY_PACKAGE, "--all-targets", "--", "-D", "warnings"]).run()?;
+    let venv = tools::ensure_py_venv(ctx, &python, &ctx.root.join("crate/py/requirements-test.txt"))?;
+    venv.command("maturin").args(["develop", "--release", "-m", "crate/py/Cargo.toml"]).dir(&ctx.root).run()?;
+    venv.command("python").args(["-m", "pytest", "crate/py/tests", "-q"]).dir(&ctx.root).run()
+}
+
+/// The Python bindings' package (crate/py).
+const PY_PACKAGE: &str = "sasavan-py";
 
 fn wasm_node(ctx: &mut Ctx) -> Result<()> {
     tools::ensure_wasm_target(ctx)?;

@@ -234,3 +234,62 @@ pub fn ensure_e2e_packages(ctx: &mut Ctx) -> Result<PathBuf> {
     }
     Ok(dir)
 }
+
+/// `python3` (or, where only that name exists, `python` that is version 3) on PATH.
+pub fn find_python3() -> Option<PathBuf> {
+    ["python3", "python"].into_iter().find_map(|name| {
+        let version = Cmd::new(name).arg("--version").probe()?;
+        version.starts_with("Python 3.").then(|| PathBuf::from(name))
+    })
+}
+
+/// A Python virtual environment: its folder, and its commands with `VIRTUAL_ENV` set and its
+/// scripts first on `PATH` (maturin installs into the env that `VIRTUAL_ENV` names).
+pub struct Venv {
+    pub dir: PathBuf,
+}
+
+impl Venv {
+    fn bin_dir(&self) -> PathBuf {
+        self.dir.join(if cfg!(windows) { "Scripts" } else { "bin" })
+    }
+
+    /// One of the env's scripts (`python`, `pip`, `maturin`).
+    pub fn command(&self, script: &str) -> Cmd {
+        let path = std::env::var_os("PATH").unwrap_or_default();
+        let mut dirs = vec![self.bin_dir()];
+        dirs.extend(std::env::split_paths(&path));
+        let joined = std::env::join_paths(dirs).unwrap_or(path);
+        Cmd::new(self.bin_dir().join(exe(script))).env("VIRTUAL_ENV", &self.dir).env("PATH", joined)
+    }
+}
+
+/// `target/py-venv` with exactly the packages of `requirements` (a pinned pip requirements
+/// file): created with `python -m venv` when missing, and `pip install -r` again whenever the
+/// requirements differ from the copy kept in the venv after the last install.
+pub fn ensure_py_venv(ctx: &mut Ctx, python: &Path, requirements: &Path) -> Result<Venv> {
+    let venv = Venv { dir: crate::web::target_dir(ctx).join("py-venv") };
+    if !venv.bin_dir().join(exe("python")).is_file() {
+        note(&format!("creating the Python venv {}", venv.dir.display()));
+        ctx.timed_setup(|| Cmd::new(python).args(["-m", "venv"]).arg(&venv.dir).run()).context(
+            "could not create a Python venv (Debian: `apt-get install python3-venv`); or skip this step with \
+             `cargo xtask test --skip py`",
+        )?;
+    }
+    let wanted =
+        std::fs::read_to_string(requirements).with_context(|| format!("could not read {}", requirements.display()))?;
+    let installed_copy = venv.dir.join("installed-requirements.txt");
+    if std::fs::read_to_string(&installed_copy).ok().as_deref() != Some(wanted.as_str()) {
+        note(&format!("installing the packages of {} into the venv", requirements.display()));
+        ctx.timed_setup(|| {
+            venv.command("python")
+                .args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check", "-r"])
+                .arg(requirements)
+                .run()
+        })
+        .context("pip could not install the test requirements (it needs PyPI)")?;
+        std::fs::write(&installed_copy, wanted)
+            .with_context(|| format!("could not write {}", installed_copy.display()))?;
+    }
+    Ok(venv)
+}
