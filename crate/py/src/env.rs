@@ -34,6 +34,22 @@ impl EnvSetup {
         Ok(EnvSetup { data, config, library: Arc::new(SoundLibrary::embedded()) })
     }
 
+    /// Episodes `index, index + count, ...` of the task: one of `count` disjoint shards that
+    /// together hold every episode once (the vector env's sequential order, Ray's evaluation).
+    pub fn shard(&self, index: u32, count: u32) -> Result<Vec<sasavan_sim::episode::Episode>, DataError> {
+        let total = self.data.episodes.len();
+        if count == 0 || index >= count || count as usize > total {
+            return Err(DataError::Argument {
+                argument: "shard",
+                reason: format!(
+                    "({index}, {count}) is not a shard of the {total} episodes of {}: needs index < count <= {total}",
+                    self.data.source
+                ),
+            });
+        }
+        Ok(self.data.episodes.iter().skip(index as usize).step_by(count as usize).cloned().collect())
+    }
+
     /// An env over `episodes` (all of the task's when `None`).
     pub fn build(&self, episodes: Option<&[sasavan_sim::episode::Episode]>) -> PyResult<AudioGoalEnv> {
         let episodes = episodes.unwrap_or(&self.data.episodes);
@@ -91,7 +107,7 @@ impl NativeEnv {
 impl NativeEnv {
     #[new]
     #[allow(clippy::too_many_arguments, reason = "one parameter per Python keyword argument")]
-    #[pyo3(signature = (family, split, sounds, env_config=None, episode_order=None, max_episode_steps=None, scenes_root=None, zero_copy=false))]
+    #[pyo3(signature = (family, split, sounds, env_config=None, episode_order=None, max_episode_steps=None, scenes_root=None, zero_copy=false, shard=None))]
     fn new(
         py: Python<'_>,
         family: &str,
@@ -102,11 +118,15 @@ impl NativeEnv {
         max_episode_steps: Option<u32>,
         scenes_root: Option<&str>,
         zero_copy: bool,
+        shard: Option<(u32, u32)>,
     ) -> PyResult<NativeEnv> {
         let setup = py.detach(|| {
             EnvSetup::load(family, split, sounds, env_config, episode_order, max_episode_steps, scenes_root)
         })?;
-        let env = setup.build(None)?;
+        let env = match shard {
+            None => setup.build(None)?,
+            Some((index, count)) => setup.build(Some(&setup.shard(index, count)?))?,
+        };
         let spaces = spaces_dict(py, &setup.config)?.unbind();
         Ok(NativeEnv {
             num_episodes: env.episodes().len() as u32,

@@ -277,16 +277,8 @@ impl NativeVecEnv {
             .into());
         }
         let envs = py.detach(|| {
-            (0..num_envs as usize)
-                .map(|i| {
-                    if sharded {
-                        let shard: Vec<_> =
-                            setup.data.episodes.iter().skip(i).step_by(num_envs as usize).cloned().collect();
-                        setup.build(Some(&shard))
-                    } else {
-                        setup.build(None)
-                    }
-                })
+            (0..num_envs)
+                .map(|i| if sharded { setup.build(Some(&setup.shard(i, num_envs)?)) } else { setup.build(None) })
                 .collect::<PyResult<Vec<_>>>()
         })?;
         let cores = std::thread::available_parallelism().map_or(1, |n| n.get() as u32);

@@ -33,6 +33,11 @@ def test_a_zero_step_limit_is_a_value_error_naming_it():
         sasavan.AudioGoalEnv(family="apartment", split="val", max_episode_steps=0)
 
 
+def test_a_shard_outside_the_split_is_a_value_error_naming_it():
+    with pytest.raises(ValueError, match=r"^shard: \(3, 3\)"):
+        sasavan.AudioGoalEnv(family="apartment", split="val", shard=(3, 3))
+
+
 def test_the_vector_env_checks_the_same_arguments():
     with pytest.raises(ValueError, match="^family:"):
         gym.make_vec("sasavan/AudioGoal-v0", num_envs=2, family="castle", split="val")

@@ -92,3 +92,12 @@ def test_vector_env_sequential_order_deals_the_split_out_round_robin():
         np.testing.assert_array_equal(obs["depth"][i], first_of_each[i]["depth"])
         np.testing.assert_array_equal(obs["spectrogram"][i], first_of_each[i]["spectrogram"])
     envs.close()
+
+
+def test_shards_deal_the_split_out_round_robin():
+    whole = sasavan.AudioGoalEnv(family="apartment", split="val")
+    third = sasavan.AudioGoalEnv(family="apartment", split="val", shard=(1, 3))
+    assert third.num_episodes == len(range(1, whole.num_episodes, 3))
+    whole.reset(seed=0)
+    second_episode = whole.reset()[0]  # episode 1 of the split
+    np.testing.assert_array_equal(third.reset(seed=0)[0]["spectrogram"], second_episode["spectrogram"])

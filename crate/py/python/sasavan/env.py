@@ -42,6 +42,8 @@ class AudioGoalEnv(gym.Env):
             arrays. Saves one copy per step, but the env's caches hand the same buffer to later
             steps, so observations may share memory, which Gymnasium's contract (and
             ``check_env``) forbids. Off by default.
+        shard: ``(index, count)``: only episodes ``index, index + count, ...`` (``count``
+            disjoint shards hold every episode once; for sharded evaluation).
 
     ``info`` holds the
     SA² targets ``sound_class_id`` (−1 for a sound outside the training classes) and
@@ -65,6 +67,7 @@ class AudioGoalEnv(gym.Env):
         max_episode_steps: int | None = None,
         scenes_root: str | None = None,
         zero_copy: bool = False,
+        shard: tuple[int, int] | None = None,
         render_mode: str | None = None,
     ):
         if render_mode is not None:
@@ -78,6 +81,7 @@ class AudioGoalEnv(gym.Env):
             max_episode_steps,
             None if scenes_root is None else str(scenes_root),
             bool(zero_copy),
+            None if shard is None else (int(shard[0]), int(shard[1])),
         )
         sizes = self._native.spaces
         self.observation_space = observation_space(sizes)
