@@ -8,6 +8,7 @@ use sasavan_sim::agent::{Rotation, EAR_HEIGHT_M};
 use sasavan_sim::audio::decode::decode_clip;
 use sasavan_sim::audio::dsp::Convolver;
 use sasavan_sim::audio::library::SoundLibrary;
+use sasavan_sim::audio::wav::{self, WavSamples};
 use sasavan_sim::{NodeId, Scene};
 use std::path::{Path, PathBuf};
 use tiny_skia::{Paint, Pixmap, Rect, Transform};
@@ -273,54 +274,15 @@ enum WavFormat {
     Pcm16,
 }
 
-/// Writes an interleaved WAV by hand: IEEE float (format 3, with the `fact` chunk) or 16-bit
-/// PCM. PCM is scaled down to a 0.99 peak if it would clip.
+/// Writes an interleaved WAV through the simulator's one encoder: IEEE float, or 16-bit PCM
+/// scaled down to a 0.99 peak if it would clip.
 fn write_wav(path: &Path, channels: &[&[f32]], sample_rate_hz: u32, format: WavFormat) -> Result<()> {
-    let frames = channels.iter().map(|c| c.len()).max().unwrap_or(0);
-    let n_channels = channels.len() as u16;
-    let bytes_per_sample: u16 = if format == WavFormat::Float32 { 4 } else { 2 };
-    let block_align = n_channels * bytes_per_sample;
-    let data_len = frames as u64 * u64::from(block_align);
-    if data_len > u64::from(u32::MAX) - 100 {
-        bail!("{} frames do not fit in a WAV file", frames);
-    }
-    let data_len = data_len as u32;
-    let mut out = Vec::with_capacity(data_len as usize + 64);
-    let fmt_len: u32 = if format == WavFormat::Float32 { 18 } else { 16 };
-    let fact_len: u32 = if format == WavFormat::Float32 { 12 } else { 0 };
-    out.extend_from_slice(b"RIFF");
-    out.extend_from_slice(&(4 + 8 + fmt_len + fact_len + 8 + data_len).to_le_bytes());
-    out.extend_from_slice(b"WAVEfmt ");
-    out.extend_from_slice(&fmt_len.to_le_bytes());
-    out.extend_from_slice(&(if format == WavFormat::Float32 { 3u16 } else { 1u16 }).to_le_bytes());
-    out.extend_from_slice(&n_channels.to_le_bytes());
-    out.extend_from_slice(&sample_rate_hz.to_le_bytes());
-    out.extend_from_slice(&(sample_rate_hz * u32::from(block_align)).to_le_bytes());
-    out.extend_from_slice(&block_align.to_le_bytes());
-    out.extend_from_slice(&(bytes_per_sample * 8).to_le_bytes());
-    if format == WavFormat::Float32 {
-        out.extend_from_slice(&0u16.to_le_bytes());
-        out.extend_from_slice(b"fact");
-        out.extend_from_slice(&4u32.to_le_bytes());
-        out.extend_from_slice(&(frames as u32).to_le_bytes());
-    }
-    out.extend_from_slice(b"data");
-    out.extend_from_slice(&data_len.to_le_bytes());
-    let peak = channels.iter().flat_map(|c| c.iter()).fold(0.0f32, |m, v| m.max(v.abs()));
-    let scale = if peak > 0.99 { 0.99 / peak } else { 1.0 };
-    for i in 0..frames {
-        for c in channels {
-            let v = c.get(i).copied().unwrap_or(0.0);
-            match format {
-                WavFormat::Float32 => out.extend_from_slice(&v.to_le_bytes()),
-                WavFormat::Pcm16 => {
-                    let s = (v * scale * 32767.0).round().clamp(-32768.0, 32767.0) as i16;
-                    out.extend_from_slice(&s.to_le_bytes());
-                }
-            }
-        }
-    }
-    crate::output::write_atomic(path, &out)
+    let samples = match format {
+        WavFormat::Float32 => WavSamples::Float32,
+        WavFormat::Pcm16 => WavSamples::Pcm16Normalized,
+    };
+    let bytes = wav::encode(channels, sample_rate_hz, samples).with_context(|| format!("{}", path.display()))?;
+    crate::output::write_atomic(path, &bytes)
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -13,6 +13,7 @@
 //! room's graph loses exactly the nodes the piece covers and keeps enough of them).
 
 use crate::agent::AGENT_RADIUS_M;
+use crate::digest::Fnv1a;
 use crate::geom::OrientedRect;
 use crate::nav::NavGraph;
 use crate::rng::Pcg32;
@@ -210,13 +211,11 @@ const MIN_NODE_SHARE: f32 = 0.4;
 // ---------------------------------------------------------------------------------------------
 // Small helpers
 
+/// The seed a scene's name gives its generator: the crate's one FNV-1a ([`Fnv1a`]).
 fn fnv1a64(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
+    let mut h = Fnv1a::default();
+    h.bytes(bytes);
+    h.finish()
 }
 
 /// Rounds to the centimetre so that serde prints short decimals (`2.45`, not `2.4500002`).

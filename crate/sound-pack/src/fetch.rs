@@ -528,29 +528,14 @@ fn join(pieces: &[&[f32]], rate: u32) -> Vec<f32> {
     out
 }
 
-/// Mono 16-bit PCM WAV.
+/// Mono 16-bit PCM WAV, each sample clamped to ±1 (the simulator's one WAV encoder).
 pub fn write_wav_pcm16(path: &Path, samples: &[f32], rate: u32) -> Result<(), PackError> {
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir).map_err(io_error(dir))?;
     }
-    let data_len = samples.len() as u32 * 2;
-    let mut b = Vec::with_capacity(44 + data_len as usize);
-    b.extend_from_slice(b"RIFF");
-    b.extend_from_slice(&(36 + data_len).to_le_bytes());
-    b.extend_from_slice(b"WAVEfmt ");
-    b.extend_from_slice(&16u32.to_le_bytes());
-    b.extend_from_slice(&1u16.to_le_bytes());
-    b.extend_from_slice(&1u16.to_le_bytes());
-    b.extend_from_slice(&rate.to_le_bytes());
-    b.extend_from_slice(&(rate * 2).to_le_bytes());
-    b.extend_from_slice(&2u16.to_le_bytes());
-    b.extend_from_slice(&16u16.to_le_bytes());
-    b.extend_from_slice(b"data");
-    b.extend_from_slice(&data_len.to_le_bytes());
-    for &s in samples {
-        b.extend_from_slice(&((s.clamp(-1.0, 1.0) * 32767.0).round() as i16).to_le_bytes());
-    }
-    std::fs::write(path, b).map_err(io_error(path))
+    let bytes = sasavan_sim::audio::wav::encode(&[samples], rate, sasavan_sim::audio::wav::WavSamples::Pcm16Clamped)
+        .map_err(|e| PackError::Invalid { file: path.display().to_string(), reason: e.to_string() })?;
+    std::fs::write(path, bytes).map_err(io_error(path))
 }
 
 fn convert_hrtf(

@@ -9,3 +9,4 @@ pub mod library;
 pub mod noise;
 pub mod pack_index;
 pub mod spectrogram;
+pub mod wav;
