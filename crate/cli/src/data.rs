@@ -12,18 +12,7 @@ use std::sync::Arc;
 pub const FAMILIES: [&str; 2] = ["apartment", "house"];
 pub const SPLITS: [&str; 3] = ["train", "val", "test"];
 
-/// The repository's `scenes/` folder: `$SASAVAN_SCENES`, else `./scenes`, else the one next to
-/// the workspace this binary was built from.
-pub fn scenes_root() -> PathBuf {
-    if let Ok(p) = std::env::var("SASAVAN_SCENES") {
-        return PathBuf::from(p);
-    }
-    let local = PathBuf::from("scenes");
-    if local.is_dir() {
-        return local;
-    }
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes")
-}
+pub use sasavan_vec_env::layout::scenes_root;
 
 pub fn check_family_split(family: &str, split: &str) -> Result<()> {
     if !FAMILIES.contains(&family) {

@@ -83,20 +83,10 @@ impl Task {
     }
 }
 
-/// The repository's `scenes/` folder: the `scenes_root` argument, else `$SASAVAN_SCENES`, else
-/// `./scenes`, else the one of the checkout this module was built from.
+/// The repository's `scenes/` folder: the `scenes_root` argument, else the native tools' one
+/// ([`sasavan_vec_env::layout::scenes_root`]).
 pub fn scenes_root(explicit: Option<&str>) -> PathBuf {
-    if let Some(p) = explicit {
-        return PathBuf::from(p);
-    }
-    if let Ok(p) = std::env::var("SASAVAN_SCENES") {
-        return PathBuf::from(p);
-    }
-    let local = PathBuf::from("scenes");
-    if local.is_dir() {
-        return local;
-    }
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes")
+    explicit.map_or_else(sasavan_vec_env::layout::scenes_root, PathBuf::from)
 }
 
 /// Scenes and episodes of one task, loaded once and shared by every env built from them.

@@ -140,18 +140,7 @@ impl Dataset {
     }
 }
 
-/// The repository's `scenes/` folder: `$SASAVAN_SCENES`, else `./scenes`, else the one next to
-/// the workspace this binary was built from.
-pub fn scenes_root() -> PathBuf {
-    if let Ok(p) = std::env::var("SASAVAN_SCENES") {
-        return PathBuf::from(p);
-    }
-    let local = PathBuf::from("scenes");
-    if local.is_dir() {
-        return local;
-    }
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes")
-}
+pub use sasavan_vec_env::layout::scenes_root;
 
 fn read(path: &Path) -> Result<Vec<u8>, DataError> {
     std::fs::read(path).map_err(|e| DataError::Read { file: path.display().to_string(), reason: e.to_string() })

@@ -10,6 +10,8 @@
 //! metrics) and observation. This is Gymnasium's `AutoresetMode.SAME_STEP` and what
 //! habitat-baselines' rollouts expect (the not-done mask zeroes the recurrent state).
 
+pub mod layout;
+
 use sasavan_sim::agent::Action;
 use sasavan_sim::env::{AudioGoalEnv, Observation, StepInfo};
 use std::panic::{catch_unwind, AssertUnwindSafe};
