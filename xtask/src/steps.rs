@@ -9,7 +9,7 @@
 
 use crate::tools;
 use crate::Ctx;
-use anyhow::Result;
+use anyhow::{bail, Context, Result};
 
 pub struct Step {
     pub name: &'static str,
@@ -195,6 +195,7 @@ fn py(ctx: &mut Ctx) -> Result<()> {
         fmt = fmt.args(["--", "--color", "never"]);
     }
     fmt.run()?;
+    check_py_feature_alignment(ctx)?;
     ctx.cargo().args(["clippy", "--release", "-p", PY_PACKAGE, "--all-targets", "--", "-D", "warnings"]).run()?;
     let venv = tools::ensure_py_venv(ctx, &python, &ctx.root.join("crate/py/requirements-test.txt"))?;
     venv.command("maturin").args(["develop", "--release", "-m", "crate/py/Cargo.toml"]).dir(&ctx.root).run()?;
@@ -203,6 +204,62 @@ fn py(ctx: &mut Ctx) -> Result<()> {
 
 /// The Python bindings' package (crate/py).
 const PY_PACKAGE: &str = "sasavan-py";
+
+/// Fails when a dependency that crate/py shares with the tested packages gets other features
+/// when crate/py is built alone (as maturin builds it) than in the tested packages' `cargo
+/// test` build. Cargo would then compile it, and everything above it (tract, the simulator),
+/// a second time: about 9 minutes of the 2-core CI. crate/py/Cargo.toml lists the shared
+/// dependencies with the tested build's features; this says which line to add or change.
+fn check_py_feature_alignment(ctx: &mut Ctx) -> Result<()> {
+    // Target-side units (no build scripts, no proc macros), then every unit: a proc macro's
+    // features change the hashes of everything that uses it, so the host side counts too.
+    let mut drift = Vec::new();
+    for (edges_tested, edges_py) in
+        [("normal,dev,no-proc-macro", "normal,no-proc-macro"), ("normal,build,dev", "normal,build")]
+    {
+        let tested = feature_lines(ctx, &package_args(), edges_tested)?;
+        let py = feature_lines(ctx, &["-p", PY_PACKAGE], edges_py)?;
+        for (package, features) in &py {
+            let Some(in_tested) = tested.get(package) else { continue };
+            for f in features.difference(in_tested) {
+                let had = in_tested.iter().map(|f| format!("[{f}]")).collect::<Vec<_>>().join(" or ");
+                drift.push(format!("  {package}: [{f}] alone, {had} in the tested build"));
+            }
+        }
+    }
+    drift.sort();
+    drift.dedup();
+    if drift.is_empty() {
+        return Ok(());
+    }
+    bail!(
+        "crate/py alone resolves other features than the tested packages for:\n{}\n\
+         maturin would rebuild these and all that depends on them; add or update their lines in \
+         crate/py/Cargo.toml's feature-alignment block (host-side ones, such as syn, under \
+         [build-dependencies])",
+        drift.join("\n")
+    )
+}
+
+/// `cargo tree`'s packages (`name vX.Y.Z`) with the feature sets they are built with (a
+/// package built for the host and the target with different features has two).
+fn feature_lines(
+    ctx: &Ctx,
+    packages: &[&str],
+    edges: &str,
+) -> Result<std::collections::BTreeMap<String, std::collections::BTreeSet<String>>> {
+    let cmd = ctx.cargo().args(["tree", "--prefix", "none", "-f", "{p}|{f}", "-e", edges]).args(packages);
+    let out = cmd.probe().with_context(|| format!("`{}` failed", cmd.display()))?;
+    let mut map: std::collections::BTreeMap<String, std::collections::BTreeSet<String>> = Default::default();
+    for line in out.lines() {
+        let line = line.trim_end_matches(" (*)");
+        let Some((package, features)) = line.split_once('|') else { continue };
+        // `{p}` is `name vX.Y.Z` plus ` (path)` or ` (proc-macro)` for some.
+        let package = package.split(" (").next().unwrap_or(package).trim().to_string();
+        map.entry(package).or_default().insert(features.trim().to_string());
+    }
+    Ok(map)
+}
 
 fn wasm_node(ctx: &mut Ctx) -> Result<()> {
     tools::ensure_wasm_target(ctx)?;
