@@ -7,10 +7,10 @@
 //!    `docs/figures/results-*.png`; `render --check` fails when the committed docs differ from
 //!    what the files render, so the doc cannot drift from its data (a test runs it).
 
-use crate::results_doc::{self, ResultsData};
-use crate::results_figures::{self, SceneCache};
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
+use sasavan_results::analysis::ResultsData;
+use sasavan_results::figures::SceneCache;
 use sasavan_results::{CONSISTENCY_FILE, EVALUATIONS_FILE, LEARNING_CURVES_FILE, TRAJECTORIES_FILE};
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
@@ -128,9 +128,18 @@ pub struct Rendered {
 }
 
 pub fn render(data: &ResultsData) -> Result<Rendered> {
-    let figures = results_figures::draw_all(data, &mut SceneCache::new())?;
+    // The figures crate reads no files: the scenes come from the repository's scenes/.
+    let mut scenes = SceneCache::new(|family, split, scene_id| {
+        crate::data::check_family_split(family, split)
+            .and_then(|()| {
+                let path = crate::data::scenes_root().join(family).join(split).join(format!("{scene_id}.json"));
+                crate::data::load_scene(&path)
+            })
+            .map_err(|e| format!("{e:#}"))
+    });
+    let figures = sasavan_results::figures::draw_all(data, &mut scenes)?;
     let names: Vec<String> = figures.iter().map(|(n, _)| n.clone()).collect();
-    Ok(Rendered { doc: results_doc::markdown(data, &names), figures })
+    Ok(Rendered { doc: sasavan_results::doc::markdown(data, &names), figures })
 }
 
 /// The figure files of ours already in `dir` (`results-*.png`), sorted.

@@ -1,9 +1,9 @@
 //! `sasavan scenes`: generate the procedural scene families, validate scene files, print
 //! statistics and draw floor plans.
 
-use crate::floorplan::{PlanCanvas, PlanStyle, Rgba};
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
+use sasavan_results::floorplan::{PlanCanvas, PlanStyle, Rgba};
 use sasavan_sim::nav::UNREACHABLE;
 use sasavan_sim::scene::scene_file_to_json;
 use sasavan_sim::scene_gen::{generate_family, Family, Split};
@@ -395,7 +395,7 @@ fn show(args: ShowArgs) -> Result<()> {
         canvas.draw_marker(points[points.len() - 1], Rgba::rgb(220, 40, 40), 5.0);
         say!("route: {} hops, geodesic {:.1} m", nodes.len() - 1, (nodes.len() - 1) as f32 * scene.grid_m());
     }
-    canvas.save_png(&args.output)?;
+    crate::output::write_atomic(&args.output, &canvas.png_bytes()?)?;
     say!(
         "{} → {} ({} × {} px, {px_per_m:.1} px/m)",
         path.display(),

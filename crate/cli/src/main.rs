@@ -11,9 +11,6 @@ mod cmd_scenes;
 mod cmd_sounds;
 mod cmd_train;
 mod data;
-mod floorplan;
-mod results_doc;
-mod results_figures;
 
 use clap::{Parser, Subcommand};
 

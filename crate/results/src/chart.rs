@@ -68,6 +68,9 @@ pub const CATEGORICAL: [Rgba; 6] = [
     Rgba::rgb(140, 86, 45),
 ];
 
+/// The names of [`CATEGORICAL`]'s colours, for captions.
+pub const CATEGORICAL_NAMES: [&str; 6] = ["blue", "orange", "purple", "teal", "magenta", "brown"];
+
 const LEFT_PX: f32 = 64.0;
 const RIGHT_PX: f32 = 16.0;
 const TOP_PX: f32 = 14.0;

@@ -24,7 +24,12 @@
 //! The charts the results doc and the trainer's `learning_curve.png` both draw live here too
 //! ([`chart`], with the [`pixel_font`] for their labels), so there is one chart drawer.
 
+pub mod analysis;
 pub mod chart;
+pub mod doc;
+pub mod figures;
+pub mod floorplan;
+pub mod paper;
 pub mod pixel_font;
 
 use sasavan_sim::metrics::EpisodeMetrics;
@@ -48,6 +53,21 @@ pub enum ResultsError {
     Field { file: String, field: String, reason: String },
     #[error("writing {file}: {reason}")]
     Write { file: String, reason: String },
+}
+
+/// Why a figure or floor plan could not be drawn.
+#[derive(Debug, thiserror::Error)]
+pub enum FigureError {
+    #[error(transparent)]
+    Chart(#[from] chart::ChartError),
+    #[error("{0}")]
+    Canvas(String),
+    #[error("{0}: out of memory or a zero-sized image")]
+    Image(&'static str),
+    #[error("encoding {name} as PNG: {reason}")]
+    Encode { name: String, reason: String },
+    #[error("task {episode_id} of {scene_id}: {reason}")]
+    Scene { episode_id: String, scene_id: String, reason: String },
 }
 
 /// The sound bank an evaluation's episode sounds come from.

@@ -1,15 +1,12 @@
 //! The results doc's figures (PNG, tiny-skia): trajectories on floor plans in the paper's style
 //! (start yellow, goal red, shortest path green, the agent's path fading from dark to light
-//! blue) drawn with [`crate::floorplan`], and charts drawn with [`sasavan_results::chart`]. Deterministic:
+//! blue) drawn with [`crate::floorplan`], and charts drawn with [`crate::chart`]. Deterministic:
 //! the same results files and scenes give the same bytes, which `render --check` relies on.
 
+use crate::analysis::{curve_runs, figure_names, first_reaching, ResultsData, FAMILIES};
+use crate::chart::{fraction_label, integer_label, steps_label, ticks, with_legend, Chart, Mark, RefLine, Series};
 use crate::floorplan::{PlanCanvas, PlanStyle, Rgba, TEXT_COLOUR};
-use crate::results_doc::{figure_names, first_reaching, ResultsData, FAMILIES};
-use anyhow::{Context, Result};
-use sasavan_results::chart::{
-    fraction_label, integer_label, steps_label, ticks, with_legend, Chart, Mark, RefLine, Series,
-};
-use sasavan_results::{LearningCurves, PathRun, TaskGeometry, TaskRuns};
+use crate::{FigureError, LearningCurves, PathRun, TaskGeometry, TaskRuns};
 use sasavan_sim::Scene;
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -28,19 +25,23 @@ const REFERENCE: Rgba = Rgba::rgb(110, 110, 110);
 /// The training budget's vertical line on the learning curves.
 const BUDGET: Rgba = Rgba::rgb(40, 40, 40);
 /// Colours of the sounds in the overlay figure, and their names for the caption.
-const SOUND_COLOURS: [Rgba; 6] = sasavan_results::chart::CATEGORICAL;
-pub const SOUND_COLOUR_NAMES: [&str; 6] = ["blue", "orange", "purple", "teal", "magenta", "brown"];
+const SOUND_COLOURS: [Rgba; 6] = crate::chart::CATEGORICAL;
 const PX_PER_M: f32 = 30.0;
 const GAP_PX: u32 = 8;
 
-/// Finds the scene a task names (`scenes/<family>/<split>/<scene_id>.json`), loading each once.
-pub struct SceneCache {
+/// Loads a scene by family, split and scene id (the caller knows where scenes live: this crate
+/// reads no files), or says why it cannot.
+pub type SceneLoader<'a> = dyn FnMut(&str, &str, &str) -> Result<Scene, String> + 'a;
+
+/// The scenes the tasks name, each loaded once through a [`SceneLoader`].
+pub struct SceneCache<'a> {
+    load: Box<SceneLoader<'a>>,
     scenes: BTreeMap<(String, String), Arc<Scene>>,
 }
 
-impl SceneCache {
-    pub fn new() -> SceneCache {
-        SceneCache { scenes: BTreeMap::new() }
+impl<'a> SceneCache<'a> {
+    pub fn new(load: impl FnMut(&str, &str, &str) -> Result<Scene, String> + 'a) -> SceneCache<'a> {
+        SceneCache { load: Box::new(load), scenes: BTreeMap::new() }
     }
 
     fn get(&mut self, task: &TaskGeometry) -> Result<Arc<Scene>> {
@@ -49,14 +50,18 @@ impl SceneCache {
             return Ok(s.clone());
         }
         let split = task.dataset.split('_').next().unwrap_or("test");
-        crate::data::check_family_split(&task.family, split)
-            .with_context(|| format!("task {} of {}", task.episode_id, task.scene_id))?;
-        let path = crate::data::scenes_root().join(&task.family).join(split).join(format!("{}.json", task.scene_id));
-        let scene = Arc::new(crate::data::load_scene(&path)?);
+        let scene = (self.load)(&task.family, split, &task.scene_id).map_err(|reason| FigureError::Scene {
+            episode_id: task.episode_id.clone(),
+            scene_id: task.scene_id.clone(),
+            reason,
+        })?;
+        let scene = Arc::new(scene);
         self.scenes.insert(key, scene.clone());
         Ok(scene)
     }
 }
+
+type Result<T, E = FigureError> = std::result::Result<T, E>;
 
 fn method_colours(method: &str) -> (Rgba, Rgba) {
     if method == "sa2_av_nav" {
@@ -112,7 +117,7 @@ fn grid(rows: Vec<Vec<Pixmap>>) -> Result<Pixmap> {
     let cols = rows.iter().map(Vec::len).max().unwrap_or(1) as u32;
     let w = cols * cell_w + (cols + 1) * GAP_PX;
     let h = rows.len() as u32 * cell_h + (rows.len() as u32 + 1) * GAP_PX;
-    let mut out = Pixmap::new(w, h).context("allocating the figure")?;
+    let mut out = Pixmap::new(w, h).ok_or(FigureError::Image("allocating the figure"))?;
     out.fill(Color::WHITE);
     for (r, row) in rows.iter().enumerate() {
         for (c, panel) in row.iter().enumerate() {
@@ -153,7 +158,7 @@ fn methods_of(runs: &[&PathRun]) -> Vec<String> {
 }
 
 /// Fig. 4: rows = methods, columns = sounds.
-fn same_task_four_sounds(t: &TaskRuns, scenes: &mut SceneCache) -> Result<Pixmap> {
+fn same_task_four_sounds(t: &TaskRuns, scenes: &mut SceneCache<'_>) -> Result<Pixmap> {
     let scene = scenes.get(&t.task)?;
     let runs: Vec<&PathRun> = t.runs.iter().collect();
     let mut rows = Vec::new();
@@ -169,7 +174,7 @@ fn same_task_four_sounds(t: &TaskRuns, scenes: &mut SceneCache) -> Result<Pixmap
 }
 
 /// Fig. 5: rows = methods, columns = test scenes.
-fn one_per_scene(tasks: &[TaskRuns], scenes: &mut SceneCache) -> Result<Pixmap> {
+fn one_per_scene(tasks: &[TaskRuns], scenes: &mut SceneCache<'_>) -> Result<Pixmap> {
     let runs: Vec<&PathRun> = tasks.iter().flat_map(|t| &t.runs).collect();
     let mut rows = Vec::new();
     for m in methods_of(&runs) {
@@ -188,7 +193,7 @@ fn one_per_scene(tasks: &[TaskRuns], scenes: &mut SceneCache) -> Result<Pixmap> 
 }
 
 /// The overlay figure: rows = methods, columns = example tasks, one colour per sound.
-fn consistency_overlays(examples: &[TaskRuns], scenes: &mut SceneCache) -> Result<Pixmap> {
+fn consistency_overlays(examples: &[TaskRuns], scenes: &mut SceneCache<'_>) -> Result<Pixmap> {
     let runs: Vec<&PathRun> = examples.iter().flat_map(|t| &t.runs).collect();
     let mut sounds: Vec<&str> = Vec::new();
     for r in &runs {
@@ -225,7 +230,7 @@ fn y_top(values: impl Iterator<Item = f64>) -> f64 {
 
 /// The Fig. 3 chart of `family` and whether it shows means over seeds (its legend differs).
 fn learning_curves(c: &LearningCurves, family: &str) -> Result<Option<(Pixmap, bool)>> {
-    let (av_curve, sa2_curve) = crate::results_doc::curve_runs(c, family);
+    let (av_curve, sa2_curve) = curve_runs(c, family);
     let (av, sa2) = (av_curve.as_ref().map(|m| &m.curve), sa2_curve.as_ref().map(|m| &m.curve));
     if av.is_none() && sa2.is_none() {
         return Ok(None);
@@ -236,7 +241,7 @@ fn learning_curves(c: &LearningCurves, family: &str) -> Result<Option<(Pixmap, b
     let every = || curves.iter().flat_map(|m| m.seeds.iter().flat_map(|r| r.test_unheard.iter().chain(&r.validation)));
     let max_x = every().map(|p| p.env_steps).max().unwrap_or(1);
     let top = y_top(every().map(|p| f64::from(p.spl)));
-    let pts = |v: &[sasavan_results::CurvePoint]| v.iter().map(|p| (p.env_steps as f64, f64::from(p.spl))).collect();
+    let pts = |v: &[crate::CurvePoint]| v.iter().map(|p| (p.env_steps as f64, f64::from(p.spl))).collect();
     let mut series = Vec::new();
     for m in &curves {
         let (strong, light) = method_colours(&m.curve.method);
@@ -281,7 +286,7 @@ fn learning_curves(c: &LearningCurves, family: &str) -> Result<Option<(Pixmap, b
     Ok(Some((chart.draw()?, seeded)))
 }
 
-fn consistency_per_task(c: &sasavan_results::Consistency) -> Result<Pixmap> {
+fn consistency_per_task(c: &crate::Consistency) -> Result<Pixmap> {
     let n = c.tasks.len();
     let offsets = [-0.12, 0.12];
     let mut series = Vec::new();
@@ -313,10 +318,11 @@ fn consistency_per_task(c: &sasavan_results::Consistency) -> Result<Pixmap> {
 }
 
 /// Every figure the data supports, as (file name, PNG bytes), in a fixed order.
-pub fn draw_all(data: &ResultsData, scenes: &mut SceneCache) -> Result<Vec<(String, Vec<u8>)>> {
+pub fn draw_all(data: &ResultsData, scenes: &mut SceneCache<'_>) -> Result<Vec<(String, Vec<u8>)>> {
     let mut out = Vec::new();
     let mut push = |name: String, pixmap: Pixmap| -> Result<()> {
-        let bytes = pixmap.encode_png().with_context(|| format!("encoding {name}"))?;
+        let bytes =
+            pixmap.encode_png().map_err(|e| FigureError::Encode { name: name.clone(), reason: e.to_string() })?;
         out.push((name, bytes));
         Ok(())
     };

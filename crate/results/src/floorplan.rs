@@ -5,11 +5,10 @@
 //! agent at yaw 0 (facing −Z) faces the top of the image. [`PlanCanvas::px_from_world`] is the
 //! one world → pixel transform; everything drawn goes through it.
 
-use anyhow::{Context, Result};
-pub use sasavan_results::pixel_font::{draw_text_on, text_width_px, Rgba, TEXT_COLOUR};
+pub use crate::pixel_font::{draw_text_on, text_width_px, Rgba, TEXT_COLOUR};
+use crate::FigureError;
 use sasavan_sim::scene::{RoomKind, SolidSource};
 use sasavan_sim::Scene;
-use std::path::Path;
 use tiny_skia::{Color, FillRule, PathBuilder, Pixmap, Rect, Stroke, Transform};
 
 pub const WALL_COLOUR: Rgba = Rgba::rgb(34, 34, 40);
@@ -70,22 +69,26 @@ const MAX_SIDE_PX: f32 = 16_384.0;
 
 impl PlanCanvas {
     /// A white canvas framing `scene`'s bounds (plus its outer walls) at `px_per_m`.
-    pub fn for_scene(scene: &Scene, px_per_m: f32) -> Result<PlanCanvas> {
+    pub fn for_scene(scene: &Scene, px_per_m: f32) -> Result<PlanCanvas, FigureError> {
         let (lo, hi) = scene.bounds();
         let pad_m = 0.2;
         PlanCanvas::new([lo.x - pad_m, lo.y - pad_m], [hi.x + pad_m, hi.y + pad_m], px_per_m)
     }
 
     /// A white canvas framing the world rectangle `min`–`max` (`[x, z]`, metres).
-    pub fn new(min_in_world: [f32; 2], max_in_world: [f32; 2], px_per_m: f32) -> Result<PlanCanvas> {
-        anyhow::ensure!(px_per_m.is_finite() && px_per_m > 0.0, "pixels per metre must be positive, got {px_per_m}");
+    pub fn new(min_in_world: [f32; 2], max_in_world: [f32; 2], px_per_m: f32) -> Result<PlanCanvas, FigureError> {
+        if !(px_per_m.is_finite() && px_per_m > 0.0) {
+            return Err(FigureError::Canvas(format!("pixels per metre must be positive, got {px_per_m}")));
+        }
         let w = (max_in_world[0] - min_in_world[0]) * px_per_m + 2.0 * MARGIN_PX;
         let h = (max_in_world[1] - min_in_world[1]) * px_per_m + 2.0 * MARGIN_PX + BOTTOM_EXTRA_PX;
-        anyhow::ensure!(
-            w.is_finite() && h.is_finite() && w >= 1.0 && h >= 1.0 && w <= MAX_SIDE_PX && h <= MAX_SIDE_PX,
-            "a {w:.0} × {h:.0} px image is out of range (at most {MAX_SIDE_PX} px a side); lower --px-per-m"
-        );
-        let mut pixmap = Pixmap::new(w.ceil() as u32, h.ceil() as u32).context("allocating the image")?;
+        if !(w.is_finite() && h.is_finite() && w >= 1.0 && h >= 1.0 && w <= MAX_SIDE_PX && h <= MAX_SIDE_PX) {
+            return Err(FigureError::Canvas(format!(
+                "a {w:.0} × {h:.0} px image is out of range (at most {MAX_SIDE_PX} px a side); lower --px-per-m"
+            )));
+        }
+        let mut pixmap =
+            Pixmap::new(w.ceil() as u32, h.ceil() as u32).ok_or(FigureError::Image("allocating the image"))?;
         pixmap.fill(Color::from_rgba8(BACKGROUND.0, BACKGROUND.1, BACKGROUND.2, BACKGROUND.3));
         Ok(PlanCanvas { pixmap, px_per_m, origin_in_world: min_in_world, margin_px: MARGIN_PX })
     }
@@ -274,9 +277,10 @@ impl PlanCanvas {
         draw_text_on(&mut self.pixmap, x_px, y_px, text, scale, colour);
     }
 
-    /// Encodes the image as PNG and writes it to `path`.
-    pub fn save_png(&self, path: &Path) -> Result<()> {
-        let bytes = self.pixmap.encode_png().context("encoding the PNG")?;
-        crate::output::write_atomic(path, &bytes)
+    /// The image as PNG bytes (the caller writes them; this crate reads and writes no files).
+    pub fn png_bytes(&self) -> Result<Vec<u8>, FigureError> {
+        self.pixmap
+            .encode_png()
+            .map_err(|e| FigureError::Encode { name: "the floor plan".into(), reason: e.to_string() })
     }
 }

@@ -3,65 +3,21 @@
 //! verdict is computed here from the files. Nothing in the doc is typed by hand except the
 //! paper's own figures, quoted for reference from `shared/reference/soundspaces-spec.md` §7.
 
-use sasavan_results::{
-    method_label, stratified_bootstrap_ci, Bank, BaselineResults, Consistency, CurvePoint, Evaluations, Hearing,
-    LearningCurves, RunCurve, RunResults, Spread, TaskRuns, Trajectories,
+use crate::analysis::{
+    best_point, curve_runs, figure_names, first_reaching, ResultsData, ABLATIONS, ABLATION_METHODS, FAMILIES,
+    MAIN_METHODS, WANTED_SEEDS,
+};
+use crate::chart::CATEGORICAL_NAMES;
+use crate::paper::{paper, reference_env_steps};
+use crate::{
+    method_label, stratified_bootstrap_ci, Bank, BaselineResults, Evaluations, Hearing, RunResults, Spread, TaskRuns,
 };
 use sasavan_sim::metrics::EpisodeMetrics;
 use std::fmt::Write;
 
-/// Everything `render` reads; only the evaluations are required.
-pub struct ResultsData {
-    /// The results folder as the doc names it (`docs/results` for the main doc), so a second
-    /// results set (e.g. a longer budget for some runs) renders with its own paths.
-    pub folder: String,
-    /// Arguments `render` needs beyond its defaults to write this doc (empty for the main doc).
-    pub render_args: String,
-    /// Markdown from the folder's `PREFACE.md`, put after the title: what sets this results set
-    /// apart, in the words of whoever collected it (none for the main doc).
-    pub preface: Option<String>,
-    pub evaluations: Evaluations,
-    pub curves: Option<LearningCurves>,
-    pub trajectories: Option<Trajectories>,
-    pub consistency: Option<Consistency>,
-}
-
-/// The methods, in the paper's order, with the paper's name of the analogous benchmark.
-pub const MAIN_METHODS: [&str; 2] = ["av_nav", "sa2_av_nav"];
-pub const ABLATION_METHODS: [&str; 4] = ["av_nav", "av_nav_location_only", "av_nav_classifier_only", "sa2_av_nav"];
-/// The two ablations of Table II (one SA² head each).
-const ABLATIONS: [&str; 2] = ["av_nav_location_only", "av_nav_classifier_only"];
-/// Our scene families and the paper's dataset each stands in for.
-pub const FAMILIES: [(&str, &str); 2] = [("apartment", "Replica"), ("house", "MP3D")];
-/// Seeds the issue asks for per apartment method (one for the house family's main methods).
-const WANTED_SEEDS: usize = 3;
-/// The reference's AV-Nav training budget per family, in env steps: 30 M on Replica, 60 M on
-/// MP3D (`soundspaces-spec.md`, PPO table).
-fn reference_env_steps(family: &str) -> f64 {
-    if family == "house" {
-        60e6
-    } else {
-        30e6
-    }
-}
 /// How the doc writes a seed spread, for captions.
 const SPREAD_TEXT: &str = "mean ± sample standard deviation over seeds (n − 1 in the denominator), the range over \
 seeds (min–max) in brackets; with n = 1 no spread is known";
-
-/// SR / SPL / SNA the paper reports (Table I, II), from `soundspaces-spec.md` §7. `None` where
-/// the spec does not quote it.
-fn paper(method: &str, dataset: &str, hearing: Hearing) -> Option<[f64; 3]> {
-    match (method, dataset, hearing) {
-        ("av_nav", "Replica", Hearing::Unheard) => Some([0.576, 0.394, 0.180]),
-        ("av_nav", "MP3D", Hearing::Unheard) => Some([0.359, 0.105, 0.109]),
-        ("sa2_av_nav", "Replica", Hearing::Unheard) => Some([0.823, 0.606, 0.330]),
-        ("sa2_av_nav", "MP3D", Hearing::Unheard) => Some([0.602, 0.198, 0.171]),
-        ("sa2_av_nav", "Replica", Hearing::Heard) => Some([0.898, 0.689, 0.400]),
-        ("av_nav_location_only", "Replica", Hearing::Unheard) => Some([0.749, 0.584, 0.292]),
-        ("av_nav_classifier_only", "Replica", Hearing::Unheard) => Some([0.766, 0.588, 0.266]),
-        _ => None,
-    }
-}
 
 /// A metric as the paper prints it: `0.576`.
 pub fn f3(v: f64) -> String {
@@ -599,86 +555,6 @@ fn runs_table(out: &mut String, e: &Evaluations) {
     }
 }
 
-/// A main method's learning curve in one family: with one seed the run's own; with several, the
-/// mean over the seeds at the checkpoints (and validations) that every seed has. The figure's
-/// thick line, its reference lines, the caption and the analysis all use this one curve.
-pub struct MethodCurve<'a> {
-    pub curve: RunCurve,
-    /// The runs it stands for, lowest seed first.
-    pub seeds: Vec<&'a RunCurve>,
-}
-
-impl MethodCurve<'_> {
-    pub fn is_mean(&self) -> bool {
-        self.seeds.len() > 1
-    }
-}
-
-pub fn method_curve<'a>(c: &'a LearningCurves, family: &str, method: &str) -> Option<MethodCurve<'a>> {
-    let mut seeds: Vec<&RunCurve> = c.runs.iter().filter(|r| r.family == family && r.method == method).collect();
-    seeds.sort_by_key(|r| r.seed);
-    let first = *seeds.first()?;
-    if seeds.len() == 1 {
-        return Some(MethodCurve { curve: first.clone(), seeds });
-    }
-    let n = seeds.len() as f32;
-    let mean = |points: fn(&RunCurve) -> &[CurvePoint]| -> Vec<CurvePoint> {
-        points(first)
-            .iter()
-            .filter_map(|p| {
-                let same: Vec<&CurvePoint> =
-                    seeds.iter().filter_map(|r| points(r).iter().find(|q| q.update == p.update)).collect();
-                (same.len() == seeds.len()).then(|| CurvePoint {
-                    update: p.update,
-                    env_steps: p.env_steps,
-                    episodes: same.iter().map(|q| q.episodes).sum(),
-                    success: same.iter().map(|q| q.success).sum::<f32>() / n,
-                    spl: same.iter().map(|q| q.spl).sum::<f32>() / n,
-                })
-            })
-            .collect()
-    };
-    let curve = RunCurve {
-        run: format!("mean of {} seeds", seeds.len()),
-        method: method.to_string(),
-        family: family.to_string(),
-        seed: first.seed,
-        test_unheard: mean(|r| &r.test_unheard),
-        validation: mean(|r| &r.validation),
-        budget: first.budget,
-    };
-    Some(MethodCurve { curve, seeds })
-}
-
-/// Each main method's curve in `family` ([`method_curve`]), AV-Nav first.
-pub fn curve_runs<'a>(c: &'a LearningCurves, family: &str) -> (Option<MethodCurve<'a>>, Option<MethodCurve<'a>>) {
-    (method_curve(c, family, "av_nav"), method_curve(c, family, "sa2_av_nav"))
-}
-
-/// The best test-unheard SPL of a run and the env steps where it is first reached.
-fn best_point(r: &RunCurve) -> Option<(f64, u64)> {
-    r.test_unheard.iter().fold(None, |best: Option<(f64, u64)>, p| match best {
-        Some((s, _)) if s >= f64::from(p.spl) => best,
-        _ => Some((f64::from(p.spl), p.env_steps)),
-    })
-}
-
-/// The first env steps where `r`'s test-unheard SPL reaches `level`.
-pub fn first_reaching(r: &RunCurve, level: f64) -> Option<u64> {
-    r.test_unheard.iter().find(|p| f64::from(p.spl) >= level).map(|p| p.env_steps)
-}
-
-/// The figures' file names (under `docs/figures/`), shared with the drawing code.
-pub mod figure_names {
-    pub fn learning_curves(family: &str) -> String {
-        format!("results-{family}-learning-curves.png")
-    }
-    pub const SAME_TASK_FOUR_SOUNDS: &str = "results-fig4-one-task-four-sounds.png";
-    pub const ONE_PER_TEST_SCENE: &str = "results-fig5-one-task-per-test-scene.png";
-    pub const CONSISTENCY_OVERLAYS: &str = "results-consistency-overlays.png";
-    pub const CONSISTENCY_PER_TASK: &str = "results-consistency-per-task.png";
-}
-
 fn curves_section(out: &mut String, data: &ResultsData, figures: &[String]) {
     let _ = writeln!(out, "## Learning curves (Fig. 3 analogue)\n");
     let Some(c) = &data.curves else {
@@ -810,7 +686,7 @@ fn curves_section(out: &mut String, data: &ResultsData, figures: &[String]) {
     }
 }
 
-fn run_cell(r: &sasavan_results::PathRun) -> String {
+fn run_cell(r: &crate::PathRun) -> String {
     format!("{} (SPL {})", if r.success { "success" } else { "failure" }, f3(f64::from(r.spl)))
 }
 
@@ -962,12 +838,7 @@ fn consistency_section(out: &mut String, data: &ResultsData, figures: &[String])
              colours by sound: {}. Start yellow, goal red, shortest path green.*\n",
             t.consistency_examples.len(),
             t.consistency_examples.iter().map(task_text).collect::<Vec<_>>().join("; "),
-            sounds
-                .iter()
-                .zip(crate::results_figures::SOUND_COLOUR_NAMES)
-                .map(|(s, c)| format!("`{s}` {c}"))
-                .collect::<Vec<_>>()
-                .join(", ")
+            sounds.iter().zip(CATEGORICAL_NAMES).map(|(s, c)| format!("`{s}` {c}")).collect::<Vec<_>>().join(", ")
         );
     }
 }
@@ -1780,7 +1651,7 @@ pub fn markdown(data: &ResultsData, figures: &[String]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use sasavan_results::{CollectSettings, SplitResult, TrainingPoint};
+    use crate::{CollectSettings, SplitResult, TrainingPoint};
 
     /// A run with only an embedded-bank unheard cell of success rate `sr` (SPL = SR / 2).
     fn run(method: &str, seed: u64, sr: f32) -> RunResults {
@@ -1825,40 +1696,6 @@ mod tests {
         assert!(cell(&refs, Bank::Real, Hearing::Unheard).is_none(), "no such cell: not run, not zero");
         let one = cell(&refs[..1], Bank::Embedded, Hearing::Unheard).unwrap();
         assert_eq!(spread_text(&one.spread[0]), "0.250", "one seed: no spread printed");
-    }
-
-    #[test]
-    fn a_method_curve_is_the_run_itself_or_the_mean_over_seeds_at_shared_checkpoints() {
-        let point =
-            |update: u64, spl: f32| CurvePoint { update, env_steps: update * 1200, episodes: 100, success: spl, spl };
-        let run = |seed: u64, method: &str, test: Vec<CurvePoint>| RunCurve {
-            run: format!("{method}_seed{seed}"),
-            method: method.into(),
-            family: "apartment".into(),
-            seed,
-            test_unheard: test,
-            validation: Vec::new(),
-            budget: None,
-        };
-        let curves = LearningCurves {
-            format: 2,
-            episodes_per_checkpoint: 100,
-            seed: 0,
-            runs: vec![
-                // Listed out of seed order; seed 1 lacks update 50, so the mean skips it.
-                run(1, "av_nav", vec![point(25, 0.3), point(75, 0.6)]),
-                run(0, "av_nav", vec![point(25, 0.1), point(50, 0.2), point(75, 0.4)]),
-                run(0, "sa2_av_nav", vec![point(25, 0.5)]),
-            ],
-        };
-        let (av, sa2) = curve_runs(&curves, "apartment");
-        let (av, sa2) = (av.unwrap(), sa2.unwrap());
-        assert!(av.is_mean() && !sa2.is_mean());
-        assert_eq!(av.seeds.iter().map(|r| r.seed).collect::<Vec<_>>(), [0, 1]);
-        let mean: Vec<(u64, f32, u32)> = av.curve.test_unheard.iter().map(|p| (p.update, p.spl, p.episodes)).collect();
-        assert_eq!(mean, [(25, (0.1 + 0.3) / 2.0, 200), (75, (0.4 + 0.6) / 2.0, 200)]);
-        assert_eq!(sa2.curve, curves.runs[2]);
-        assert!(method_curve(&curves, "house", "av_nav").is_none());
     }
 
     fn evaluations(runs: Vec<RunResults>) -> Evaluations {
