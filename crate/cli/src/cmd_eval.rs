@@ -4,10 +4,10 @@ use crate::data;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use sasavan_sim::agents::{builtin_agent, run_episode, EpisodeRecord, BUILTIN_AGENTS};
+use sasavan_sim::agents::{evaluate_builtin, mean_metrics, EpisodeRecord, BUILTIN_AGENTS};
 use sasavan_sim::audio::library::{SoundSelection, REAL_PREFIX};
 use sasavan_sim::env::{AudioGoalEnv, EnvConfig};
-use sasavan_sim::metrics::{EpisodeMetrics, MetricsSummary};
+use sasavan_sim::metrics::EpisodeMetrics;
 use sasavan_sim::Scene;
 use serde::Serialize;
 use std::path::PathBuf;
@@ -139,16 +139,10 @@ pub fn run(args: EvalArgs) -> Result<()> {
                     let library = library.clone();
                     let (name, seed, source) = (agent_name.clone(), args.seed, source.clone());
                     s.spawn(move || -> Result<Vec<(u32, EpisodeRecord)>> {
-                        let mut env = AudioGoalEnv::with_library(scenes, library, episodes, config.clone(), &source)?;
-                        let mut out = Vec::new();
-                        for i in (t..count).step_by(threads as usize) {
-                            // One agent per episode, seeded by its index: results don't depend on threads.
-                            let mut agent = builtin_agent(&name, seed ^ u64::from(i), config.success_distance_m)
-                                .context("unknown agent")?;
-                            out.push((i, run_episode(&mut env, agent.as_mut(), i)));
-                            bar.inc(1);
-                        }
-                        Ok(out)
+                        let mut env = AudioGoalEnv::with_library(scenes, library, episodes, config, &source)?;
+                        // One agent per episode, seeded by its index: results don't depend on threads.
+                        let indices = (t..count).step_by(threads as usize);
+                        Ok(evaluate_builtin(&mut env, &name, seed, indices, |_| bar.inc(1))?)
                     })
                 })
                 .collect();
@@ -161,16 +155,8 @@ pub fn run(args: EvalArgs) -> Result<()> {
             Ok(())
         })?;
         bar.finish_and_clear();
-        let mut summary = MetricsSummary::default();
-        for r in &records {
-            summary.add(&r.metrics);
-        }
-        reports.push(AgentReport {
-            agent: agent_name.clone(),
-            episodes: summary.episodes,
-            mean: summary.mean(),
-            records,
-        });
+        let (episodes, mean) = mean_metrics(&records);
+        reports.push(AgentReport { agent: agent_name.clone(), episodes, mean, records });
     }
 
     say!();

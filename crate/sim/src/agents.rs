@@ -1,4 +1,6 @@
-//! Built-in agents and the episode runner that evaluation, benchmarks and the viewer share.
+//! Built-in agents, the episode runner that evaluation, benchmarks and the viewer share, and the
+//! built-in agents' evaluation loop ([`evaluate_builtin`]) that `sasavan eval` and the trainer's
+//! baselines both run (each caller adds its own threads and progress display around it).
 //!
 //! - [`RandomAgent`]: uniform over MOVE_FORWARD / TURN_LEFT / TURN_RIGHT; it never stops, so
 //!   it always runs into the step limit and never succeeds.
@@ -9,7 +11,7 @@
 
 use crate::agent::{Action, Pose};
 use crate::env::{AudioGoalEnv, Observation, StepInfo};
-use crate::metrics::EpisodeMetrics;
+use crate::metrics::{EpisodeMetrics, MetricsSummary};
 use crate::rng::Pcg32;
 use serde::{Deserialize, Serialize};
 
@@ -89,6 +91,55 @@ pub fn builtin_agent(name: &str, seed: u64, success_distance_m: f32) -> Option<B
         "shortest-path" => Some(Box::new(ShortestPathAgent)),
         _ => None,
     }
+}
+
+/// An agent name [`builtin_agent`] does not know.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown agent \"{0}\" (known: random, random-oracle-stop, shortest-path)")]
+pub struct UnknownAgent(pub String);
+
+/// The built-in agent `name` for episode `index`: seeded by `seed ^ index`, so that an episode's
+/// result depends neither on which episodes ran before it nor on how a caller splits the
+/// episodes among threads.
+pub fn agent_for_episode(
+    name: &str,
+    seed: u64,
+    index: u32,
+    success_distance_m: f32,
+) -> Result<Box<dyn Agent + Send>, UnknownAgent> {
+    builtin_agent(name, seed ^ u64::from(index), success_distance_m).ok_or_else(|| UnknownAgent(name.to_string()))
+}
+
+/// Runs the built-in agent `name` on the episodes `indices` of `env`, one fresh agent per episode
+/// ([`agent_for_episode`]), and returns each episode's record with its index in the order run;
+/// `on_episode` is called after each (progress bars). The same loop for `sasavan eval` (which runs
+/// it on several threads, each on its own env and share of the indices) and for the trainer's
+/// baselines, so both report the same numbers for the same episodes and seed.
+pub fn evaluate_builtin(
+    env: &mut AudioGoalEnv,
+    name: &str,
+    seed: u64,
+    indices: impl IntoIterator<Item = u32>,
+    mut on_episode: impl FnMut(&EpisodeRecord),
+) -> Result<Vec<(u32, EpisodeRecord)>, UnknownAgent> {
+    let success_distance_m = env.config().success_distance_m;
+    let mut records = Vec::new();
+    for index in indices {
+        let mut agent = agent_for_episode(name, seed, index, success_distance_m)?;
+        let record = run_episode(env, agent.as_mut(), index);
+        on_episode(&record);
+        records.push((index, record));
+    }
+    Ok(records)
+}
+
+/// The mean metrics of `records` (as [`MetricsSummary`] averages them).
+pub fn mean_metrics<'a>(records: impl IntoIterator<Item = &'a EpisodeRecord>) -> (u32, EpisodeMetrics) {
+    let mut summary = MetricsSummary::default();
+    for r in records {
+        summary.add(&r.metrics);
+    }
+    (summary.episodes, summary.mean())
 }
 
 /// One step of a recorded trajectory.

@@ -2,7 +2,7 @@
 //! shortest-path oracle on the committed test splits.
 
 use sasavan_sim::agent::{Action, Rotation};
-use sasavan_sim::agents::{run_episode, ShortestPathAgent};
+use sasavan_sim::agents::{agent_for_episode, evaluate_builtin, mean_metrics, run_episode, ShortestPathAgent};
 use sasavan_sim::env::{AudioGoalEnv, EnvConfig};
 use sasavan_sim::episode::{generate_episodes, EpisodeDataset};
 use sasavan_sim::scene_gen::{generate_scene, Family, Split};
@@ -98,6 +98,34 @@ fn reset_with_a_seed_is_reproducible() {
     let sb: Vec<u32> = (0..10).map(|i| b.reset(if i == 0 { Some(9) } else { None }).1.episode_index).collect();
     assert_eq!(sa, sb);
     let _ = Rotation::ALL;
+}
+
+/// The built-in agents' evaluation loop (`sasavan eval`, the trainer's baselines) runs one agent
+/// per episode seeded by its index: split into interleaved shares, as `sasavan eval` splits them
+/// among threads, it gives the records of the sequential run, which equal `run_episode` with
+/// `agent_for_episode`.
+#[test]
+fn the_builtin_evaluation_does_not_depend_on_how_episodes_are_split() {
+    let mut config = EnvConfig::default();
+    config.audio.enabled = false;
+    let mut env = generated_env(config);
+    for name in ["random", "random-oracle-stop", "shortest-path"] {
+        let mut calls = 0;
+        let all = evaluate_builtin(&mut env, name, 7, 0..20, |_| calls += 1).unwrap();
+        assert_eq!((calls, all.len()), (20, 20));
+        let mut shares: Vec<_> =
+            (0..3).flat_map(|t| evaluate_builtin(&mut env, name, 7, (t..20).step_by(3), |_| {}).unwrap()).collect();
+        shares.sort_by_key(|(i, _)| *i);
+        assert_eq!(shares, all, "{name}");
+        let mut agent = agent_for_episode(name, 7, 5, 0.2).unwrap();
+        assert_eq!(run_episode(&mut env, agent.as_mut(), 5), all[5].1, "{name}");
+        let (episodes, mean) = mean_metrics(all.iter().map(|(_, r)| r));
+        assert_eq!(episodes, 20);
+        if name == "shortest-path" {
+            assert_eq!((mean.success, mean.spl), (1.0, 1.0));
+        }
+    }
+    assert!(evaluate_builtin(&mut env, "walker", 0, 0..1, |_| {}).unwrap_err().to_string().contains("walker"));
 }
 
 #[test]
