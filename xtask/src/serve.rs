@@ -4,13 +4,78 @@
 //! rejects anything that could leave its mount: `..`, backslashes, NUL, percent-encoded
 //! separators, and (after canonicalising) symlinks that point outside. A file with an
 //! up-to-date `.gz` sibling (the wasm bundle) or copy in its mount's gzip folder (the models) is sent compressed to clients that accept gzip.
+//!
+//! Resources are bounded ([`Limits`]): each client address gets at most `per_client`
+//! connections at a time and the server `total`, each with one deadline for reading its
+//! request; a connection over a limit gets `503` with `Retry-After` at once and is closed, so
+//! a client that opens connections and never sends cannot exhaust threads.
 
 use anyhow::{Context, Result};
+use std::collections::HashMap;
 use std::io::{BufRead, BufReader, Read, Write};
-use std::net::{Ipv4Addr, SocketAddr, TcpListener, TcpStream};
+use std::net::{IpAddr, Ipv4Addr, SocketAddr, TcpListener, TcpStream};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::time::Duration;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// How much of the machine the server may use.
+#[derive(Clone, Copy, Debug)]
+pub struct Limits {
+    /// Connections one client address may have open at a time (a browser opens about 6).
+    pub per_client: u32,
+    /// Connections the server handles at a time, all clients together (one thread each).
+    pub total: u32,
+    /// Time a client has to send its whole request line and headers.
+    pub request_deadline: Duration,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits { per_client: 64, total: 512, request_deadline: Duration::from_secs(10) }
+    }
+}
+
+/// The connections being handled, per client address; a [`Slot`] gives its place back on drop.
+#[derive(Debug, Default)]
+struct Slots {
+    open: Mutex<(HashMap<IpAddr, u32>, u32)>,
+    /// The most connections one client ever had at a time (for the tests).
+    peak_per_client: std::sync::atomic::AtomicU32,
+}
+
+struct Slot {
+    slots: Arc<Slots>,
+    client: IpAddr,
+}
+
+impl Slots {
+    fn acquire(self: &Arc<Self>, client: IpAddr, limits: &Limits) -> Option<Slot> {
+        let mut guard = self.open.lock().unwrap_or_else(|e| e.into_inner());
+        let (per_client, total) = &mut *guard;
+        let mine = per_client.entry(client).or_insert(0);
+        if *mine >= limits.per_client || *total >= limits.total {
+            return None;
+        }
+        *mine += 1;
+        *total += 1;
+        self.peak_per_client.fetch_max(*mine, std::sync::atomic::Ordering::Relaxed);
+        Some(Slot { slots: self.clone(), client })
+    }
+}
+
+impl Drop for Slot {
+    fn drop(&mut self) {
+        let mut guard = self.slots.open.lock().unwrap_or_else(|e| e.into_inner());
+        let (per_client, total) = &mut *guard;
+        if let Some(n) = per_client.get_mut(&self.client) {
+            *n -= 1;
+            if *n == 0 {
+                per_client.remove(&self.client);
+            }
+        }
+        *total = total.saturating_sub(1);
+    }
+}
 
 /// A URL prefix served from a directory. `prefix` is `""` for the root or e.g. `"scenes"`.
 #[derive(Clone, Debug)]
@@ -140,6 +205,8 @@ pub struct Server {
     listener: TcpListener,
     mounts: Arc<Vec<Mount>>,
     pub quiet: bool,
+    pub limits: Limits,
+    slots: Arc<Slots>,
 }
 
 impl Server {
@@ -147,7 +214,13 @@ impl Server {
     pub fn bind(port: u16, mounts: Vec<Mount>) -> Result<Server> {
         let listener = TcpListener::bind(SocketAddr::from((Ipv4Addr::LOCALHOST, port)))
             .with_context(|| format!("could not listen on 127.0.0.1:{port} (in use? pick another with --port)"))?;
-        Ok(Server { listener, mounts: Arc::new(mounts), quiet: false })
+        Ok(Server {
+            listener,
+            mounts: Arc::new(mounts),
+            quiet: false,
+            limits: Limits::default(),
+            slots: Arc::default(),
+        })
     }
 
     pub fn url(&self) -> String {
@@ -156,21 +229,44 @@ impl Server {
     }
 
     pub fn serve_forever(self) {
+        // Connections over a limit are answered 503 by one thread, one at a time, so refusing
+        // costs no thread per connection; when even its queue is full they are dropped.
+        let (busy_tx, busy_rx) = std::sync::mpsc::sync_channel::<TcpStream>(256);
+        std::thread::spawn(move || {
+            for mut stream in busy_rx {
+                let _ = respond_busy(&mut stream);
+            }
+        });
         for stream in self.listener.incoming().flatten() {
+            let Ok(peer) = stream.peer_addr() else { continue };
+            let Some(slot) = self.slots.acquire(peer.ip(), &self.limits) else {
+                let _ = busy_tx.try_send(stream);
+                continue;
+            };
             let mounts = self.mounts.clone();
-            let quiet = self.quiet;
-            std::thread::spawn(move || {
-                let _ = handle(stream, &mounts, quiet);
+            let (quiet, deadline) = (self.quiet, self.limits.request_deadline);
+            let spawned = std::thread::Builder::new().spawn(move || {
+                let _slot = slot;
+                let _ = handle(stream, &mounts, quiet, deadline);
             });
+            if spawned.is_err() && !self.quiet {
+                eprintln!("could not start a thread for a connection from {peer}; dropped it");
+            }
         }
     }
 
     /// Serves on a background thread (for the tests); the thread lives as long as the process.
-    pub fn spawn(mut self) -> String {
+    pub fn spawn(self) -> String {
+        self.spawn_watched().0
+    }
+
+    /// [`Server::spawn`], plus a handle on the most connections one client had at a time.
+    fn spawn_watched(mut self) -> (String, Arc<Slots>) {
         self.quiet = true;
         let url = self.url();
+        let slots = self.slots.clone();
         std::thread::spawn(move || self.serve_forever());
-        url
+        (url, slots)
     }
 }
 
@@ -224,16 +320,46 @@ fn respond_encoded(
     stream.flush()
 }
 
-fn handle(mut stream: TcpStream, mounts: &[Mount], quiet: bool) -> std::io::Result<()> {
-    stream.set_read_timeout(Some(Duration::from_secs(10)))?;
+/// `503` with `Retry-After`, then a graceful close: the request the client may already have
+/// sent is read and dropped first (briefly), since closing a socket with unread data resets
+/// the connection and the client would lose the answer.
+fn respond_busy(stream: &mut TcpStream) -> std::io::Result<()> {
+    stream.set_read_timeout(Some(Duration::from_millis(50)))?;
+    stream.set_write_timeout(Some(Duration::from_millis(500)))?;
+    let mut request = [0u8; 8192];
+    let _ = stream.read(&mut request);
+    let body = b"too many connections; retry\n";
+    let header = format!(
+        "HTTP/1.1 503 Service Unavailable\r\nContent-Type: text/plain\r\nContent-Length: {}\r\nRetry-After: 1\r\n\
+         Connection: close\r\n\r\n",
+        body.len()
+    );
+    stream.write_all(header.as_bytes())?;
+    stream.write_all(body)?;
+    stream.flush()?;
+    stream.shutdown(std::net::Shutdown::Write)?;
+    let _ = stream.read(&mut request);
+    Ok(())
+}
+
+fn handle(mut stream: TcpStream, mounts: &[Mount], quiet: bool, deadline: Duration) -> std::io::Result<()> {
+    // One deadline for the whole request, not per read: a client that trickles a byte at a
+    // time cannot hold its connection (and thread) for longer.
+    let started = Instant::now();
     let mut reader = BufReader::new(stream.try_clone()?);
+    let mut read_line = |line: &mut String| -> std::io::Result<usize> {
+        let left = deadline.checked_sub(started.elapsed()).filter(|d| !d.is_zero());
+        let Some(left) = left else { return Err(std::io::ErrorKind::TimedOut.into()) };
+        reader.get_ref().set_read_timeout(Some(left))?;
+        reader.by_ref().take(8192).read_line(line)
+    };
     let mut request_line = String::new();
-    reader.by_ref().take(8192).read_line(&mut request_line)?;
+    read_line(&mut request_line)?;
     // Read the headers; only Accept-Encoding matters.
     let mut accepts_gzip = false;
     for _ in 0..200 {
         let mut line = String::new();
-        if reader.by_ref().take(8192).read_line(&mut line)? == 0 || line == "\r\n" || line == "\n" {
+        if read_line(&mut line)? == 0 || line == "\r\n" || line == "\n" {
             break;
         }
         if let Some((name, value)) = line.split_once(':') {
@@ -366,5 +492,103 @@ mod tests {
         let plain = vec![Mount::new("scenes", base.join("scenes"))];
         assert_eq!(gzip_copy(&plain, &resolved), None, "no copy folder, no sibling");
         let _ = std::fs::remove_dir_all(base);
+    }
+
+    /// A GET with retries on 503 (what a browser does with Retry-After): the response text
+    /// and how many 503s it took.
+    fn get_with_retries(addr: &str, req: &str) -> (String, u32) {
+        let mut busy = 0;
+        loop {
+            let mut s = TcpStream::connect(addr).unwrap();
+            s.write_all(req.as_bytes()).unwrap();
+            let mut out = String::new();
+            let _ = s.read_to_string(&mut out);
+            if out.starts_with("HTTP/1.1 503") || out.is_empty() {
+                busy += 1;
+                std::thread::sleep(Duration::from_millis(2));
+                continue;
+            }
+            return (out, busy);
+        }
+    }
+
+    #[test]
+    fn a_client_over_its_connection_limit_gets_503_until_one_closes() {
+        let (_base, m) = fixture("limit");
+        let mut server = Server::bind(0, m).unwrap();
+        server.limits = Limits { per_client: 4, total: 100, request_deadline: Duration::from_secs(30) };
+        let (url, slots) = server.spawn_watched();
+        let addr = url.trim_start_matches("http://").trim_end_matches('/').to_string();
+        // Four connections that never send hold the client's four places.
+        let idle: Vec<TcpStream> = (0..4).map(|_| TcpStream::connect(&addr).unwrap()).collect();
+        let wait_for = |n: u32| {
+            let t = Instant::now();
+            while slots.open.lock().unwrap().1 != n {
+                assert!(t.elapsed() < Duration::from_secs(10), "the server never reached {n} open connections");
+                std::thread::sleep(Duration::from_millis(5));
+            }
+        };
+        wait_for(4);
+        let mut fifth = TcpStream::connect(&addr).unwrap();
+        fifth.write_all(b"GET /scenes/s.json HTTP/1.1\r\n\r\n").unwrap();
+        let mut out = String::new();
+        fifth.read_to_string(&mut out).unwrap();
+        assert!(out.starts_with("HTTP/1.1 503") && out.contains("Retry-After: 1"), "{out}");
+        drop(idle);
+        wait_for(0);
+        let (ok, _) = get_with_retries(&addr, "GET /scenes/s.json HTTP/1.1\r\n\r\n");
+        assert!(ok.starts_with("HTTP/1.1 200") && ok.ends_with("{}"), "{ok}");
+    }
+
+    #[test]
+    fn a_request_must_arrive_within_its_deadline() {
+        let (_base, m) = fixture("deadline");
+        let mut server = Server::bind(0, m).unwrap();
+        server.limits = Limits { per_client: 4, total: 100, request_deadline: Duration::from_millis(100) };
+        let url = server.spawn();
+        let addr = url.trim_start_matches("http://").trim_end_matches('/').to_string();
+        let mut slow = TcpStream::connect(&addr).unwrap();
+        // Trickle the request line, a byte every 20 ms: each read is quick, the whole is not.
+        let t = Instant::now();
+        let mut closed = false;
+        for b in b"GET /scenes/s.json HTTP/1.1\r\n" {
+            if slow.write_all(&[*b]).is_err() {
+                closed = true;
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let mut out = String::new();
+        let _ = slow.read_to_string(&mut out);
+        assert!(closed || out.is_empty(), "a trickled request was served: {out}");
+        assert!(t.elapsed() < Duration::from_secs(10));
+    }
+
+    #[test]
+    fn serves_a_thousand_concurrent_requests_within_the_limits() {
+        let (_base, m) = fixture("soak");
+        let server = Server::bind(0, m).unwrap();
+        let per_client = server.limits.per_client;
+        let (url, slots) = server.spawn_watched();
+        let addr = Arc::new(url.trim_start_matches("http://").trim_end_matches('/').to_string());
+        let start = Arc::new(std::sync::Barrier::new(1000));
+        let clients: Vec<_> = (0..1000)
+            .map(|_| {
+                let (addr, start) = (addr.clone(), start.clone());
+                std::thread::spawn(move || {
+                    start.wait();
+                    get_with_retries(&addr, "GET /index.html HTTP/1.1\r\n\r\n")
+                })
+            })
+            .collect();
+        let mut busy = 0;
+        for c in clients {
+            let (out, b) = c.join().unwrap();
+            assert!(out.starts_with("HTTP/1.1 200") && out.ends_with("<h1>hi</h1>"), "{out}");
+            busy += b;
+        }
+        let peak = slots.peak_per_client.load(std::sync::atomic::Ordering::Relaxed);
+        assert!(peak <= per_client, "one client had {peak} connections at a time (limit {per_client})");
+        eprintln!("1000 requests served; peak {peak} connections at a time; {busy} answered 503 first");
     }
 }
