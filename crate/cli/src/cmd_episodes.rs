@@ -163,7 +163,7 @@ pub fn run(args: EpisodesArgs) -> Result<()> {
         }
         EpisodesCommand::Generate { family, scene: None, out, check, .. } => {
             let families: Vec<&str> = if family == "all" { FAMILIES.to_vec() } else { vec![family.as_str()] };
-            let root = out.unwrap_or_else(|| data::scenes_root().join("episodes"));
+            let root = out.unwrap_or_else(|| sasavan_vec_env::layout::episodes_root(&data::scenes_root()));
             let mut differing = Vec::new();
             for fam in families {
                 for (split, ds) in SPLITS

@@ -52,7 +52,7 @@ pub fn load_scenes(family: &str, split: &str) -> Result<Vec<Arc<Scene>>> {
 
 /// `scenes/episodes/{family}/{dataset}.json.gz`, dataset = `train`, `val_heard`, `test_unheard`, …
 pub fn episodes_path(family: &str, dataset: &str) -> PathBuf {
-    scenes_root().join("episodes").join(family).join(format!("{dataset}.json.gz"))
+    sasavan_vec_env::layout::episodes_file(&scenes_root(), family, dataset)
 }
 
 /// Reads an episode dataset file (JSON or gzip JSON).

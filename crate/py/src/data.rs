@@ -120,7 +120,7 @@ pub fn load_task(root: &Path, task: Task) -> Result<TaskData, DataError> {
         let scene = Scene::from_json(&read(path)?, &name).map_err(|e| DataError::Invalid(e.to_string()))?;
         scenes.push(Arc::new(scene));
     }
-    let path = root.join("episodes").join(task.family.name()).join(format!("{}.json.gz", task.dataset()));
+    let path = sasavan_vec_env::layout::episodes_file(root, task.family.name(), &task.dataset());
     let source = path.display().to_string();
     let episodes =
         EpisodeDataset::from_bytes(&read(&path)?, &source).map_err(|e| DataError::Invalid(e.to_string()))?.episodes;
