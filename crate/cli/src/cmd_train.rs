@@ -2,13 +2,13 @@
 //!
 //! They run the trainer's own binary, `sasavan-train` (package `sasavan-trainer`), with the same
 //! arguments. Training pulls in burn, whose compile is heavy (~20 CPU-minutes from scratch), so
-//! the `sasavan` tool stays light and builds without it; the trainer is built once, on first use.
+//! the `sasavan` tool stays light and builds without it.
 //!
 //! Where `sasavan-train` is looked for, in order: `$SASAVAN_TRAIN`; next to this executable
 //! (`target/<profile>/`); the other cargo profile folder beside it (`target/release/`,
-//! `target/debug/`); `PATH`. If none is found and this binary was built from a workspace that is
-//! still there, it runs `cargo build --release -p sasavan-trainer` into the same target folder
-//! and uses the result.
+//! `target/debug/`); `PATH`. The CLI never builds it: building is cargo's and xtask's job
+//! (`cargo xtask test` builds it beside `sasavan`), so when it is missing the error says which
+//! command builds it ([`TRAINER_BUILD_COMMAND`]).
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
@@ -18,10 +18,13 @@ use std::process::Command;
 
 const TRAINER_BIN: &str = "sasavan-train";
 
+/// The command that builds `sasavan-train` beside a release `sasavan`, run in the workspace.
+pub const TRAINER_BUILD_COMMAND: &str = "cargo build --release -p sasavan-trainer";
+
 /// What `sasavan --help` shows for the delegated commands.
 pub const DELEGATION_NOTE: &str = "Runs `sasavan-train` (the trainer's binary, package sasavan-trainer) \
 with the same arguments; it is looked for in $SASAVAN_TRAIN, next to this executable, in target/{release,debug} \
-and on PATH, and built with `cargo build --release -p sasavan-trainer` on first use.";
+and on PATH. Build it once with `cargo build --release -p sasavan-trainer` (or `cargo xtask test`).";
 
 /// `sasavan train …`: every argument goes to `sasavan-train train` (see `sasavan train --help`).
 #[derive(Args)]
@@ -55,7 +58,7 @@ pub fn bench_train_args(argv: &[OsString]) -> Option<Vec<OsString>> {
 
 /// Runs `sasavan-train <subcommand> <args>` and exits with its status.
 pub fn delegate(subcommand: &str, args: Vec<OsString>) -> Result<()> {
-    let trainer = find_or_build_trainer()?;
+    let trainer = find_trainer(&candidates())?;
     let status = Command::new(&trainer)
         .arg(subcommand)
         .args(&args)
@@ -91,41 +94,19 @@ fn candidates() -> Vec<PathBuf> {
     out
 }
 
-fn find_or_build_trainer() -> Result<PathBuf> {
-    if let Some(found) = candidates().into_iter().find(|p| p.is_file()) {
-        return Ok(found);
+/// The first of `candidates` that is a file; none is an error that lists where it looked and
+/// says how to build the trainer.
+fn find_trainer(candidates: &[PathBuf]) -> Result<PathBuf> {
+    if let Some(found) = candidates.iter().find(|p| p.is_file()) {
+        return Ok(found.clone());
     }
-    let workspace = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let manifest = workspace.join("Cargo.toml");
-    if !manifest.is_file() {
-        bail!(
-            "{TRAINER_BIN} not found (looked in $SASAVAN_TRAIN, next to this executable and on PATH); build it with \
-             `cargo build --release -p sasavan-trainer` in the sasavan workspace"
-        );
-    }
-    // The target folder this binary lives in (target/<profile>/sasavan), else cargo's default.
-    let target_dir = std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).or_else(|| {
-        let exe = std::env::current_exe().ok()?;
-        Some(exe.parent()?.parent()?.to_path_buf())
-    });
-    warn!(
-        "{TRAINER_BIN} is not built yet: running `cargo build --release -p sasavan-trainer` (the first build of burn \
-         takes ~20 CPU-minutes) ..."
-    );
-    let mut cargo = Command::new(std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into()));
-    cargo.args(["build", "--release", "-p", "sasavan-trainer", "--bin", TRAINER_BIN, "--manifest-path"]).arg(&manifest);
-    if let Some(t) = &target_dir {
-        cargo.arg("--target-dir").arg(t);
-    }
-    let status = cargo.status().context("running cargo to build sasavan-train")?;
-    if !status.success() {
-        bail!("building sasavan-trainer failed ({status})");
-    }
-    let built = target_dir.unwrap_or_else(|| workspace.join("target")).join("release").join(exe_name());
-    if !built.is_file() {
-        bail!("cargo finished but {} is missing", built.display());
-    }
-    Ok(built)
+    let looked: Vec<String> = candidates.iter().map(|p| p.display().to_string()).collect();
+    bail!(
+        "{TRAINER_BIN} not found; looked for {}. Build it in the sasavan workspace with `{TRAINER_BUILD_COMMAND}` \
+         (the first build of burn takes ~20 CPU-minutes; `cargo xtask test` builds it too), or set SASAVAN_TRAIN to \
+         its path",
+        if looked.is_empty() { "nothing (no executable path, no PATH)".to_string() } else { looked.join(", ") }
+    )
 }
 
 #[cfg(test)]
@@ -143,6 +124,18 @@ mod tests {
         assert_eq!(model_eval_args(&argv(&["sasavan", "eval", "--model=m.onnx"])), Some(argv(&["--model=m.onnx"])));
         assert_eq!(model_eval_args(&argv(&["sasavan", "eval", "--agent", "random"])), None);
         assert_eq!(model_eval_args(&argv(&["sasavan", "scenes", "--model"])), None);
+    }
+
+    #[test]
+    fn a_missing_trainer_is_an_error_naming_where_it_looked_and_the_build_command() {
+        let dir = std::env::temp_dir().join(format!("sasavan-find-trainer-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let (absent, present) = (dir.join("absent").join(exe_name()), dir.join(exe_name()));
+        let err = find_trainer(std::slice::from_ref(&absent)).unwrap_err().to_string();
+        assert!(err.contains(&absent.display().to_string()) && err.contains(TRAINER_BUILD_COMMAND), "{err}");
+        std::fs::write(&present, b"").unwrap();
+        assert_eq!(find_trainer(&[absent, present.clone()]).unwrap(), present, "the first that exists");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]
