@@ -292,7 +292,7 @@ pub fn fetch(manifest: &Manifest, manifest_text: &str, options: &FetchOptions) -
     let json = serde_json::to_vec_pretty(&index)
         .map_err(|e| PackError::Invalid { file: "pack.json".into(), reason: e.to_string() })?;
     let path = index_path(cache);
-    std::fs::write(&path, json).map_err(io_error(&path))?;
+    write_atomic(&path, &json)?;
     if !options.keep_debs {
         std::fs::remove_dir_all(&debs_dir).map_err(io_error(&debs_dir))?;
     }
@@ -535,7 +535,7 @@ pub fn write_wav_pcm16(path: &Path, samples: &[f32], rate: u32) -> Result<(), Pa
     }
     let bytes = sasavan_sim::audio::wav::encode(&[samples], rate, sasavan_sim::audio::wav::WavSamples::Pcm16Clamped)
         .map_err(|e| PackError::Invalid { file: path.display().to_string(), reason: e.to_string() })?;
-    std::fs::write(path, bytes).map_err(io_error(path))
+    write_atomic(path, &bytes)
 }
 
 fn convert_hrtf(
@@ -569,7 +569,7 @@ fn convert_hrtf(
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir).map_err(io_error(dir))?;
     }
-    std::fs::write(&path, converted).map_err(io_error(&path))?;
+    write_atomic(&path, &converted)?;
     Ok(Some(rel))
 }
 
@@ -605,11 +605,41 @@ fn write_credits(cache: &Path, manifest: &Manifest, credits: &[(String, Member)]
         ));
     }
     let path = cache.join("CREDITS.md");
-    std::fs::write(&path, s).map_err(io_error(&path))
+    write_atomic(&path, s.as_bytes())
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder and a rename, so an
+/// interrupted fetch leaves each file whole or absent, never torn (`pack.json`, written last,
+/// is what makes a fetch count as done).
+fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), PackError> {
+    let mut tmp_name = path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
+    tmp_name.push(format!(".part-{}", std::process::id()));
+    let tmp = path.with_file_name(tmp_name);
+    std::fs::write(&tmp, bytes).map_err(io_error(&tmp))?;
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        io_error(path)(e)
+    })
 }
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn files_are_replaced_whole_with_no_part_file_left() {
+        let dir = std::env::temp_dir().join(format!("sound-pack-atomic-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("pack.json");
+        write_atomic(&path, b"old").unwrap();
+        write_atomic(&path, b"new and longer").unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b"new and longer");
+        let names: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert_eq!(names, [std::ffi::OsString::from("pack.json")], "no temporary file stays");
+        // A folder that does not exist is an error naming the file, not a panic.
+        let err = write_atomic(&dir.join("missing/x.wav"), b"x").unwrap_err();
+        assert!(err.to_string().contains("x.wav.part-"), "{err}");
+        let _ = std::fs::remove_dir_all(dir);
+    }
+
     use super::*;
 
     #[test]
