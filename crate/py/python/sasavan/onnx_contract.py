@@ -37,7 +37,9 @@ OUTPUT_NAMES = ("action_logits", "value", "gru_state_out", "location", "class_lo
 BATCH_DIM_NAME = "N"
 NUM_ACTIONS = 4
 LOCATION_DIMS = 3
-#: The opset the Rust exporter writes (``onnx_export::OPSET``); tract reads it and later ones.
+#: The opset the Rust exporter writes (``onnx_export::OPSET``), and the one the PyTorch example
+#: exports with. Others are kept as exported; whether tract runs them is for the runner to say
+#: when it loads the file.
 OPSET = 17
 IR_VERSION = 8
 
@@ -476,11 +478,9 @@ def finish_policy(
     opsets = [canonical(v, "OperatorSetIdProto") for t, w, v in model if t == 8 and w == 2]
     for raw in opsets:
         entry = {t: v for t, _, v in fields(raw)}
-        domain, version = entry.get(1, b"").decode(), entry.get(2, 0)
+        domain = entry.get(1, b"").decode()
         if domain not in ("", "ai.onnx"):
-            raise ValueError(f"the export imports operator set {domain!r}, which tract does not run")
-        if not 13 <= version <= 21:
-            raise ValueError(f"opset {version}: export with an opset from 13 to 21 (the Rust exporter writes {OPSET})")
+            raise ValueError(f"the export imports the operator set {domain!r}; only the standard one is expected")
     if any(t in (20, 25) for t, _, _ in model):
         raise ValueError("the export holds training info or local functions; export them inlined")
     graph = fields(graph_bytes(exported))
