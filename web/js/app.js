@@ -77,7 +77,7 @@ const GROUPS = [
 /** The sample rate the policies' envs render audio at (their cards), for pack clips. */
 function envRateHz() {
   for (const a of state.agents) {
-    const r = a.info?.card?.config?.env?.audio?.acoustics?.sample_rate_hz;
+    const r = a.info?.sample_rate_hz;
     if (r) return r;
   }
   return 16000;
@@ -217,26 +217,22 @@ async function loadPolicy(bytes, file, label, cardText) {
  * are fetched if the user checks them (e.g. to run an apartment policy in a house).
  */
 async function loadModelsIndex(family) {
+  // The index is read by crate/web (sasavan-policy's ModelIndex): paths come back resolved
+  // against the index's folder, and a bad entry comes back as an error naming its field.
   let index;
   try {
     const res = await fetch(MODELS_INDEX);
     if (!res.ok) throw new Error(`HTTP ${res.status}`);
-    index = await res.json();
+    index = JSON.parse(wasm.models_index_json(await res.text(), MODELS_INDEX));
   } catch (e) {
     status(`no models index at ${MODELS_INDEX} (${e.message}); built-in agents only`);
     return [];
   }
-  const base = MODELS_INDEX.replace(/[^/]*$/, '');
-  const list = Array.isArray(index) ? index : (index.models || []);
-  const agents = [];
-  for (const m of list) {
-    const file = m.onnx || m.file || m.path;
-    if (!file) { showError(`${MODELS_INDEX}: an entry has no "onnx" path: ${JSON.stringify(m)}`); continue; }
-    agents.push({
-      key: base + file, label: m.name || file, kind: 'policy', fromIndex: true, family: m.family ?? null, policy: null, checked: false,
-      cardFile: m.card ? base + m.card : null, cardText: null, info: null, loading: null,
-    });
-  }
+  for (const message of index.errors) showError(message);
+  const agents = index.models.map((m) => ({
+    key: m.onnx, label: m.name || m.onnx, kind: 'policy', fromIndex: true, family: m.family, policy: null, checked: false,
+    cardFile: m.card, cardText: null, info: null, loading: null,
+  }));
   // Cards side by side; a missing card only loses the heard / unheard marks.
   await Promise.all(agents.map(async (a) => {
     if (!a.cardFile) return;
@@ -244,10 +240,9 @@ async function loadModelsIndex(family) {
     if (!res?.ok) return;
     a.cardText = await res.text();
     try {
-      const card = JSON.parse(a.cardText);
-      a.info = { card, train_sounds: card?.sound_split?.train ?? null };
+      a.info = JSON.parse(wasm.model_card_info_json(a.cardText, a.cardFile));
     } catch (e) {
-      showError(`${a.cardFile}: not JSON: ${e.message}`);
+      showError(e.message ?? e);
     }
   }));
   const mine = agents.filter((a) => familyMatches(a, family));

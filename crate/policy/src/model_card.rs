@@ -57,6 +57,39 @@ impl ModelCard {
     pub fn from_json(text: &str, file: &str) -> Result<ModelCard, ModelCardError> {
         serde_json::from_str(text).map_err(|e| ModelCardError { file: file.to_string(), reason: e.to_string() })
     }
+
+    // What readers take from `config` without knowing the trainer's config type (the trainer
+    // owns it; the viewer and the index must not depend on the trainer). Each is `None` when the
+    // card's config does not say.
+
+    /// The env configuration the policy was trained with (`config.env`, as JSON): its depth and
+    /// audio settings are the observations the policy expects.
+    pub fn env_config(&self) -> Option<&serde_json::Value> {
+        self.config.get("env")
+    }
+
+    /// The sample rate the trained env rendered audio at (`config.env.audio.acoustics.sample_rate_hz`).
+    pub fn sample_rate_hz(&self) -> Option<u32> {
+        let rate = self.config.pointer("/env/audio/acoustics/sample_rate_hz")?.as_u64()?;
+        u32::try_from(rate).ok()
+    }
+
+    /// The scene family of the training episodes (`config.data.family`).
+    pub fn family(&self) -> Option<&str> {
+        self.config.pointer("/data/family")?.as_str()
+    }
+
+    /// The split that chose the checkpoint (`config.data.val_split`), whose metrics the card
+    /// holds under that name.
+    pub fn val_split(&self) -> Option<&str> {
+        self.config.pointer("/data/val_split")?.as_str()
+    }
+
+    /// The sound categories the policy heard in training (its classifier's classes, in id order);
+    /// empty when the card does not list them (old or tiny cards), which says nothing either way.
+    pub fn train_sounds(&self) -> &[String] {
+        &self.sound_split.train
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -77,5 +110,25 @@ mod tests {
         let back = ModelCard::from_json(&card.to_json(), "card.json").unwrap();
         assert_eq!(back, card);
         assert!(ModelCard::from_json("{", "card.json").unwrap_err().to_string().contains("card.json"));
+    }
+
+    #[test]
+    fn the_accessors_read_the_trainers_config_and_say_none_when_it_does_not() {
+        let mut card = ModelCard::default();
+        assert_eq!(
+            (card.sample_rate_hz(), card.family(), card.val_split(), card.env_config()),
+            (None, None, None, None)
+        );
+        card.config = serde_json::json!({
+            "env": {"audio": {"acoustics": {"sample_rate_hz": 16000}}},
+            "data": {"family": "house", "val_split": "val_unheard"},
+        });
+        card.sound_split.train = vec!["bell".into()];
+        assert_eq!(
+            (card.sample_rate_hz(), card.family(), card.val_split()),
+            (Some(16000), Some("house"), Some("val_unheard"))
+        );
+        assert!(card.env_config().is_some_and(|e| e.get("audio").is_some()));
+        assert_eq!(card.train_sounds(), ["bell".to_string()]);
     }
 }

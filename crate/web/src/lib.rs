@@ -14,6 +14,7 @@ pub mod audio;
 pub mod consistency;
 /// The panic hook, shared with the 3D module (both install it when they start).
 pub use sasavan_web_3d::panic_hook;
+pub mod models;
 pub mod pack;
 pub mod policy;
 pub mod run;

@@ -27,14 +27,14 @@ pub struct WebPolicy {
 /// tensor sizes fixed in the file.
 pub fn env_config_for(runner: &PolicyRunner, card: Option<&ModelCard>, file: &str) -> Result<EnvConfig, String> {
     let mut config = EnvConfig::default();
-    if let Some(env) = card.and_then(|c| c.config.get("env")) {
+    if let Some(env) = card.and_then(ModelCard::env_config) {
         let trained: EnvConfig = serde_json::from_value(env.clone())
             .map_err(|e| format!("{file}: model card config.env is not an env config: {e}"))?;
         config.depth = trained.depth;
         config.audio = trained.audio;
     }
     let dims = runner.dims();
-    if card.is_none_or(|c| c.config.get("env").is_none()) {
+    if card.is_none_or(|c| c.env_config().is_none()) {
         config.depth.height = dims.depth_height as u32;
         config.depth.width = dims.depth_width as u32;
     }
@@ -88,7 +88,9 @@ impl WebPolicy {
         Ok(())
     }
 
-    /// `{file, model, dims, card, load_ms, train_sounds}` as JSON.
+    /// `{file, model, dims, card, load_ms, train_sounds, sample_rate_hz, depth, hfov_deg}` as JSON
+    /// (`card`, `model`, `train_sounds` and `sample_rate_hz` as [`crate::models::card_info`]
+    /// gives them; `null` without a card).
     pub fn info_json(&self) -> String {
         let runner = self.runner.borrow();
         json!({
@@ -97,7 +99,8 @@ impl WebPolicy {
             "dims": runner.dims(),
             "card": self.card,
             "load_ms": self.load_ms,
-            "train_sounds": self.card.as_ref().map(|c| c.sound_split.train.clone()),
+            "train_sounds": self.card.as_ref().map(|c| c.train_sounds()),
+            "sample_rate_hz": self.card.as_ref().and_then(ModelCard::sample_rate_hz),
             "depth": [self.env_config.depth.height, self.env_config.depth.width],
             "hfov_deg": self.env_config.depth.hfov_deg,
         })
