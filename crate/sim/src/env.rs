@@ -12,6 +12,7 @@
 use crate::acoustics::{AcousticConfig, AcousticRenderer, BinauralRir};
 use crate::agent::{Action, Pose, MAX_EPISODE_STEPS};
 use crate::audio::hearing::Hearing;
+use crate::audio::intensity::onset_intensity;
 use crate::audio::library::SoundLibrary;
 use crate::audio::noise::AudioNoise;
 use crate::audio::spectrogram::PadMode;
@@ -167,6 +168,11 @@ pub struct StepInfo {
     /// SA² location-predictor target for the current pose: `[sin yaw, cos yaw, sin pitch]` of
     /// the source in the agent's frame (see [`crate::location_target`]).
     pub location_target: [f32; 3],
+    /// SoundSpaces' `intensity` sensor at the current pose (spec §4.2; see
+    /// [`crate::audio::intensity`]): what AV-WaN's acoustic map records. Kept out of
+    /// [`Observation`] so the primitive env's policy inputs stay `depth` and `spectrogram`;
+    /// 0 when audio is off or the episode has no sound.
+    pub intensity: f32,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -202,6 +208,8 @@ struct Running {
     path_length_m: f32,
     collision: bool,
     done: bool,
+    /// Intensity of the latest observation.
+    intensity: f32,
 }
 
 /// Per-goal tables, reused across episodes with the same goal.
@@ -230,7 +238,7 @@ pub struct AudioGoalEnv {
     /// Rendered spectrograms by source and pose slot (`node · 4 + heading`). Keyed per slot:
     /// a per-source table of every node's slots was mostly empty (episodes last a few steps
     /// early in training) and cost a zeroed allocation per episode.
-    spectrograms: BTreeMap<(SourceKey, u32), Arc<[f32]>>,
+    spectrograms: BTreeMap<(SourceKey, u32), HeardPose>,
     /// RIRs of the four headings at the last rendered node.
     last_rirs: Option<(SourceKey, NodeId, Box<[BinauralRir; 4]>)>,
     /// What the audio caches saved so far (counts only; they never change an observation).
@@ -248,6 +256,14 @@ pub struct AudioCacheStats {
     pub rir_reuses: u64,
     /// Misses that rendered the four RIRs of a node.
     pub rir_renders: u64,
+}
+
+/// What is heard at one pose: the `spectrogram` observation and the `intensity` sensor, both
+/// from the same (frozen-noise) waveform.
+#[derive(Clone, Debug)]
+struct HeardPose {
+    spectrogram: Arc<[f32]>,
+    intensity: f32,
 }
 
 /// One sound source of one episode setup: scene, sound, variant, position bits.
@@ -421,6 +437,7 @@ impl AudioGoalEnv {
             path_length_m: 0.0,
             collision: false,
             done: false,
+            intensity: 0.0,
         });
         (self.observe(), self.info(None))
     }
@@ -441,7 +458,10 @@ impl AudioGoalEnv {
         let scene = &self.scenes[scene_index];
         let data = self.depth[scene_index].observe(scene, pose);
         let depth_shape = [self.config.depth.height, self.config.depth.width, 1];
-        let spectrogram = self.spectrogram_at(scene_index as u32, pose);
+        let (spectrogram, intensity) = self.hear_at(scene_index as u32, pose);
+        if let Some(r) = self.running.as_mut() {
+            r.intensity = intensity;
+        }
         Observation { depth: Tensor { shape: depth_shape, data }, spectrogram }
     }
 
@@ -480,26 +500,27 @@ impl AudioGoalEnv {
         }
     }
 
-    /// The spectrogram at `pose` for the current episode's sound, from the cache or rendered.
-    fn spectrogram_at(&mut self, scene_index: u32, pose: Pose) -> Tensor {
+    /// The spectrogram and intensity at `pose` for the current episode's sound, from the cache
+    /// or rendered.
+    fn hear_at(&mut self, scene_index: u32, pose: Pose) -> (Tensor, f32) {
         let Some(r) = &self.running else { unreachable!("observe before reset") };
         let ep_index = r.episode_index as usize;
         let (Some((sound, variant)), true) = (self.episode_sounds[ep_index], self.config.audio.enabled) else {
-            return self.silent_spectrogram.clone();
+            return (self.silent_spectrogram.clone(), 0.0);
         };
         let source = self.episodes[ep_index].source_position;
         let key: SourceKey =
             (scene_index, sound, variant, [source.x.to_bits(), source.y.to_bits(), source.z.to_bits()]);
         let slot = pose.node.0 * 4 + pose.rotation.quarter_turns();
         let shape = self.silent_spectrogram.shape;
-        if let Some(data) = self.spectrograms.get(&(key, slot)) {
+        if let Some(heard) = self.spectrograms.get(&(key, slot)) {
             self.cache_stats.spectrogram_hits += 1;
-            return Tensor { shape, data: data.clone() };
+            return (Tensor { shape, data: heard.spectrogram.clone() }, heard.intensity);
         }
         self.cache_stats.spectrogram_misses += 1;
         let sample_rate_hz = self.config.audio.acoustics.sample_rate_hz;
         let Some(clip) = self.library.clip(sound, variant, sample_rate_hz) else {
-            return self.silent_spectrogram.clone();
+            return (self.silent_spectrogram.clone(), 0.0);
         };
         let noise = self.config.audio.noise;
         let noise_seed = self.config.audio.noise_seed;
@@ -519,13 +540,14 @@ impl AudioGoalEnv {
             h.u32(v);
         }
         let mut rng = Pcg32::new(noise_seed ^ h.finish(), 0xa0d1);
-        let (_, spec) = self.hearing.hear(&clip, &rirs[pose.rotation.index()], noise, &mut rng);
+        let ([left, right], spec) = self.hearing.hear(&clip, &rirs[pose.rotation.index()], noise, &mut rng);
+        let intensity = onset_intensity(&left, &right);
         let data: Arc<[f32]> = spec.into();
         if self.spectrograms.len() >= self.config.audio.cache_limit as usize {
             self.spectrograms.clear();
         }
-        self.spectrograms.insert((key, slot), data.clone());
-        Tensor { shape, data }
+        self.spectrograms.insert((key, slot), HeardPose { spectrogram: data.clone(), intensity });
+        (Tensor { shape, data }, intensity)
     }
 
     fn info(&self, episode_metrics: Option<EpisodeMetrics>) -> StepInfo {
@@ -553,6 +575,7 @@ impl AudioGoalEnv {
                 r.pose.rotation,
                 ep.source_position,
             ),
+            intensity: r.intensity,
         }
     }
 

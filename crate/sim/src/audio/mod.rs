@@ -5,6 +5,7 @@ pub mod bank;
 pub mod decode;
 pub mod dsp;
 pub mod hearing;
+pub mod intensity;
 pub mod library;
 pub mod noise;
 pub mod pack_index;
