@@ -17,12 +17,14 @@ pub mod env;
 pub mod episode;
 pub mod geom;
 pub mod location_target;
+pub mod maps;
 pub mod material;
 pub mod metrics;
 pub mod nav;
 pub mod rng;
 pub mod scene;
 pub mod scene_gen;
+pub mod waypoint;
 
 pub use agent::{Action, Pose, Rotation};
 pub use nav::{NavGraph, NodeId};

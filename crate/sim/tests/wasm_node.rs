@@ -46,3 +46,22 @@ fn sound_bank_matches_native_golden_digests() {
 fn acoustics_matches_native_golden_digest() {
     assert_eq!(sasavan_sim::acoustics::golden_digest(), 0x78fb_bb29_2869_f20e);
 }
+
+#[path = "common/avwan_digest.rs"]
+mod avwan_digest;
+
+/// AV-WaN's ego, geometric and acoustic maps (and the intensity sensor) along a primitive
+/// trajectory: the same bits as natively (`determinism_native.rs`).
+#[wasm_bindgen_test]
+fn avwan_maps_match_native_golden_digest() {
+    let got = avwan_digest::maps_digest();
+    assert_eq!(got, avwan_digest::MAPS_DIGEST, "AV-WaN maps digest changed: got {got:#018x}");
+}
+
+/// The waypoint env (planner, maps, observations, rewards, metrics) in both families: the same
+/// trajectory bit for bit as natively.
+#[wasm_bindgen_test]
+fn waypoint_env_trajectory_matches_native_golden_digest() {
+    let got = avwan_digest::waypoint_trajectory_digest();
+    assert_eq!(got, avwan_digest::WAYPOINT_TRAJECTORY_DIGEST, "waypoint trajectory digest changed: got {got:#018x}");
+}
