@@ -224,3 +224,52 @@ fn the_same_seed_gives_the_same_bits() {
     assert_eq!(a, b);
     assert_ne!(a, avwan_digest::waypoint_trajectory(Family::Apartment, 1, 25, 4), "the seed matters");
 }
+
+#[test]
+fn an_oracle_that_picks_the_waypoint_nearest_the_goal_succeeds() {
+    // End to end: waypoints decoded through the map frame land where the world says, and the
+    // planner walks there. The oracle takes the waypoint whose node is fewest hops from the goal
+    // (STOP on the goal); mistakes in the frame's rotation or handedness would make it wander.
+    for (family, scene_index) in [(Family::Apartment, 1), (Family::House, 0)] {
+        let (scene, episodes, library) = generated(family, scene_index, 4);
+        let mut config = WaypointEnvConfig::for_family(family);
+        config.env.audio.enabled = false;
+        let mut env = WaypointEnv::new(vec![scene.clone()], library, &episodes, config, "generated").unwrap();
+        let stride = env.mapper().config().stride() as i32;
+        let mut successes = 0;
+        for index in 0..episodes.len() as u32 {
+            let (_, mut info) = env.reset_to(index);
+            let goal = info.primitive.goal;
+            let hops = scene.nav.hops_from(goal);
+            loop {
+                let waypoint = if info.primitive.pose.node == goal {
+                    Waypoint::STOP
+                } else {
+                    let hops_at = |w: Waypoint| {
+                        let (forward, right) = w.offset();
+                        let cell = info.map_pose.cell_at(forward, right, stride);
+                        let (i, j) = env.mapper().frame().grid_cell(cell)?;
+                        let grid_m = scene.grid_m();
+                        let node = scene.nav.node_at(glam::Vec2::new(i as f32 * grid_m, j as f32 * grid_m))?;
+                        Some(hops[node.index()])
+                    };
+                    (0..WAYPOINT_COUNT)
+                        .filter_map(|i| Waypoint::new(i).ok())
+                        .filter(|w| !w.is_stop())
+                        .filter_map(|w| hops_at(w).map(|h| (h, w)))
+                        .min()
+                        .map(|(_, w)| w)
+                        .expect("some waypoint is on the graph")
+                };
+                let r = env.step_waypoint(waypoint);
+                info = r.info;
+                if r.terminated || r.truncated {
+                    let metrics = info.primitive.episode_metrics.expect("metrics at the end");
+                    successes += u32::from(metrics.success > 0.5);
+                    break;
+                }
+            }
+        }
+        assert_eq!(successes, episodes.len() as u32, "{}: every episode succeeds", family.name());
+    }
+}

@@ -214,6 +214,22 @@ impl MapFrame {
     }
 }
 
+impl MapFrame {
+    /// The navigation-grid cell at map cell `cell`, the inverse of [`MapFrame::map_pose`]'s
+    /// cell; `None` between lattice nodes. Puts waypoints back into the world (viewers, oracles).
+    pub fn grid_cell(&self, cell: MapCell) -> Option<(i32, i32)> {
+        let (dc, dr) = (cell.col - self.centre.col, cell.row - self.centre.row);
+        if dc % self.stride != 0 || dr % self.stride != 0 {
+            return None;
+        }
+        let (mut dx, mut dz) = (dc / self.stride, dr / self.stride);
+        for _ in 0..self.start_rotation.quarter_turns() {
+            (dx, dz) = (dz, -dx);
+        }
+        Some((self.start_grid_cell.0 + dx, self.start_grid_cell.1 + dz))
+    }
+}
+
 /// A rectangle of map cells, inclusive bounds; what one update touched.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct CellRect {
