@@ -2,7 +2,8 @@
 //!
 //! The simulator of the sasavan visual-audio navigation lab: scenes and their navigation graph,
 //! the agent, the depth sensor, acoustics and audio, episodes, the Gymnasium-style environment
-//! and the metrics. It compiles to wasm32 and to native code and produces bit-identical results
+//! (primitive actions in [`env`](mod@env); AV-WaN's waypoints, maps and planner in [`waypoint`] and
+//! [`maps`]) and the metrics. It compiles to wasm32 and to native code and produces bit-identical results
 //! on both (no threads, no clocks, no filesystem, seeded RNGs, `libm` for transcendental maths).
 //! It knows nothing about training or the browser.
 

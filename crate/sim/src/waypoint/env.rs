@@ -36,7 +36,10 @@ pub struct WaypointEnvConfig {
 impl WaypointEnvConfig {
     /// The reference's AV-WaN setup for a family: 128 × 128 depth at HFOV 90° (normalised, the
     /// spec's recommendation over SA²'s unnormalised Replica depth; the maps de-normalise it),
-    /// reward distance scale 0.25, and the family's map sizes and lattice.
+    /// reward distance scale 0.25, and the family's map sizes and lattice. Audio and depth noise
+    /// are the inner env's settings (off by default, as upstream SoundSpaces) and take effect
+    /// when set: SA²'s `SA2MapNavEnv` applies its noise overrides after the simulator has read
+    /// them, so they probably never acted on AV-WaN there (spec §6.4); that defect is not kept.
     pub fn for_family(family: Family) -> WaypointEnvConfig {
         WaypointEnvConfig {
             env: EnvConfig { depth: DepthConfig::soundspaces(), reward: RewardConfig::AV_WAN, ..EnvConfig::default() },
