@@ -3,10 +3,13 @@
 //! a 512³ matmul on the same backend in the same run as the ceiling to compare with.
 
 use crate::config::{DataSource, TrainConfig};
+use crate::error::{io_err, TrainError};
+use crate::logging::Log;
 use crate::train::Trainer;
 use burn::module::Module;
 use burn::tensor::{Device, Distribution, Tensor};
 use serde::Serialize;
+use std::path::PathBuf;
 use std::time::Instant;
 
 /// The shipped presets, by name.
@@ -92,7 +95,7 @@ pub fn bench_preset(
     config: TrainConfig,
     data: BenchData,
     timed_updates: u32,
-) -> Result<PresetBench, crate::train::TrainError> {
+) -> Result<PresetBench, TrainError> {
     let mut trainer = Trainer::new(config)?;
     trainer.train_one_update()?;
     let (mut rollout, mut env, mut update) = (0.0, 0.0, 0.0);
@@ -133,4 +136,55 @@ pub fn bench_preset(
         forward_mflop_per_sample: fwd / 1e6,
         gflops: flops / total / 1e9,
     })
+}
+
+/// What `sasavan-train bench` runs: these config files, else the presets named (all when none
+/// is), each for `updates` timed updates on `data`.
+#[derive(Clone, Debug)]
+pub struct BenchRequest {
+    pub configs: Vec<PathBuf>,
+    pub presets: Vec<String>,
+    pub updates: u32,
+    pub data: BenchData,
+}
+
+/// Benchmarks what `request` names, then the 512³ matmul; each result is also a line for `log`.
+/// `threads` is what the report says the network ran on (RAYON_NUM_THREADS, else the cores).
+pub fn run(request: &BenchRequest, log: &dyn Log) -> Result<BenchReport, TrainError> {
+    let threads = std::env::var("RAYON_NUM_THREADS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let mut todo: Vec<(String, String)> = Vec::new();
+    for path in &request.configs {
+        let text = std::fs::read_to_string(path).map_err(|e| io_err(path, e))?;
+        todo.push((path.display().to_string(), text));
+    }
+    if request.configs.is_empty() {
+        for (name, text) in PRESETS {
+            if request.presets.is_empty() || request.presets.iter().any(|p| p == name) {
+                todo.push((name.to_string(), text.to_string()));
+            }
+        }
+    }
+    let mut presets = Vec::new();
+    for (name, text) in &todo {
+        let name = name.as_str();
+        let cfg = bench_config(text, name, request.data)?;
+        log.line(&format!(
+            "benchmarking preset {name}: {} envs × {} steps, {} epochs ...",
+            cfg.run.num_envs, cfg.ppo.num_steps, cfg.ppo.ppo_epoch
+        ));
+        let r = bench_preset(name, cfg, request.data, request.updates)?;
+        let [b, f, bw, o] = r.update_parts_s;
+        log.line(&format!(
+            "  {name}: {:.0} env steps/s (rollout {:.2} s of which env {:.2} s, update {:.2} s per update: batch \
+             {b:.2} forward {f:.2} backward {bw:.2} adam {o:.2}), {:.1} GFLOP/s",
+            r.env_steps_per_s, r.rollout_s_per_update, r.env_s_per_update, r.update_s_per_update, r.gflops
+        ));
+        presets.push(r);
+    }
+    let matmul = matmul_gflops(20);
+    log.line(&format!("  512³ matmul: {matmul:.1} GFLOP/s"));
+    Ok(BenchReport { bench: "train", threads, matmul_512_gflops: matmul, presets })
 }

@@ -15,31 +15,36 @@
 //! determines them (the checkpoint's digest, episodes, seeds, budget), so re-running `collect`
 //! as more runs finish evaluates only what is new.
 
-use crate::checkpoint::{apply_parameters, Checkpoint};
-use crate::data::{self, Dataset, EvalBank, EvalSounds, SoundChoice};
+use crate::checkpoint::{apply_parameters, Checkpoint, CheckpointError};
+use crate::config::ConfigError;
+use crate::data::{self, DataError, Dataset, EvalBank, EvalSounds, SoundChoice};
+use crate::error::TrainError;
 use crate::eval::{self, BatchPolicy, BurnPolicy, EvalEpisode, EvalOptions, OnnxPolicy};
-use crate::publish::{self, ModelIndex};
-use crate::train::{build_model, read_run_metrics, UpdateRecord};
+use crate::logging::Log;
+use crate::model::build_model;
+use crate::publish;
+use crate::runlog::{read_run_metrics, UpdateRecord};
 use crate::TrainConfig;
-use anyhow::{bail, Context, Result};
 use burn::tensor::Device;
-use sasavan_policy::{ModelCard, PolicyRunner};
+use sasavan_policy::ModelIndex;
+use sasavan_policy::{ModelCard, ModelCardError, ModelIndexError, PolicyError, PolicyRunner};
 use sasavan_results::{
     compact_path, Bank, BaselineResults, CollectSettings, Consistency, CurvePoint, Evaluations, Hearing, Layout,
     LearningCurves, MethodConsistency, PathRun, PendingRun, RunCurve, RunResults, ShippedModel, SplitResult,
     TaskGeometry, TaskRuns, TrainingPoint, Trajectories, CONSISTENCY_FILE, EVALUATIONS_FILE, FORMAT,
     LEARNING_CURVES_FILE, TRAJECTORIES_FILE,
 };
-use sasavan_sim::agents::{builtin_agent, run_episode, BUILTIN_AGENTS};
+use sasavan_sim::agents::{run_episode, ShortestPathAgent, BUILTIN_AGENTS};
 use sasavan_sim::audio::bank::SoundSplit;
 use sasavan_sim::consistency::mean_pairwise_divergence;
 use sasavan_sim::digest::Fnv1a;
-use sasavan_sim::env::{AudioGoalEnv, EnvConfig};
+use sasavan_sim::env::{AudioGoalEnv, EnvConfig, EnvError};
 use sasavan_sim::episode::Episode;
 use sasavan_sim::scene_gen::Family;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::time::Instant;
 
 /// Seed of the re-drawn recorded-pack sounds: the one `sasavan-train eval` uses for a seed-0
@@ -50,6 +55,75 @@ pub const CACHE_DIR: &str = "cache";
 /// The main methods: the learning curves and the figures compare these two.
 const AV_NAV: &str = "av_nav";
 const SA2_AV_NAV: &str = "sa2_av_nav";
+
+/// What collecting can fail on; each names the file, run or part it was about.
+#[derive(Debug, thiserror::Error)]
+pub enum CollectError {
+    #[error("{file}: {reason}")]
+    Io { file: String, reason: String },
+    #[error(transparent)]
+    Train(#[from] TrainError),
+    #[error(transparent)]
+    Checkpoint(#[from] CheckpointError),
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    #[error(transparent)]
+    Data(#[from] DataError),
+    #[error(transparent)]
+    Env(#[from] EnvError),
+    #[error(transparent)]
+    Policy(#[from] PolicyError),
+    #[error(transparent)]
+    ModelCard(#[from] ModelCardError),
+    #[error(transparent)]
+    ModelIndex(#[from] ModelIndexError),
+    #[error(transparent)]
+    Results(#[from] sasavan_results::ResultsError),
+    /// A model card whose `config` is not a training config.
+    #[error("{card}: config: not a training config: {reason}")]
+    CardConfig { card: String, reason: String },
+    /// An evaluation that stopped (a non-finite policy output, an env error mid-episode).
+    #[error("evaluating {what}: {reason}")]
+    Evaluation { what: String, reason: String },
+    /// A run's selected checkpoint was trained with another config than its folder's.
+    #[error(
+        "{file}: its config (method {method}, family {family}, seed {seed}) is not the run folder's config.toml \
+         (method {run_method}, family {run_family}, seed {run_seed})"
+    )]
+    NotTheRunsCheckpoint {
+        file: String,
+        method: &'static str,
+        family: String,
+        seed: u64,
+        run_method: &'static str,
+        run_family: String,
+        run_seed: u64,
+    },
+    #[error("{dir}: no checkpoints/ckpt-*.ckpt")]
+    NoCheckpoints { dir: String },
+    /// A part that has nothing to work on (no policies, no episodes, too few sounds).
+    #[error("{0}")]
+    NothingToCollect(&'static str),
+    /// `source`, while doing `context` (a run, a bank and split).
+    #[error("{context}: {source}")]
+    In {
+        context: String,
+        #[source]
+        source: Box<CollectError>,
+    },
+}
+
+impl CollectError {
+    fn io(path: &Path, e: impl std::fmt::Display) -> CollectError {
+        CollectError::Io { file: path.display().to_string(), reason: e.to_string() }
+    }
+
+    fn within(context: String) -> impl FnOnce(CollectError) -> CollectError {
+        move |e| CollectError::In { context, source: Box::new(e) }
+    }
+}
+
+type Result<T, E = CollectError> = std::result::Result<T, E>;
 
 /// The parts `collect` can write, one results file each.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -66,7 +140,7 @@ pub enum Part {
 }
 
 /// What to collect and how much.
-#[derive(Clone, Debug)]
+#[derive(Clone)]
 pub struct CollectOptions {
     pub models_index: PathBuf,
     pub out_dir: PathBuf,
@@ -86,6 +160,8 @@ pub struct CollectOptions {
     pub consistency_sounds: u32,
     pub seed: u64,
     pub parallel: usize,
+    /// Where the progress lines, notes and warnings go.
+    pub log: Arc<dyn Log>,
 }
 
 /// Where a policy's weights come from.
@@ -113,7 +189,7 @@ impl Agent {
         match &self.source {
             Source::Onnx(path) => {
                 let file = path.display().to_string();
-                let bytes = std::fs::read(path).with_context(|| format!("reading {file}"))?;
+                let bytes = std::fs::read(path).map_err(|e| CollectError::io(path, e))?;
                 Ok(Box::new(OnnxPolicy { runner: PolicyRunner::from_bytes(&bytes, &file)? }))
             }
             Source::Checkpoint(path) => {
@@ -132,27 +208,29 @@ fn burn_policy(ckpt: &Checkpoint, path: &Path) -> Result<BurnPolicy> {
 
 /// The models of `models/index.json` with their cards: the doc's listing and, when no run is
 /// given, the figures' policies. No index file: none.
-fn load_models(index_path: &Path) -> Result<Vec<(Agent, ShippedModel)>> {
+fn load_models(index_path: &Path, log: &dyn Log) -> Result<Vec<(Agent, ShippedModel)>> {
     let file = index_path.display().to_string();
     let text = match std::fs::read_to_string(index_path) {
         Ok(t) => t,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            eprintln!("note: no {file}: no shipped models to list");
+            log.line(&format!("note: no {file}: no shipped models to list"));
             return Ok(Vec::new());
         }
-        Err(e) => return Err(e).with_context(|| format!("reading {file}")),
+        Err(e) => return Err(CollectError::io(index_path, e)),
     };
-    let index: ModelIndex = serde_json::from_str(&text).with_context(|| format!("{file}: not a models index"))?;
+    let index = ModelIndex::from_json(&text, &file)?;
     let base = index_path.parent().unwrap_or(Path::new("."));
     let mut models = Vec::new();
     for (k, entry) in index.models.iter().enumerate() {
         let card_file = base.join(&entry.card);
         let card_name = card_file.display().to_string();
-        let card_text =
-            std::fs::read_to_string(&card_file).with_context(|| format!("{file}: models[{k}].card: {card_name}"))?;
+        let card_text = std::fs::read_to_string(&card_file).map_err(|e| CollectError::Io {
+            file: format!("{file}: models[{k}].card: {card_name}"),
+            reason: e.to_string(),
+        })?;
         let card = ModelCard::from_json(&card_text, &card_name)?;
         let config: TrainConfig = serde_json::from_value(card.config.clone())
-            .with_context(|| format!("{card_name}: config: not a training config"))?;
+            .map_err(|e| CollectError::CardConfig { card: card_name.clone(), reason: e.to_string() })?;
         let agent = Agent {
             id: entry.id.clone(),
             method: entry.method.clone(),
@@ -194,9 +272,11 @@ fn load_run(dir: &Path, budget: Option<u64>, to_convergence: bool) -> Result<Run
     let name = dir
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
-        .with_context(|| format!("{}: not a run folder", dir.display()))?;
-    let config = TrainConfig::from_file(&dir.join("config.toml"))
-        .with_context(|| format!("run {name}: the run folder's config.toml names its method, family and seed"))?;
+        .ok_or_else(|| CollectError::io(dir, "not a run folder"))?;
+    let config = TrainConfig::from_file(&dir.join("config.toml")).map_err(|e| CollectError::In {
+        context: format!("run {name}: the run folder's config.toml names its method, family and seed"),
+        source: Box::new(e.into()),
+    })?;
     let records = read_run_metrics(dir)?;
     let at_budget = if to_convergence { at_convergence(&config, &records) } else { at_budget(&records, budget) };
     Ok(Run { dir: dir.to_path_buf(), name, method: publish::method_name(&config), config, records, at_budget })
@@ -242,7 +322,7 @@ struct Chosen {
 }
 
 fn file_digest(path: &Path) -> Result<(Vec<u8>, String)> {
-    let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    let bytes = std::fs::read(path).map_err(|e| CollectError::io(path, e))?;
     let mut h = Fnv1a::default();
     h.bytes(&bytes);
     Ok((bytes, format!("{:016x}", h.finish())))
@@ -259,16 +339,15 @@ fn choose(run: &Run, budget: Option<u64>) -> Result<Chosen> {
         || cfg.data.family != run.config.data.family
         || cfg.run.seed != run.config.run.seed
     {
-        bail!(
-            "{file}: its config (method {}, family {}, seed {}) is not the run folder's config.toml (method {}, family {}, \
-             seed {})",
-            publish::method_name(cfg),
-            cfg.data.family,
-            cfg.run.seed,
-            run.method,
-            run.config.data.family,
-            run.config.run.seed
-        );
+        return Err(CollectError::NotTheRunsCheckpoint {
+            file,
+            method: publish::method_name(cfg),
+            family: cfg.data.family.clone(),
+            seed: cfg.run.seed,
+            run_method: run.method,
+            run_family: run.config.data.family.clone(),
+            run_seed: run.config.run.seed,
+        });
     }
     Ok(Chosen { selection, checkpoint, digest })
 }
@@ -307,13 +386,13 @@ where
     K: Serialize + DeserializeOwned + PartialEq + Clone,
     V: Serialize + DeserializeOwned + Clone,
 {
-    fn open(out_dir: &Path, name: &str) -> Memo<K, V> {
+    fn open(out_dir: &Path, name: &str, log: &dyn Log) -> Memo<K, V> {
         let dir = out_dir.join(CACHE_DIR);
         let path = dir.join(name);
         let old = match std::fs::read_to_string(&path) {
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => Vec::new(),
             Err(e) => {
-                eprintln!("warning: {}: {e}; evaluating again", path.display());
+                log.line(&format!("warning: {}: {e}; evaluating again", path.display()));
                 Vec::new()
             }
             Ok(text) => {
@@ -321,15 +400,20 @@ where
                 match serde_path_to_error::deserialize::<_, MemoFile<K, V>>(de) {
                     Ok(f) if f.format == FORMAT => f.entries,
                     Ok(f) => {
-                        eprintln!(
+                        log.line(&format!(
                             "note: {}: cache format {} (not {FORMAT}); evaluating again",
                             path.display(),
                             f.format
-                        );
+                        ));
                         Vec::new()
                     }
                     Err(e) => {
-                        eprintln!("warning: {}: field `{}`: {}; evaluating again", path.display(), e.path(), e.inner());
+                        log.line(&format!(
+                            "warning: {}: field `{}`: {}; evaluating again",
+                            path.display(),
+                            e.path(),
+                            e.inner()
+                        ));
                         Vec::new()
                     }
                 }
@@ -393,6 +477,7 @@ struct CurveKey {
 /// of `eval::evaluate` shows only on a terminal): a bar, the time so far and an estimate of the
 /// time left from the episodes done so far (episodes differ in length, so it is rough).
 struct Progress {
+    log: Arc<dyn Log>,
     label: &'static str,
     total_episodes: u64,
     done_episodes: u64,
@@ -400,8 +485,8 @@ struct Progress {
 }
 
 impl Progress {
-    fn new(label: &'static str, total_episodes: u64) -> Progress {
-        Progress { label, total_episodes, done_episodes: 0, started: Instant::now() }
+    fn new(log: Arc<dyn Log>, label: &'static str, total_episodes: u64) -> Progress {
+        Progress { log, label, total_episodes, done_episodes: 0, started: Instant::now() }
     }
 
     fn advance(&mut self, episodes: u64, what: &str) {
@@ -411,7 +496,7 @@ impl Progress {
         let width = 24;
         let filled = ((fraction * width as f64).round() as usize).min(width);
         let left = if self.done_episodes > 0 { elapsed / fraction - elapsed } else { f64::NAN };
-        eprintln!(
+        self.log.line(&format!(
             "{} [{}{}] {}/{} episodes, {} elapsed, ~{} left — {what}",
             self.label,
             "=".repeat(filled),
@@ -420,7 +505,7 @@ impl Progress {
             self.total_episodes,
             duration(elapsed),
             duration(left)
-        );
+        ));
     }
 }
 
@@ -457,7 +542,7 @@ fn sound_choice(hearing: Hearing) -> SoundChoice {
 }
 
 /// The committed test split of `config`'s family with `hearing` sounds, from `bank` if given.
-fn test_data(config: &TrainConfig, hearing: Hearing, bank: Option<Bank>) -> Result<Dataset> {
+fn test_data(config: &TrainConfig, hearing: Hearing, bank: Option<Bank>, log: &dyn Log) -> Result<Dataset> {
     let (data, problems) = data::load_eval_data(
         &config.data,
         hearing.test_dataset(),
@@ -468,7 +553,7 @@ fn test_data(config: &TrainConfig, hearing: Hearing, bank: Option<Bank>) -> Resu
         RESOUND_SEED,
     )?;
     for p in problems {
-        eprintln!("skipped: {p}");
+        log.line(&format!("skipped: {p}"));
     }
     Ok(data)
 }
@@ -479,7 +564,8 @@ fn first(n: u32, data: &Dataset) -> Vec<u32> {
 
 /// Runs every selected part and writes its file; returns the files written.
 pub fn collect(options: &CollectOptions) -> Result<Vec<PathBuf>> {
-    let models = load_models(&options.models_index)?;
+    let log = options.log.as_ref();
+    let models = load_models(&options.models_index, log)?;
     let runs: Vec<Run> = options
         .runs
         .iter()
@@ -496,10 +582,10 @@ pub fn collect(options: &CollectOptions) -> Result<Vec<PathBuf>> {
             }
             Part::Curves => {
                 if runs.is_empty() {
-                    eprintln!(
+                    log.line(&format!(
                         "curves: no --run folders given; {} left as it is",
                         options.out_dir.join(LEARNING_CURVES_FILE).display()
-                    );
+                    ));
                     continue;
                 }
                 let c = learning_curves(&runs, options)?;
@@ -507,7 +593,7 @@ pub fn collect(options: &CollectOptions) -> Result<Vec<PathBuf>> {
             }
             Part::Trajectories => {
                 let Some(agents) = figure_agents(&runs, &models, options.budget_updates)? else {
-                    eprintln!("trajectories: {NO_FIGURE_PAIR}; {TRAJECTORIES_FILE} left as it is");
+                    log.line(&format!("trajectories: {NO_FIGURE_PAIR}; {TRAJECTORIES_FILE} left as it is"));
                     continue;
                 };
                 let t = trajectories(&agents, options)?;
@@ -515,7 +601,7 @@ pub fn collect(options: &CollectOptions) -> Result<Vec<PathBuf>> {
             }
             Part::Consistency => {
                 let Some(agents) = figure_agents(&runs, &models, options.budget_updates)? else {
-                    eprintln!("consistency: {NO_FIGURE_PAIR}; {CONSISTENCY_FILE} left as it is");
+                    log.line(&format!("consistency: {NO_FIGURE_PAIR}; {CONSISTENCY_FILE} left as it is"));
                     continue;
                 };
                 let (c, examples) = consistency(&agents, options)?;
@@ -532,7 +618,7 @@ pub fn collect(options: &CollectOptions) -> Result<Vec<PathBuf>> {
                 sasavan_results::write(&options.out_dir, CONSISTENCY_FILE, &c, Layout::Pretty)?
             }
         };
-        eprintln!("{part:?}: wrote {} in {}", path.display(), duration(started.elapsed().as_secs_f64()));
+        log.line(&format!("{part:?}: wrote {} in {}", path.display(), duration(started.elapsed().as_secs_f64())));
         written.push(path);
     }
     Ok(written)
@@ -570,8 +656,8 @@ fn evaluate_cells(
     for bank in Bank::ALL {
         for hearing in hearings_of(cfg, bank)? {
             let started = Instant::now();
-            let data = test_data(cfg, hearing, Some(bank))
-                .with_context(|| format!("{name}: {} bank, {}", bank.name(), hearing.test_dataset()))?;
+            let data = test_data(cfg, hearing, Some(bank), options.log.as_ref())
+                .map_err(CollectError::within(format!("{name}: {} bank, {}", bank.name(), hearing.test_dataset())))?;
             let indices = first(options.episodes, &data);
             let report = eval::evaluate(
                 &mut policy,
@@ -580,7 +666,10 @@ fn evaluate_cells(
                 &indices,
                 &eval_options(options.seed, options.parallel, false),
             )
-            .map_err(anyhow::Error::msg)?;
+            .map_err(|reason| CollectError::Evaluation {
+                what: format!("{name} on {} ({} bank)", hearing.test_dataset(), bank.name()),
+                reason,
+            })?;
             progress.advance(
                 u64::from(options.episodes),
                 &format!(
@@ -600,22 +689,26 @@ fn evaluate_cells(
 }
 
 fn evaluations(runs: &[Run], shipped: Vec<ShippedModel>, options: &CollectOptions) -> Result<Evaluations> {
+    let log = options.log.as_ref();
     let budget = options.budget_updates;
     let mut pending = Vec::new();
     // Select every run's checkpoint and look up its cache first, so the progress can say how
     // much is left.
     let mut plan = Vec::new();
     for run in runs {
-        if run.at_budget.is_none() {
+        let Some(at_budget) = run.at_budget else {
             let updates = run.records.last().map_or(0, |r| r.update);
             if options.to_convergence {
-                eprintln!("{}: at update {updates}, still training (not converged): pending, not evaluated", run.name);
+                log.line(&format!(
+                    "{}: at update {updates}, still training (not converged): pending, not evaluated",
+                    run.name
+                ));
             } else {
-                eprintln!(
+                log.line(&format!(
                     "{}: at update {updates} of the budget {}: pending, not evaluated",
                     run.name,
                     budget.map_or("—".into(), |b| b.to_string())
-                );
+                ));
             }
             pending.push(PendingRun {
                 run: run.name.clone(),
@@ -625,7 +718,7 @@ fn evaluations(runs: &[Run], shipped: Vec<ShippedModel>, options: &CollectOption
                 updates,
             });
             continue;
-        }
+        };
         let chosen = choose(run, budget)?;
         let key = RunKey {
             checkpoint: relative(&chosen.selection.file, &run.dir),
@@ -636,46 +729,47 @@ fn evaluations(runs: &[Run], shipped: Vec<ShippedModel>, options: &CollectOption
             deterministic: false,
             resound_seed: RESOUND_SEED,
         };
-        let mut memo: Memo<RunKey, RunResults> = Memo::open(&options.out_dir, &format!("run-{}.json", run.name));
+        let mut memo: Memo<RunKey, RunResults> = Memo::open(&options.out_dir, &format!("run-{}.json", run.name), log);
         let cached = memo.get(&key);
-        plan.push((run, chosen, key, memo, cached));
+        plan.push((run, at_budget, chosen, key, memo, cached));
     }
     let cells = Bank::ALL.len() * Hearing::ALL.len();
-    let to_do = plan.iter().filter(|p| p.4.is_none()).count();
+    let to_do = plan.iter().filter(|p| p.5.is_none()).count();
     // Runs that hold families out have one more cell per bank that holds some of them.
     let mut cell_count = 0usize;
-    for p in plan.iter().filter(|p| p.4.is_none()) {
+    for p in plan.iter().filter(|p| p.5.is_none()) {
         for bank in Bank::ALL {
             cell_count += hearings_of(&p.0.config, bank)?.len();
         }
     }
-    eprintln!(
+    log.line(&format!(
         "evaluations: {} runs ({} cached, {to_do} to evaluate: {} cells × {} episodes each), {} pending",
         plan.len(),
         plan.len() - to_do,
         cells,
         options.episodes,
         pending.len()
-    );
-    let mut progress = Progress::new("evaluations", cell_count as u64 * u64::from(options.episodes));
+    ));
+    let mut progress =
+        Progress::new(options.log.clone(), "evaluations", cell_count as u64 * u64::from(options.episodes));
     let mut out = Vec::new();
-    for (run, chosen, key, mut memo, cached) in plan {
+    for (run, at_budget, chosen, key, mut memo, cached) in plan {
         let result = match cached {
             Some(r) => {
-                eprintln!("{}: update {} from the cache", run.name, r.selected.update);
+                log.line(&format!("{}: update {} from the cache", run.name, r.selected.update));
                 memo.save()?;
                 r
             }
             None => {
                 let ckpt = &chosen.checkpoint;
-                eprintln!(
+                log.line(&format!(
                     "{}: update {} (validation SPL {:.3}, SoftSPL {:.3}), {}",
                     run.name,
                     chosen.selection.update,
                     chosen.selection.val.spl,
                     chosen.selection.val.softspl,
                     key.checkpoint
-                );
+                ));
                 let results = evaluate_cells(&run.name, ckpt, &chosen.selection.file, options, &mut progress)?;
                 let p = &ckpt.header.progress;
                 let r = RunResults {
@@ -690,7 +784,7 @@ fn evaluations(runs: &[Run], shipped: Vec<ShippedModel>, options: &CollectOption
                     selected: TrainingPoint { update: p.updates, env_steps: p.env_steps, wall_clock_s: p.wall_clock_s },
                     selected_val: chosen.selection.val,
                     validation_episodes: ckpt.header.config.run.validation_episodes,
-                    at_budget: run.at_budget.context("a run past the budget has its budget point")?,
+                    at_budget,
                     results,
                 };
                 memo.put(key, r.clone())?;
@@ -719,17 +813,18 @@ fn evaluations(runs: &[Run], shipped: Vec<ShippedModel>, options: &CollectOption
 /// The built-in agents on every family's test splits (they need no run of that family: they act
 /// on privileged information only, not on what they hear).
 fn baselines(runs: &[Run], options: &CollectOptions) -> Result<Vec<BaselineResults>> {
+    let log = options.log.as_ref();
     let Some(base) = runs.first() else {
-        eprintln!("baselines: no --run given, so no config to run them with");
+        log.line("baselines: no --run given, so no config to run them with");
         return Ok(Vec::new());
     };
     let mut out = Vec::new();
     for family in Family::ALL {
         let key = BaselineKey { family: family.name().to_string(), episodes: options.episodes, seed: options.seed };
         let mut memo: Memo<BaselineKey, Vec<BaselineResults>> =
-            Memo::open(&options.out_dir, &format!("baselines-{}.json", family.name()));
+            Memo::open(&options.out_dir, &format!("baselines-{}.json", family.name()), log);
         if let Some(b) = memo.get(&key) {
-            eprintln!("baselines {}: from the cache", family.name());
+            log.line(&format!("baselines {}: from the cache", family.name()));
             memo.save()?;
             out.extend(b);
             continue;
@@ -741,15 +836,20 @@ fn baselines(runs: &[Run], options: &CollectOptions) -> Result<Vec<BaselineResul
         env.audio.enabled = false;
         let mut results = Vec::new();
         let mut progress = Progress::new(
+            options.log.clone(),
             "baselines",
             (Hearing::ALL.len() * BUILTIN_AGENTS.len()) as u64 * u64::from(options.episodes),
         );
         for hearing in Hearing::ALL {
-            let data = test_data(&config, hearing, Some(Bank::Embedded))?;
+            let data = test_data(&config, hearing, Some(Bank::Embedded), log)?;
             let indices = first(options.episodes, &data);
             for agent in BUILTIN_AGENTS {
-                let mean =
-                    eval::evaluate_builtin(agent, &data, &env, &indices, options.seed).map_err(anyhow::Error::msg)?;
+                let mean = eval::evaluate_builtin(agent, &data, &env, &indices, options.seed).map_err(|reason| {
+                    CollectError::Evaluation {
+                        what: format!("{agent} on {} {}", family.name(), hearing.name()),
+                        reason,
+                    }
+                })?;
                 progress.advance(
                     u64::from(options.episodes),
                     &format!(
@@ -801,7 +901,7 @@ fn learning_curves(runs: &[Run], options: &CollectOptions) -> Result<LearningCur
     for run in &chosen {
         let ckpt_dir = run.dir.join("checkpoints");
         let mut files: Vec<PathBuf> = std::fs::read_dir(&ckpt_dir)
-            .with_context(|| format!("listing {}", ckpt_dir.display()))?
+            .map_err(|e| CollectError::io(&ckpt_dir, e))?
             .filter_map(|e| e.ok().map(|e| e.path()))
             .filter(|p| {
                 p.extension().is_some_and(|x| x == "ckpt")
@@ -810,15 +910,16 @@ fn learning_curves(runs: &[Run], options: &CollectOptions) -> Result<LearningCur
             .collect();
         files.sort();
         if files.is_empty() {
-            bail!("{}: no checkpoints/ckpt-*.ckpt", run.dir.display());
+            return Err(CollectError::NoCheckpoints { dir: run.dir.display().to_string() });
         }
         plan.push((run, evenly_spaced(files, options.curve_points as usize)));
     }
     let total: usize = plan.iter().map(|(_, f)| f.len()).sum();
-    let mut progress = Progress::new("curves", total as u64 * u64::from(options.curve_episodes));
+    let mut progress = Progress::new(options.log.clone(), "curves", total as u64 * u64::from(options.curve_episodes));
     let mut out = Vec::new();
     for (run, files) in plan {
-        let mut memo: Memo<CurveKey, CurvePoint> = Memo::open(&options.out_dir, &format!("curve-{}.json", run.name));
+        let mut memo: Memo<CurveKey, CurvePoint> =
+            Memo::open(&options.out_dir, &format!("curve-{}.json", run.name), options.log.as_ref());
         let mut data: Option<Dataset> = None;
         let mut test_unheard = Vec::new();
         for file in &files {
@@ -838,7 +939,7 @@ fn learning_curves(runs: &[Run], options: &CollectOptions) -> Result<LearningCur
             let ckpt = Checkpoint::from_bytes(&bytes, &file.display().to_string())?;
             let cfg = &ckpt.header.config;
             if data.is_none() {
-                data = Some(test_data(cfg, Hearing::Unheard, None)?);
+                data = Some(test_data(cfg, Hearing::Unheard, None, options.log.as_ref())?);
             }
             let Some(dataset) = data.as_ref() else { continue };
             let mut policy = burn_policy(&ckpt, file)?;
@@ -850,7 +951,7 @@ fn learning_curves(runs: &[Run], options: &CollectOptions) -> Result<LearningCur
                 &indices,
                 &eval_options(options.seed, options.parallel, false),
             )
-            .map_err(anyhow::Error::msg)?;
+            .map_err(|reason| CollectError::Evaluation { what: file.display().to_string(), reason })?;
             let point = CurvePoint {
                 update: ckpt.header.progress.updates,
                 env_steps: ckpt.header.progress.env_steps,
@@ -918,14 +1019,12 @@ model in --models when no --run is given)";
 /// first AV-Nav and SA²+AV-Nav models of one family in `models/index.json`. `None`: no pair.
 fn figure_agents(runs: &[Run], models: &[(Agent, ShippedModel)], budget: Option<u64>) -> Result<Option<Vec<Agent>>> {
     if !runs.is_empty() {
-        let family = runs
-            .iter()
-            .map(|r| r.config.data.family.as_str())
-            .find(|f| lowest_seed(runs, f, AV_NAV).is_some() && lowest_seed(runs, f, SA2_AV_NAV).is_some());
-        let Some(family) = family else { return Ok(None) };
+        let pair = runs.iter().map(|r| r.config.data.family.as_str()).find_map(|f| {
+            Some((f, [(AV_NAV, lowest_seed(runs, f, AV_NAV)?), (SA2_AV_NAV, lowest_seed(runs, f, SA2_AV_NAV)?)]))
+        });
+        let Some((family, pair)) = pair else { return Ok(None) };
         let mut agents = Vec::new();
-        for method in [AV_NAV, SA2_AV_NAV] {
-            let run = lowest_seed(runs, family, method).context("checked above")?;
+        for (method, run) in pair {
             let selection = publish::select_checkpoint(&run.dir, &run.records, budget)?;
             agents.push(Agent {
                 id: run.name.clone(),
@@ -972,10 +1071,8 @@ fn task_geometry(
     env_config.audio.enabled = false;
     let episodes = vec![episode.clone()];
     let mut sim =
-        AudioGoalEnv::with_library(data.scenes.clone(), data.library.clone(), &episodes, env_config, &data.source)
-            .map_err(|e| anyhow::anyhow!("{e}"))?;
-    let mut agent = builtin_agent("shortest-path", 0, env.success_distance_m).context("no shortest-path agent")?;
-    let record = run_episode(&mut sim, agent.as_mut(), 0);
+        AudioGoalEnv::with_library(data.scenes.clone(), data.library.clone(), &episodes, env_config, &data.source)?;
+    let record = run_episode(&mut sim, &mut ShortestPathAgent, 0);
     let path = compact_path(record.steps.iter().map(|s| s.position).chain(std::iter::once(record.final_position)));
     Ok(TaskGeometry {
         family: family.to_string(),
@@ -1013,7 +1110,7 @@ fn walk(
 ) -> Result<Vec<PathRun>> {
     let indices: Vec<u32> = (0..data.episodes.len() as u32).collect();
     let report = eval::evaluate(policy, data, &model.config.env, &indices, &eval_options(seed, parallel, true))
-        .map_err(anyhow::Error::msg)?;
+        .map_err(|reason| CollectError::Evaluation { what: model.id.clone(), reason })?;
     Ok(report
         .records
         .iter()
@@ -1040,7 +1137,7 @@ fn long_task(data: &Dataset, among: usize) -> Result<Episode> {
             _ => Some(e),
         })
         .cloned()
-        .context("the test split has no episodes")
+        .ok_or(CollectError::NothingToCollect("the test split has no episodes"))
 }
 
 /// The first episode of every scene, in scene order.
@@ -1049,8 +1146,8 @@ fn first_per_scene(data: &Dataset) -> Vec<Episode> {
 }
 
 fn trajectories(chosen: &[Agent], options: &CollectOptions) -> Result<Trajectories> {
-    let base = chosen.first().context("no policies for the figures")?;
-    let data = test_data(&base.config, Hearing::Unheard, None)?;
+    let base = chosen.first().ok_or(CollectError::NothingToCollect("no policies for the figures"))?;
+    let data = test_data(&base.config, Hearing::Unheard, None, options.log.as_ref())?;
     let family = base.family.clone();
     let task = long_task(&data, 20)?;
     let sounds = spread_unheard_sounds(&data, 4);
@@ -1066,7 +1163,7 @@ fn trajectories(chosen: &[Agent], options: &CollectOptions) -> Result<Trajectori
     }
     for model in chosen {
         let mut policy = model.policy()?;
-        eprintln!("{}: one task × {} sounds, one task per test scene", model.id, sounds.len());
+        options.log.line(&format!("{}: one task × {} sounds, one task per test scene", model.id, sounds.len()));
         for sound in &sounds {
             four.runs.extend(walk(
                 model,
@@ -1096,8 +1193,8 @@ fn trajectories(chosen: &[Agent], options: &CollectOptions) -> Result<Trajectori
 const CONSISTENCY_EXAMPLES: usize = 3;
 
 fn consistency(chosen: &[Agent], options: &CollectOptions) -> Result<(Consistency, Vec<TaskRuns>)> {
-    let base = chosen.first().context("no policies for the figures")?;
-    let data = test_data(&base.config, Hearing::Unheard, None)?;
+    let base = chosen.first().ok_or(CollectError::NothingToCollect("no policies for the figures"))?;
+    let data = test_data(&base.config, Hearing::Unheard, None, options.log.as_ref())?;
     // Tasks round-robin over the test scenes, so no one scene dominates.
     let mut by_scene: Vec<Vec<&Episode>> =
         data.scenes.iter().map(|s| data.episodes.iter().filter(|e| e.scene_id == s.name()).collect()).collect();
@@ -1115,7 +1212,7 @@ fn consistency(chosen: &[Agent], options: &CollectOptions) -> Result<(Consistenc
     }
     let sounds = spread_unheard_sounds(&data, options.consistency_sounds);
     if tasks.is_empty() || sounds.len() < 2 {
-        bail!("consistency needs at least one task and two unheard test sounds");
+        return Err(CollectError::NothingToCollect("consistency needs at least one task and two unheard test sounds"));
     }
     let seeds: Vec<u64> = (0..sounds.len() as u64).map(|k| options.seed + k).collect();
     let mut examples: Vec<TaskRuns> = Vec::new();
@@ -1128,14 +1225,14 @@ fn consistency(chosen: &[Agent], options: &CollectOptions) -> Result<(Consistenc
     let mut methods = Vec::new();
     for model in chosen {
         let mut policy = model.policy()?;
-        eprintln!(
+        options.log.line(&format!(
             "{}: {} tasks × {} sounds, and × {} action seeds with {}",
             model.id,
             tasks.len(),
             sounds.len(),
             seeds.len(),
             sounds[0]
-        );
+        ));
         // runs[sound][task]; the first sound's run doubles as the first seed's.
         let mut by_sound: Vec<Vec<PathRun>> = Vec::new();
         for sound in &sounds {
@@ -1185,6 +1282,7 @@ fn consistency(chosen: &[Agent], options: &CollectOptions) -> Result<(Consistenc
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::logging::MemoryLog;
     use sasavan_sim::metrics::EpisodeMetrics;
 
     fn temp_dir(name: &str) -> PathBuf {
@@ -1269,15 +1367,18 @@ mod tests {
     fn the_cache_returns_a_value_only_for_its_exact_key_and_survives_a_bad_file() {
         let dir = temp_dir("memo");
         let key = |episodes| CurveKey { checkpoint: "c".into(), checkpoint_fnv1a: "00".into(), episodes, seed: 0 };
-        let mut memo: Memo<CurveKey, u32> = Memo::open(&dir, "m.json");
+        let log = MemoryLog::default();
+        let mut memo: Memo<CurveKey, u32> = Memo::open(&dir, "m.json", &log);
         assert_eq!(memo.get(&key(10)), None);
         memo.put(key(10), 7).unwrap();
-        let mut memo: Memo<CurveKey, u32> = Memo::open(&dir, "m.json");
+        let mut memo: Memo<CurveKey, u32> = Memo::open(&dir, "m.json", &log);
         assert_eq!(memo.get(&key(10)), Some(7));
         assert_eq!(memo.get(&key(11)), None, "other episodes, another evaluation");
         std::fs::write(dir.join(CACHE_DIR).join("m.json"), "{\"format\": 2, \"entries\": 5}").unwrap();
-        let mut memo: Memo<CurveKey, u32> = Memo::open(&dir, "m.json");
+        let mut memo: Memo<CurveKey, u32> = Memo::open(&dir, "m.json", &log);
         assert_eq!(memo.get(&key(10)), None, "an unreadable cache is evaluated again, not an error");
+        let lines = log.lines();
+        assert!(lines.len() == 1 && lines[0].starts_with("warning: ") && lines[0].contains("m.json"), "{lines:?}");
         let _ = std::fs::remove_dir_all(&dir);
     }
 

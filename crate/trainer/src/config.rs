@@ -152,15 +152,7 @@ impl Default for DataConfig {
     }
 }
 
-/// The depth CNN's geometry: the reference's (k8 s4, k4 s2, k3 s2), or with a stride-1 last
-/// convolution that keeps a 4×4 map at 64×64 depth (`crate::model::DEPTH_CONVS_SPATIAL`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum DepthCnn {
-    #[default]
-    Reference,
-    Spatial,
-}
+pub use crate::geometry::DepthCnn;
 
 /// Which encoder variant (spec §3): upstream AV-Nav, or SA²'s (ReLU after conv3, none after
 /// the final Linear).
@@ -458,7 +450,7 @@ impl TrainConfig {
         if let Err(e) = self.env.depth.validate() {
             return bad("env.depth", e.to_string());
         }
-        if crate::model::depth_cnn_output(
+        if crate::geometry::depth_cnn_output(
             self.env.depth.height as usize,
             self.env.depth.width as usize,
             self.model.depth_cnn,

@@ -252,7 +252,7 @@ fn from_files(
         let name = p.display().to_string();
         scenes.push(Arc::new(Scene::from_json(&read(p)?, &name).map_err(|e| DataError::Invalid(e.to_string()))?));
     }
-    let ep_path = root.join("episodes").join(family.name()).join(format!("{}.json.gz", split_name.dataset_stem()));
+    let ep_path = sasavan_vec_env::layout::episodes_file(&root, family.name(), &split_name.dataset_stem());
     let name = ep_path.display().to_string();
     let mut episodes =
         EpisodeDataset::from_bytes(&read(&ep_path)?, &name).map_err(|e| DataError::Invalid(e.to_string()))?.episodes;

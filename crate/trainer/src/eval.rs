@@ -6,18 +6,24 @@
 //! greedily with `deterministic`. Each episode draws from its own RNG stream (seed, episode
 //! index), so results do not depend on how many episodes run side by side.
 
-use crate::data::Dataset;
-use crate::model::{tensor2, tensor4, to_vec, AvNavNet};
+use crate::checkpoint::{apply_parameters, Checkpoint};
+use crate::data::{self, Dataset, EvalBank, EvalSounds, SoundChoice};
+use crate::error::{io_err, TrainError};
+use crate::layers::{tensor2, tensor4, to_vec};
+use crate::logging::Log;
+use crate::model::{build_model, AvNavNet};
 use crate::ppo::{log_softmax_row, sample_categorical};
+use crate::TrainConfig;
 use burn::module::Module;
 use burn::tensor::Device;
-use sasavan_policy::PolicyRunner;
+use sasavan_policy::{ModelCard, PolicyRunner, MODEL_CARD_METADATA_KEY};
 use sasavan_sim::agent::Action;
 use sasavan_sim::env::{AudioGoalEnv, EnvConfig, EpisodeOrder, Observation, StepInfo};
 use sasavan_sim::metrics::{EpisodeMetrics, MetricsSummary};
 use sasavan_sim::rng::Pcg32;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
 
 /// What a batched policy returns for one step.
 pub struct BatchOutput {
@@ -389,12 +395,81 @@ pub fn evaluate_builtin(
         &data.source,
     )
     .map_err(|e| e.to_string())?;
-    let mut summary = MetricsSummary::default();
-    for &i in indices {
-        let mut agent =
-            sasavan_sim::agents::builtin_agent(agent_name, seed ^ u64::from(i), env_config.success_distance_m)
-                .ok_or_else(|| format!("unknown agent {agent_name}"))?;
-        summary.add(&sasavan_sim::agents::run_episode(&mut env, agent.as_mut(), i).metrics);
+    let records = sasavan_sim::agents::evaluate_builtin(&mut env, agent_name, seed, indices.iter().copied(), |_| {})
+        .map_err(|e| e.to_string())?;
+    Ok(sasavan_sim::agents::mean_metrics(records.iter().map(|(_, r)| r)).1)
+}
+
+/// A policy file to evaluate: an exported `.onnx` (run by tract, as the viewer runs it) or a
+/// training checkpoint (run by burn), with the training config it carries: the checkpoint's, or
+/// the ONNX model card's when it has one that parses.
+pub fn load_policy(path: &Path) -> Result<(Box<dyn BatchPolicy>, Option<TrainConfig>), TrainError> {
+    let file = path.display().to_string();
+    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("onnx")) {
+        let bytes = std::fs::read(path).map_err(|e| io_err(path, e))?;
+        let runner = PolicyRunner::from_bytes(&bytes, &file)?;
+        let config = runner
+            .metadata(MODEL_CARD_METADATA_KEY)
+            .and_then(|text| ModelCard::from_json(text, &file).ok())
+            .and_then(|card| serde_json::from_value::<TrainConfig>(card.config).ok());
+        Ok((Box::new(OnnxPolicy { runner }), config))
+    } else {
+        let ckpt = Checkpoint::load(path)?;
+        let config = ckpt.header.config.clone();
+        let net = apply_parameters(build_model(&config, &Device::flex())?, &ckpt.parameters, &file)?;
+        Ok((Box::new(BurnPolicy::new(&net)), Some(config)))
     }
-    Ok(summary.mean())
+}
+
+/// What `sasavan-train eval` runs a policy on, besides the config's data and env.
+#[derive(Clone, Debug)]
+pub struct EvalRequest {
+    /// A committed split (`test`, or a dataset name such as `val_unheard`).
+    pub split: String,
+    /// `--sounds` as given: heard, unheard, unheard-family or a folder of recordings.
+    pub sounds: String,
+    pub bank: Option<EvalBank>,
+    /// An episode file instead of the committed split, and the folder of the scenes it names.
+    pub episodes: Option<PathBuf>,
+    pub scenes: Option<PathBuf>,
+    /// Only the first N episodes.
+    pub limit: Option<u32>,
+    /// Also the random and random-with-oracle-stop agents on the same episodes.
+    pub baselines: bool,
+    pub options: EvalOptions,
+}
+
+/// Evaluates `policy` as `request` asks, on `config`'s data (episodes a sound folder cannot
+/// serve are skipped, each reported to `log`) and env.
+pub fn evaluate_request(
+    policy: &mut dyn BatchPolicy,
+    config: &TrainConfig,
+    request: &EvalRequest,
+    log: &dyn Log,
+) -> Result<EvalReport, TrainError> {
+    let sounds = EvalSounds { choice: SoundChoice::parse(&request.sounds), bank: request.bank };
+    let (dataset, problems) = data::load_eval_data(
+        &config.data,
+        &request.split,
+        &sounds,
+        request.episodes.as_deref(),
+        request.scenes.as_deref(),
+        config.env.audio.acoustics.sample_rate_hz,
+        config.run.seed.wrapping_add(1),
+    )?;
+    for p in &problems {
+        log.line(&format!("skipped: {p}"));
+    }
+    let count = request.limit.map_or(dataset.episodes.len() as u32, |l| l.min(dataset.episodes.len() as u32));
+    let indices: Vec<u32> = (0..count).collect();
+    let mut report = evaluate(policy, &dataset, &config.env, &indices, &request.options).map_err(TrainError::Eval)?;
+    if request.baselines {
+        for agent in ["random", "random-oracle-stop"] {
+            let m = evaluate_builtin(agent, &dataset, &config.env, &indices, request.options.seed)
+                .map_err(TrainError::Eval)?;
+            report.baselines.insert(agent.to_string(), m);
+        }
+    }
+    report.sounds = request.sounds.clone();
+    Ok(report)
 }

@@ -5,14 +5,17 @@
 //! ONNX via tract), ONNX export following `sasavan_policy::contract`, and a training benchmark.
 //!
 //! Layout, in the order data flows: [`config`] (TOML) → [`data`] (scenes, episodes) →
-//! [`model`] (AV-Nav network) + [`sa2`] (auxiliary heads) → [`ppo`] (rollouts, losses) +
-//! [`optim`] (Adam, global clip) → [`train`] (the run, [`checkpoint`]s, [`plot`]) →
-//! [`eval`] / [`onnx_export`] / [`bench`] → [`publish`] (ONNX + model card + `models/index.json`).
-//! [`init`] holds the deterministic initialisers; [`memory`] estimates what a config needs before a
-//! run allocates it. [`collect`] evaluates everything the results
-//! doc reports (`sasavan-train results collect`). [`study`] compares the runs of a recipe study
-//! from their metrics alone (`sasavan-train study`); [`probe`] measures what one observation tells
-//! (`sasavan-train probe`).
+//! [`model`] (AV-Nav network, built from a config by [`model::build_model`]) + [`sa2`] (auxiliary
+//! heads), both made of [`layers`] with the convolution shapes of [`geometry`] → [`ppo`]
+//! (rollouts, losses) + [`optim`] (Adam, global clip) → [`train`] (the run, [`checkpoint`]s, the
+//! run log [`runlog`] and its curve [`plot`]) → [`eval`] / [`onnx_export`] / [`bench`] →
+//! [`publish`] (ONNX + model card + `models/index.json`). [`init`] holds the deterministic
+//! initialisers; [`memory`] estimates what a config needs before a run allocates it; [`error`]
+//! is the one error type below the binary and [`logging`] where progress lines go. [`collect`]
+//! evaluates everything the results doc reports (`sasavan-train results collect`). [`study`]
+//! compares the runs of a recipe study from their metrics alone (`sasavan-train study`);
+//! [`probe`] measures what one observation tells (`sasavan-train probe`). No two modules import
+//! each other, directly or through others (ARCHITECTURE.md, "Inside the trainer").
 //!
 //! The binary `sasavan-train` (`train`, `eval`, `export`, `bench`, `results collect`) is what `sasavan train`,
 //! `sasavan eval --model` and `sasavan bench train` run.
@@ -23,8 +26,12 @@ pub mod checkpoint;
 pub mod collect;
 pub mod config;
 pub mod data;
+pub mod error;
 pub mod eval;
+pub mod geometry;
 pub mod init;
+pub mod layers;
+pub mod logging;
 pub mod memory;
 pub mod model;
 pub mod onnx_export;
@@ -33,10 +40,12 @@ pub mod plot;
 pub mod ppo;
 pub mod probe;
 pub mod publish;
+pub mod runlog;
 pub mod sa2;
 pub mod study;
 pub mod train;
 
 pub use config::TrainConfig;
+pub use error::TrainError;
 pub use model::AvNavNet;
 pub use train::{run_training, TrainOptions, Trainer};

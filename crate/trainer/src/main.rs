@@ -1,13 +1,16 @@
-//! `sasavan-train`: train, evaluate, export and benchmark the AV-Nav / SA² policy.
+//! `sasavan-train`: train, evaluate, export and benchmark the AV-Nav / SA² policy. Only the command
+//! line lives here: each command parses its arguments, calls the library (`train`, `eval`,
+//! `publish`, `collect`, `probe`, `study`, `bench`) and prints what it returns; the library's
+//! progress lines come to [`StderrLog`].
 
 use anyhow::{bail, Context, Result};
-use burn::tensor::Device;
 use clap::{Parser, Subcommand};
-use sasavan_policy::{ModelCard, PolicyRunner, MODEL_CARD_METADATA_KEY};
-use sasavan_trainer::checkpoint::{apply_parameters, write_atomic, Checkpoint};
-use sasavan_trainer::eval::{self, BatchPolicy, BurnPolicy, EvalOptions, OnnxPolicy};
-use sasavan_trainer::train::{build_model, read_run_metrics, run_training, TrainOptions};
-use sasavan_trainer::{bench, collect, data, memory, publish, TrainConfig};
+use sasavan_trainer::checkpoint::write_atomic;
+use sasavan_trainer::eval::{self, EvalOptions};
+use sasavan_trainer::logging::Log;
+use sasavan_trainer::train::{self, run_training, TrainOptions};
+use sasavan_trainer::{bench, collect, data, probe, publish, study, TrainConfig};
+use sasavan_vec_env::layout;
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -220,10 +223,10 @@ enum ResultsCommand {
     Collect {
         /// The models index: listed in the doc (which run and update each shipped model is), and
         /// the figures' policies when no --run is given.
-        #[arg(long, default_value = "models/index.json")]
+        #[arg(long, default_value = layout::MODELS_INDEX)]
         models: PathBuf,
         /// Folder of the results files.
-        #[arg(long, default_value = "docs/results")]
+        #[arg(long, default_value = layout::RESULTS_DIR)]
         out: PathBuf,
         /// Only these parts (default: all; `curves` needs --run).
         #[arg(long, value_enum, num_args = 1..)]
@@ -265,33 +268,38 @@ enum ResultsCommand {
     },
 }
 
+/// The library's progress lines ([`sasavan_trainer::logging::Log`]) go to stderr, beside the
+/// progress bars; stdout carries only the commands' results.
+struct StderrLog;
+
+impl Log for StderrLog {
+    fn line(&self, text: &str) {
+        eprintln!("{text}");
+    }
+}
+
 fn main() -> Result<()> {
     sasavan_trainer::allocator::keep_freed_memory();
+    let log = StderrLog;
     match Cli::parse().command {
         Command::Train { config, out, resume, stop_after, updates, env_threads } => {
-            let mut cfg = match &config {
-                Some(p) => Some(TrainConfig::from_file(p)?),
+            let cfg = match &config {
+                // Resuming takes the checkpoint's config; a --config is only read (and named in
+                // an error when it is not a config).
+                Some(p) if resume => {
+                    TrainConfig::from_file(p)?;
+                    log.line("note: resuming uses the configuration stored in the checkpoint");
+                    None
+                }
+                Some(p) => Some(train::run_config(p, updates, env_threads)?),
                 None if resume => None,
                 None => bail!("--config is required unless --resume is given"),
             };
-            if let (Some(c), Some(u)) = (cfg.as_mut(), updates) {
-                c.run.num_updates = u;
-            }
-            if let (Some(c), Some(t)) = (cfg.as_mut(), env_threads) {
-                c.run.env_threads = t;
-            }
-            if let (Some(c), Some(p), false) = (&cfg, &config, resume) {
-                // Before anything is allocated, naming the file (the trainer checks again).
-                memory::check_fits(c, &p.display().to_string(), memory::physical_memory_bytes())?;
-            }
-            let out_dir = match (&out, &cfg) {
-                (Some(o), _) => o.clone(),
-                (None, Some(c)) => PathBuf::from("runs").join(&c.run.name),
+            let out_dir = match (out, &cfg) {
+                (Some(o), _) => o,
+                (None, Some(c)) => PathBuf::from(layout::RUNS_DIR).join(&c.run.name),
                 (None, None) => bail!("--out is required with --resume and no --config"),
             };
-            if resume && cfg.is_some() {
-                eprintln!("note: resuming uses the configuration stored in the checkpoint");
-            }
             let options = TrainOptions {
                 out_dir,
                 resume,
@@ -318,56 +326,32 @@ fn main() -> Result<()> {
             baselines,
             out,
         } => {
-            let file = model.display().to_string();
-            let is_onnx = model.extension().is_some_and(|e| e.eq_ignore_ascii_case("onnx"));
-            let (mut policy, card_config): (Box<dyn BatchPolicy>, Option<TrainConfig>) = if is_onnx {
-                let bytes = std::fs::read(&model).with_context(|| format!("reading {file}"))?;
-                let runner = PolicyRunner::from_bytes(&bytes, &file)?;
-                let cfg = runner
-                    .metadata(MODEL_CARD_METADATA_KEY)
-                    .and_then(|text| ModelCard::from_json(text, &file).ok())
-                    .and_then(|card| serde_json::from_value::<TrainConfig>(card.config).ok());
-                (Box::new(OnnxPolicy { runner }), cfg)
-            } else {
-                let ckpt = Checkpoint::load(&model)?;
-                let cfg = ckpt.header.config.clone();
-                let net = apply_parameters(build_model(&cfg, &Device::flex())?, &ckpt.parameters, &file)?;
-                (Box::new(BurnPolicy::new(&net)), Some(cfg))
-            };
+            let (mut policy, card_config) = eval::load_policy(&model)?;
             let mut cfg = match &config {
                 Some(p) => TrainConfig::from_file(p)?,
-                None => card_config.with_context(|| format!("{file} carries no training config; give --config"))?,
+                None => card_config
+                    .with_context(|| format!("{} carries no training config; give --config", model.display()))?,
             };
             if let Some(f) = family {
                 cfg.data.family = f;
             }
-            let choice = data::EvalSounds { choice: data::SoundChoice::parse(&sounds), bank };
-            let (dataset, problems) = data::load_eval_data(
-                &cfg.data,
-                &split,
-                &choice,
-                episodes.as_deref(),
-                scenes.as_deref(),
-                cfg.env.audio.acoustics.sample_rate_hz,
-                cfg.run.seed.wrapping_add(1),
-            )?;
-            for p in &problems {
-                eprintln!("skipped: {p}");
-            }
-            let count = limit.map_or(dataset.episodes.len() as u32, |l| l.min(dataset.episodes.len() as u32));
-            let indices: Vec<u32> = (0..count).collect();
-            let options =
-                EvalOptions { deterministic, seed, parallel, keep_trajectories: out.is_some(), progress_bar: true };
-            let mut report =
-                eval::evaluate(policy.as_mut(), &dataset, &cfg.env, &indices, &options).map_err(anyhow::Error::msg)?;
-            if baselines {
-                for agent in ["random", "random-oracle-stop"] {
-                    let m = eval::evaluate_builtin(agent, &dataset, &cfg.env, &indices, seed)
-                        .map_err(anyhow::Error::msg)?;
-                    report.baselines.insert(agent.to_string(), m);
-                }
-            }
-            report.sounds = sounds.clone();
+            let request = eval::EvalRequest {
+                split,
+                sounds,
+                bank,
+                episodes,
+                scenes,
+                limit,
+                baselines,
+                options: EvalOptions {
+                    deterministic,
+                    seed,
+                    parallel,
+                    keep_trajectories: out.is_some(),
+                    progress_bar: true,
+                },
+            };
+            let report = eval::evaluate_request(policy.as_mut(), &cfg, &request, &log)?;
             print!("{}", eval::format_report(&report));
             if let Some(out) = &out {
                 write_atomic(out, &serde_json::to_vec_pretty(&report)?)?;
@@ -375,31 +359,28 @@ fn main() -> Result<()> {
             }
         }
         Command::Export { checkpoint, run, budget_updates, out, index, notes } => {
-            let checkpoint = match (checkpoint, run) {
-                (Some(c), _) => c,
-                (None, Some(run)) => {
-                    let records = read_run_metrics(&run)?;
-                    let chosen = publish::select_checkpoint(&run, &records, budget_updates)?;
-                    println!(
-                        "selected {} (update {}) by validation SPL, then SoftSPL{}",
-                        chosen.file.display(),
-                        chosen.update,
-                        budget_updates.map_or(String::new(), |b| format!(", among updates ≤ {b}"))
-                    );
-                    chosen.file
-                }
+            let what = match (checkpoint, run) {
+                (Some(c), _) => publish::ToPublish::Checkpoint(c),
+                (None, Some(run)) => publish::ToPublish::BestOfRun { run, budget_updates },
                 (None, None) => bail!("give --checkpoint or --run"),
             };
-            let (card, bytes) = publish::export_checkpoint(&checkpoint, &out, &notes)?;
+            let published = publish::publish(what, &out, &notes, index.as_deref())?;
+            if let Some(chosen) = &published.selection {
+                println!(
+                    "selected {} (update {}) by validation SPL, then SoftSPL{}",
+                    chosen.file.display(),
+                    chosen.update,
+                    budget_updates.map_or(String::new(), |b| format!(", among updates ≤ {b}"))
+                );
+            }
             println!(
                 "wrote {} ({} parameters, {:.1} MB) and {}",
                 out.display(),
-                card.parameters,
-                bytes as f64 / 1e6,
+                published.card.parameters,
+                published.bytes as f64 / 1e6,
                 publish::card_path(&out).display()
             );
-            if let Some(index) = &index {
-                let idx = publish::add_to_index(index, &out, &card, bytes)?;
+            if let (Some(index), Some(idx)) = (&index, &published.index) {
                 println!("{} lists {} models", index.display(), idx.models.len());
             }
         }
@@ -451,6 +432,7 @@ fn main() -> Result<()> {
                 consistency_sounds,
                 seed,
                 parallel,
+                log: std::sync::Arc::new(StderrLog),
             };
             let started = std::time::Instant::now();
             let written = collect::collect(&options)?;
@@ -461,92 +443,29 @@ fn main() -> Result<()> {
             );
         }
         Command::Probe { config, train_episodes, eval_episodes, eval_split, epochs, seed } => {
-            let mut cfg = TrainConfig::from_file(&config)?;
-            sasavan_trainer::train::resolve_num_classes(&mut cfg, &config.display().to_string())?;
-            let eval_split = eval_split.unwrap_or_else(|| cfg.data.val_split.clone());
-            let started = std::time::Instant::now();
-            let train = data::load_split(&cfg.data, &cfg.data.train_split, cfg.run.seed)?;
-            let eval = data::load_split(&cfg.data, &eval_split, cfg.run.seed.wrapping_add(1))?;
-            let train_samples = sasavan_trainer::probe::collect_samples(&train, &cfg.env, train_episodes, seed)
-                .map_err(anyhow::Error::msg)?;
-            let eval_samples = sasavan_trainer::probe::collect_samples(&eval, &cfg.env, eval_episodes, seed ^ 1)
-                .map_err(anyhow::Error::msg)?;
-            eprintln!(
-                "probe: {} training and {} {eval_split} observations walked in {:.0} s; training {epochs} epochs ...",
-                train_samples.len(),
-                eval_samples.len(),
-                started.elapsed().as_secs_f64()
-            );
-            let report = sasavan_trainer::probe::train_and_score(&cfg, &train_samples, &eval_samples, epochs, seed)
-                .map_err(anyhow::Error::msg)?;
-            eprintln!(
-                "  on the goal vs one hop away: balanced accuracy {:.3}, AUC {:.3} ({} goal, {} one-hop poses); \
-                 direction error {:.1}°; distance correlation {:.3} ({:.0} s in all)",
-                report.on_goal_balanced_accuracy,
-                report.on_goal_auc,
-                report.goal_poses,
-                report.one_hop_poses,
-                report.direction_error_deg,
-                report.distance_correlation,
-                started.elapsed().as_secs_f64()
-            );
+            let request = probe::ProbeRequest { config, train_episodes, eval_episodes, eval_split, epochs, seed };
+            let report = probe::run(&request, &log)?;
             println!("{}", serde_json::to_string(&report)?);
         }
         Command::Study { run, figure, out } => {
             let runs = run
                 .iter()
-                .map(|dir| {
-                    sasavan_trainer::study::StudyRun::load(dir).with_context(|| format!("run {}", dir.display()))
-                })
+                .map(|dir| study::StudyRun::load(dir).with_context(|| format!("run {}", dir.display())))
                 .collect::<Result<Vec<_>>>()?;
-            let table = sasavan_trainer::study::table(&runs);
+            let table = study::table(&runs);
             match out {
                 Some(path) => write_atomic(&path, table.as_bytes())?,
                 None => print!("{table}"),
             }
             if let Some(path) = figure {
-                let png = sasavan_trainer::study::figure_png(&runs).map_err(anyhow::Error::msg)?;
+                let png = study::figure_png(&runs).map_err(anyhow::Error::msg)?;
                 write_atomic(&path, &png)?;
-                eprintln!("wrote {}", path.display());
+                log.line(&format!("wrote {}", path.display()));
             }
         }
         Command::Bench { updates, preset, config, data } => {
-            let threads = std::env::var("RAYON_NUM_THREADS")
-                .ok()
-                .and_then(|v| v.parse().ok())
-                .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-            let mut presets = Vec::new();
-            let mut todo: Vec<(String, String)> = Vec::new();
-            for path in &config {
-                let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-                todo.push((path.display().to_string(), text));
-            }
-            if config.is_empty() {
-                for (name, text) in bench::PRESETS {
-                    if preset.is_empty() || preset.iter().any(|p| p == name) {
-                        todo.push((name.to_string(), text.to_string()));
-                    }
-                }
-            }
-            for (name, text) in &todo {
-                let name = name.as_str();
-                let cfg = bench::bench_config(text, name, data)?;
-                eprintln!(
-                    "benchmarking preset {name}: {} envs × {} steps, {} epochs ...",
-                    cfg.run.num_envs, cfg.ppo.num_steps, cfg.ppo.ppo_epoch
-                );
-                let r = bench::bench_preset(name, cfg, data, updates)?;
-                let [b, f, bw, o] = r.update_parts_s;
-                eprintln!(
-                    "  {name}: {:.0} env steps/s (rollout {:.2} s of which env {:.2} s, update {:.2} s per update: \
-                     batch {b:.2} forward {f:.2} backward {bw:.2} adam {o:.2}), {:.1} GFLOP/s",
-                    r.env_steps_per_s, r.rollout_s_per_update, r.env_s_per_update, r.update_s_per_update, r.gflops
-                );
-                presets.push(r);
-            }
-            let matmul = bench::matmul_gflops(20);
-            eprintln!("  512³ matmul: {matmul:.1} GFLOP/s");
-            let report = bench::BenchReport { bench: "train", threads, matmul_512_gflops: matmul, presets };
+            let request = bench::BenchRequest { configs: config, presets: preset, updates, data };
+            let report = bench::run(&request, &log)?;
             println!("{}", serde_json::to_string(&report)?);
         }
     }

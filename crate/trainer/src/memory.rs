@@ -21,7 +21,7 @@
 //! about 2.9 GB against a measured peak RSS of about 2.4 GB; for the paper preset about 4 GB.
 
 use crate::config::{ConfigError, TrainConfig};
-use crate::model::{audio_convs, depth_convs, ConvGeometry};
+use crate::geometry::{audio_convs, depth_convs, ConvGeometry};
 use crate::sa2::{classifier_widths, location_widths};
 
 const F32_BYTES: f64 = 4.0;
@@ -123,7 +123,7 @@ fn mlp(widths: &[usize]) -> Part {
 
 /// The estimate for `config` (see the module docs).
 pub fn estimate(config: &TrainConfig) -> MemoryEstimate {
-    let shapes = crate::train::input_shapes(config);
+    let shapes = crate::model::input_shapes(config);
     let (n, t, h) = (f64::from(config.run.num_envs), config.ppo.num_steps as f64, config.model.hidden_size);
     let (d, s) = (shapes.depth_len() as f64, shapes.spectrogram_len() as f64);
     let m = &config.model;

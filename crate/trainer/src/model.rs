@@ -8,78 +8,18 @@
 //! all T×N inputs in one matmul and loop over time only for the hidden part, applies episode
 //! masks per step (`h = gru(x_t, h · mask_t)`), and maps 1:1 onto a single ONNX GRU node.
 
-use crate::config::{DepthCnn, EncoderStyle, ModelConfig};
+use crate::config::{ConfigError, EncoderStyle, ModelConfig, TrainConfig};
+use crate::geometry::{audio_convs, conv_stack_output, depth_convs, ConvGeometry};
 use crate::init;
+use crate::layers::{new_linear, param1, LinearInit};
 use crate::sa2::{spectral_normalized, AudioClassifier, LocationPredictor};
 use burn::module::{Module, Param};
 use burn::nn::conv::Conv2d;
 use burn::nn::{Linear, PaddingConfig2d};
 use burn::tensor::activation::{relu, sigmoid, tanh};
 use burn::tensor::{Device, Int, Tensor, TensorData};
+use sasavan_sim::audio::spectrogram::SpectrogramShape;
 use sasavan_sim::rng::Pcg32;
-
-/// One convolution's geometry.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct ConvGeometry {
-    pub kernel: usize,
-    pub stride: usize,
-}
-
-/// Depth CNN geometry (k8 s4, k4 s2, k3 s2), as the reference.
-pub const DEPTH_CONVS: [ConvGeometry; 3] = [
-    ConvGeometry { kernel: 8, stride: 4 },
-    ConvGeometry { kernel: 4, stride: 2 },
-    ConvGeometry { kernel: 3, stride: 2 },
-];
-/// Audio CNN for inputs at least 30 in both dims (Replica 65×69).
-pub const AUDIO_CONVS_LARGE: [ConvGeometry; 3] = [
-    ConvGeometry { kernel: 8, stride: 4 },
-    ConvGeometry { kernel: 4, stride: 2 },
-    ConvGeometry { kernel: 3, stride: 1 },
-];
-/// Audio CNN for inputs under 30 in either dim (MP3D 65×26).
-pub const AUDIO_CONVS_SMALL: [ConvGeometry; 3] = [
-    ConvGeometry { kernel: 5, stride: 2 },
-    ConvGeometry { kernel: 3, stride: 2 },
-    ConvGeometry { kernel: 3, stride: 1 },
-];
-
-/// The reference's rule for choosing the audio CNN (spec §3).
-pub fn audio_convs(freq_bins: usize, frames: usize) -> [ConvGeometry; 3] {
-    if freq_bins >= 30 && frames >= 30 {
-        AUDIO_CONVS_LARGE
-    } else {
-        AUDIO_CONVS_SMALL
-    }
-}
-
-/// Output size after a stack of unpadded convolutions, `None` if it vanishes.
-pub fn conv_stack_output(h: usize, w: usize, convs: &[ConvGeometry]) -> Option<(usize, usize)> {
-    convs.iter().try_fold((h, w), |(h, w), c| {
-        (h >= c.kernel && w >= c.kernel).then(|| ((h - c.kernel) / c.stride + 1, (w - c.kernel) / c.stride + 1))
-    })
-}
-
-/// The depth CNN with a stride-1 last convolution (k8 s4, k4 s2, k3 s1), as the reference's
-/// audio CNN ends: at 64×64 it keeps a 4×4 map where [`DEPTH_CONVS`] ends at 2×2, so the
-/// encoder still sees where in the view the free space and the walls are.
-pub const DEPTH_CONVS_SPATIAL: [ConvGeometry; 3] = [
-    ConvGeometry { kernel: 8, stride: 4 },
-    ConvGeometry { kernel: 4, stride: 2 },
-    ConvGeometry { kernel: 3, stride: 1 },
-];
-
-/// The depth CNN geometry a config asks for.
-pub fn depth_convs(cnn: DepthCnn) -> [ConvGeometry; 3] {
-    match cnn {
-        DepthCnn::Reference => DEPTH_CONVS,
-        DepthCnn::Spatial => DEPTH_CONVS_SPATIAL,
-    }
-}
-
-pub fn depth_cnn_output(h: usize, w: usize, cnn: DepthCnn) -> Option<(usize, usize)> {
-    conv_stack_output(h, w, &depth_convs(cnn))
-}
 
 /// Input sizes of the network.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -99,44 +39,43 @@ impl InputShapes {
     }
 }
 
-fn param1(data: Vec<f32>, device: &Device) -> Param<Tensor<1>> {
-    let n = data.len();
-    Param::from_data(TensorData::new(data, [n]), device)
-}
-
-fn param2(data: Vec<f32>, shape: [usize; 2], device: &Device) -> Param<Tensor<2>> {
-    Param::from_data(TensorData::new(data, shape), device)
-}
-
-/// A burn `Linear` from a PyTorch-layout `[out, in]` weight and a bias.
-pub fn linear_from_torch(weight_out_in: &[f32], bias: Vec<f32>, d_in: usize, d_out: usize, device: &Device) -> Linear {
-    Linear {
-        weight: param2(init::transpose(weight_out_in, d_out, d_in), [d_in, d_out], device),
-        bias: Some(param1(bias, device)),
+/// The network's input sizes for a config (depth from the env config; the 16 kHz binaural
+/// spectrogram, 65 × 26).
+pub fn input_shapes(config: &TrainConfig) -> InputShapes {
+    let s = SpectrogramShape::binaural_one_second(16_000);
+    InputShapes {
+        depth_height: config.env.depth.height as usize,
+        depth_width: config.env.depth.width as usize,
+        spectrogram_freq_bins: s.freq_bins,
+        spectrogram_frames: s.frames,
     }
 }
 
-/// How a Linear is initialised.
-#[derive(Clone, Copy, Debug)]
-pub enum LinearInit {
-    /// Orthogonal with a gain, zero bias (GRU, actor, critic).
-    Orthogonal(f64),
-    /// The reference encoders' Kaiming normal, zero bias.
-    KaimingReference,
-    /// PyTorch's default (the SA² heads).
-    PytorchDefault,
-}
-
-pub fn new_linear(rng: &mut Pcg32, d_in: usize, d_out: usize, how: LinearInit, device: &Device) -> Linear {
-    let (w, b) = match how {
-        LinearInit::Orthogonal(gain) => (init::orthogonal(rng, d_out, d_in, gain), vec![0.0; d_out]),
-        LinearInit::KaimingReference => (init::kaiming_normal_reference(rng, d_out * d_in, d_in), vec![0.0; d_out]),
-        LinearInit::PytorchDefault => {
-            let w = init::pytorch_default_uniform(rng, d_out * d_in, d_in);
-            (w, init::pytorch_default_uniform(rng, d_out, d_in))
-        }
-    };
-    linear_from_torch(&w, b, d_in, d_out, device)
+/// A fresh network for `config`, on `device`: the one place a training config becomes a
+/// network (training, resume, export, evaluation of checkpoints). `model.num_classes` must be
+/// resolved (`train::resolve_num_classes`) when the classifier is on.
+pub fn build_model(config: &TrainConfig, device: &Device) -> Result<AvNavNet, ConfigError> {
+    let mut model = AvNavNet::new(
+        &config.model,
+        input_shapes(config),
+        config.sa2.classifier,
+        config.sa2.location_predictor,
+        config.run.seed,
+        device,
+    )
+    .map_err(|e| {
+        let field = match e {
+            ShapeError::NoClasses => "model.num_classes",
+            ShapeError::InputTooSmall { .. } => "env.depth",
+        };
+        ConfigError::Invalid { file: "(config)".into(), field, reason: e.to_string() }
+    })?;
+    if let Some(c) = model.classifier.as_mut() {
+        c.spectral_norm = config.sa2.classifier_spectral_norm;
+    }
+    model.audio_encoder.spectral_norm = config.model.encoder_spectral_norm;
+    model.depth_encoder.spectral_norm = config.model.encoder_spectral_norm;
+    Ok(model)
 }
 
 fn new_conv(rng: &mut Pcg32, c_in: usize, c_out: usize, g: ConvGeometry, device: &Device) -> Conv2d {
@@ -622,23 +561,11 @@ fn split_steps(x: Tensor<2>, steps: usize, envs: usize) -> Vec<Tensor<2>> {
     out
 }
 
-/// Builds a `[B, H, W, C]` tensor from flat data.
-pub fn tensor4(data: Vec<f32>, shape: [usize; 4], device: &Device) -> Tensor<4> {
-    Tensor::from_data(TensorData::new(data, shape), device)
-}
-
-pub fn tensor2(data: Vec<f32>, shape: [usize; 2], device: &Device) -> Tensor<2> {
-    Tensor::from_data(TensorData::new(data, shape), device)
-}
-
-/// Reads a float tensor back as a flat vector.
-pub fn to_vec<const D: usize>(t: Tensor<D>) -> Vec<f32> {
-    t.into_data().convert::<f32>().try_into_vec::<f32>().unwrap_or_default()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::{AUDIO_CONVS_SMALL, DEPTH_CONVS, DEPTH_CONVS_SPATIAL};
+    use crate::layers::{tensor2, tensor4, to_vec};
 
     fn shapes(depth: usize, freq: usize, frames: usize) -> InputShapes {
         InputShapes { depth_height: depth, depth_width: depth, spectrogram_freq_bins: freq, spectrogram_frames: frames }
@@ -657,16 +584,6 @@ mod tests {
         let mp3d = AvNavNet::new(&ModelConfig::paper(), shapes(128, 65, 26), false, false, 0, &device).unwrap();
         assert_eq!(mp3d.av_nav_param_count(), 4_952_453);
         assert_eq!(mp3d.num_params(), 4_952_453);
-    }
-
-    #[test]
-    fn conv_geometry_matches_the_spec() {
-        assert_eq!(depth_cnn_output(128, 128, DepthCnn::Reference), Some((6, 6)));
-        assert_eq!(conv_stack_output(65, 69, &audio_convs(65, 69)), Some((4, 5)));
-        assert_eq!(conv_stack_output(65, 26, &audio_convs(65, 26)), Some((13, 3)));
-        assert_eq!(depth_cnn_output(64, 64, DepthCnn::Reference), Some((2, 2)));
-        assert_eq!(depth_cnn_output(64, 64, DepthCnn::Spatial), Some((4, 4)));
-        assert_eq!(depth_cnn_output(20, 20, DepthCnn::Reference), None);
     }
 
     /// The im2col + matmul convolution equals burn's conv2d (NCHW), values and gradients, for

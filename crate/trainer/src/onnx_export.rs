@@ -11,7 +11,8 @@
 //! does not appear in the graph. A model without an SA² head exports that output as zeros.
 
 use crate::init::transpose;
-use crate::model::{to_vec, AvNavNet, ConvEncoder};
+use crate::layers::to_vec;
+use crate::model::{AvNavNet, ConvEncoder};
 use burn::module::Module;
 use burn::nn::Linear;
 use sasavan_policy::contract::{self, value_info, PolicyDims};

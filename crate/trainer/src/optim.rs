@@ -220,7 +220,7 @@ impl Adam {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::{new_linear, tensor2, to_vec, LinearInit};
+    use crate::layers::{new_linear, tensor2, to_vec, LinearInit};
     use burn::tensor::Device;
     use sasavan_sim::rng::Pcg32;
 

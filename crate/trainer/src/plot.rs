@@ -3,7 +3,7 @@
 //! SR in green, training-window SPL in blue, validation SPL in red (line with dots), with tick
 //! labels and a legend strip. The numbers themselves are in `metrics.jsonl`.
 
-use crate::train::UpdateRecord;
+use crate::runlog::{LearningCurve, UpdateRecord};
 use sasavan_results::chart::{fraction_label, steps_label, with_legend, Chart, Mark, Series};
 use sasavan_results::pixel_font::Rgba;
 use std::path::Path;
@@ -14,20 +14,16 @@ const VAL_SPL: Rgba = Rgba::rgb(210, 40, 40);
 
 /// The chart of `records` as PNG bytes.
 fn learning_curve_png(records: &[UpdateRecord]) -> Result<Vec<u8>, String> {
-    let max_x = records.iter().map(|r| r.env_steps).max().unwrap_or(1).max(1);
-    let train = |value: fn(&UpdateRecord) -> f32| -> Vec<(f64, f64)> {
-        records.iter().filter(|r| r.train_window > 0).map(|r| (r.env_steps as f64, f64::from(value(r)))).collect()
-    };
-    let val_spl = records.iter().filter_map(|r| r.val.map(|v| (r.env_steps as f64, f64::from(v.spl)))).collect();
+    let curve = LearningCurve::of(records);
     let chart = Chart {
         width_px: 900,
         height_px: 420,
-        x_range: (0.0, max_x as f64),
+        x_range: (0.0, curve.max_env_steps as f64),
         y_range: (0.0, 1.0),
         series: vec![
-            Series { points: train(|r| r.train.success), colour: TRAIN_SR, mark: Mark::Line },
-            Series { points: train(|r| r.train.spl), colour: TRAIN_SPL, mark: Mark::Line },
-            Series { points: val_spl, colour: VAL_SPL, mark: Mark::LineAndDots },
+            Series { points: curve.train_success, colour: TRAIN_SR, mark: Mark::Line },
+            Series { points: curve.train_spl, colour: TRAIN_SPL, mark: Mark::Line },
+            Series { points: curve.val_spl, colour: VAL_SPL, mark: Mark::LineAndDots },
         ],
         hlines: Vec::new(),
         vlines: Vec::new(),

@@ -6,7 +6,8 @@
 //! minibatch's.
 
 use crate::config::TrainConfig;
-use crate::model::{tensor2, tensor4, AvNavNet, InputShapes, ObservationPatches};
+use crate::layers::{tensor2, tensor4};
+use crate::model::{AvNavNet, InputShapes, ObservationPatches};
 use crate::optim::Adam;
 use crate::sa2;
 use burn::tensor::activation::log_softmax;

@@ -15,9 +15,12 @@
 
 use crate::config::TrainConfig;
 use crate::data::Dataset;
-use crate::model::{new_linear, tensor2, tensor4, to_vec, AvNavNet, ConvEncoder, LinearInit};
+use crate::error::TrainError;
+use crate::layers::{new_linear, tensor2, tensor4, to_vec, LinearInit};
+use crate::logging::Log;
+use crate::model::input_shapes;
+use crate::model::{AvNavNet, ConvEncoder};
 use crate::optim::Adam;
-use crate::train::input_shapes;
 use burn::module::Module;
 use burn::nn::Linear;
 use burn::tensor::activation::softplus;
@@ -26,6 +29,7 @@ use sasavan_sim::agent::Action;
 use sasavan_sim::env::{AudioGoalEnv, EnvConfig, EpisodeOrder};
 use sasavan_sim::rng::Pcg32;
 use serde::Serialize;
+use std::path::PathBuf;
 
 /// One observation and what the probe should read from it.
 #[derive(Clone, Debug)]
@@ -260,6 +264,53 @@ fn pearson(pairs: &[(f64, f64)]) -> f64 {
     } else {
         sxy / (sxx * syy).sqrt()
     }
+}
+
+/// What `sasavan-train probe` measures: the config, how many episodes of each split to walk,
+/// the split scored (default: the config's `data.val_split`; test splits never choose anything),
+/// epochs and seed.
+#[derive(Clone, Debug)]
+pub struct ProbeRequest {
+    pub config: PathBuf,
+    pub train_episodes: u32,
+    pub eval_episodes: u32,
+    pub eval_split: Option<String>,
+    pub epochs: u32,
+    pub seed: u64,
+}
+
+/// Walks both splits, trains the probe and scores it; progress goes to `log`.
+pub fn run(request: &ProbeRequest, log: &dyn Log) -> Result<ProbeReport, TrainError> {
+    let mut cfg = TrainConfig::from_file(&request.config)?;
+    crate::train::resolve_num_classes(&mut cfg, &request.config.display().to_string())?;
+    let eval_split = request.eval_split.clone().unwrap_or_else(|| cfg.data.val_split.clone());
+    let started = std::time::Instant::now();
+    let train = crate::data::load_split(&cfg.data, &cfg.data.train_split, cfg.run.seed)?;
+    let eval = crate::data::load_split(&cfg.data, &eval_split, cfg.run.seed.wrapping_add(1))?;
+    let seed = request.seed;
+    let train_samples = collect_samples(&train, &cfg.env, request.train_episodes, seed).map_err(TrainError::Probe)?;
+    let eval_samples = collect_samples(&eval, &cfg.env, request.eval_episodes, seed ^ 1).map_err(TrainError::Probe)?;
+    log.line(&format!(
+        "probe: {} training and {} {eval_split} observations walked in {:.0} s; training {} epochs ...",
+        train_samples.len(),
+        eval_samples.len(),
+        started.elapsed().as_secs_f64(),
+        request.epochs
+    ));
+    let report =
+        train_and_score(&cfg, &train_samples, &eval_samples, request.epochs, seed).map_err(TrainError::Probe)?;
+    log.line(&format!(
+        "  on the goal vs one hop away: balanced accuracy {:.3}, AUC {:.3} ({} goal, {} one-hop poses); direction \
+         error {:.1}°; distance correlation {:.3} ({:.0} s in all)",
+        report.on_goal_balanced_accuracy,
+        report.on_goal_auc,
+        report.goal_poses,
+        report.one_hop_poses,
+        report.direction_error_deg,
+        report.distance_correlation,
+        started.elapsed().as_secs_f64()
+    ));
+    Ok(report)
 }
 
 #[cfg(test)]

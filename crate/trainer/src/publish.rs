@@ -1,26 +1,19 @@
 //! Publishing a trained policy into `models/`: the ONNX file, its model card (JSON, also embedded
-//! in the ONNX metadata) and `models/index.json`, the list the browser viewer reads.
-//!
-//! `index.json` (format 1; paths relative to the index's folder):
-//!
-//! ```json
-//! { "format": 1,
-//!   "models": [ { "id": "apartment/av_nav", "name": "AV-Nav (apartment)", "family": "apartment",
-//!                 "method": "av_nav", "onnx": "apartment/av_nav.onnx",
-//!                 "card": "apartment/av_nav.model_card.json", "bytes": 1234567,
-//!                 "env_steps": 480000, "notes": "preliminary: short CPU run",
-//!                 "val_unheard": { "success": 0.2, "spl": 0.1, ... } } ] }
-//! ```
+//! in the ONNX metadata) and its entry in `models/index.json`, the list the browser viewer reads
+//! (schema: [`sasavan_policy::ModelIndex`], shared with the viewer and the results collector);
+//! and choosing which checkpoint of a run to publish ([`select_checkpoint`]).
 
 use crate::checkpoint::{apply_parameters, write_atomic, Checkpoint};
 use crate::data;
-use crate::train::{build_model, read_metrics, TrainError, UpdateRecord};
+use crate::error::TrainError;
+use crate::model::build_model;
+use crate::runlog::{read_metrics, read_run_metrics, UpdateRecord, METRICS_FILE};
 use burn::module::Module;
 use burn::tensor::Device;
-use sasavan_policy::{ModelCard, SoundSplit};
+use sasavan_policy::{IndexEntry, ModelCard, ModelIndex, SoundSplit};
 use sasavan_results::method_label;
 use sasavan_sim::metrics::EpisodeMetrics;
-use serde::{Deserialize, Serialize};
+use sasavan_vec_env::layout;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -82,7 +75,7 @@ pub fn select_checkpoint(
         }
     }
     chosen.ok_or_else(|| TrainError::Io {
-        file: run_dir.join("metrics.jsonl").display().to_string(),
+        file: run_dir.join(METRICS_FILE).display().to_string(),
         reason: match max_update {
             Some(m) => format!("no validated update ≤ {m} (the budget) with a retained checkpoint"),
             None => "no validated update with a retained checkpoint".into(),
@@ -114,9 +107,7 @@ pub fn card_for_checkpoint(ckpt: &Checkpoint, run_dir: Option<&Path>, notes: &st
         .collect();
     let val = data::load_split(&cfg.data, &cfg.data.val_split, cfg.run.seed.wrapping_add(1)).ok();
     let train_source = match cfg.data.source {
-        crate::config::DataSource::Files => {
-            format!("scenes/episodes/{}/{}.json.gz", cfg.data.family, cfg.data.train_split)
-        }
+        crate::config::DataSource::Files => layout::repo_episodes_file(&cfg.data.family, &cfg.data.train_split),
         crate::config::DataSource::Generated => format!("generated {}/{}", cfg.data.family, cfg.data.train_split),
     };
     let mut card = ModelCard {
@@ -131,7 +122,10 @@ pub fn card_for_checkpoint(ckpt: &Checkpoint, run_dir: Option<&Path>, notes: &st
             train: train_sounds,
             val: val.as_ref().map(|d| d.sound_categories()).unwrap_or_default(),
             episode_sources: std::iter::once(train_source)
-                .chain(val.as_ref().map(|d| d.source.replace(&data::scenes_root().display().to_string(), "scenes")))
+                .chain(
+                    val.as_ref()
+                        .map(|d| d.source.replace(&data::scenes_root().display().to_string(), layout::SCENES_DIR)),
+                )
                 .collect(),
         },
         parameters: 0,
@@ -149,7 +143,7 @@ pub fn card_for_checkpoint(ckpt: &Checkpoint, run_dir: Option<&Path>, notes: &st
     if let Some(dir) = run_dir {
         // The selection already read this file when it came from `--run`; a card without the
         // run's metrics is still a valid card.
-        let records = read_metrics(&dir.join("metrics.jsonl")).unwrap_or_default();
+        let records = read_metrics(&dir.join(METRICS_FILE)).unwrap_or_default();
         if let Some(r) = records.iter().find(|r| r.update == ckpt.header.progress.updates) {
             if let Some(v) = &r.val {
                 let mut m = as_map(v);
@@ -194,46 +188,14 @@ pub fn card_path(onnx: &Path) -> PathBuf {
     onnx.with_extension("model_card.json")
 }
 
-/// One entry of `models/index.json`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct IndexEntry {
-    /// Unique, e.g. `apartment/av_nav`.
-    pub id: String,
-    pub name: String,
-    pub family: String,
-    pub method: String,
-    /// The ONNX file, relative to the index.
-    pub onnx: String,
-    /// The model card, relative to the index.
-    pub card: String,
-    pub bytes: u64,
-    pub env_steps: u64,
-    #[serde(default)]
-    pub notes: String,
-    /// Validation metrics on unheard sounds at the selected checkpoint (empty if none).
-    #[serde(default)]
-    pub val_unheard: BTreeMap<String, f64>,
-}
-
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ModelIndex {
-    pub format: u32,
-    pub models: Vec<IndexEntry>,
-}
-
-impl Default for ModelIndex {
-    fn default() -> Self {
-        ModelIndex { format: 1, models: Vec::new() }
-    }
-}
-
 /// Adds (or replaces, by id) the model at `onnx` in the index at `index_path`; the entry's paths
 /// are relative to the index's folder.
 pub fn add_to_index(index_path: &Path, onnx: &Path, card: &ModelCard, bytes: u64) -> Result<ModelIndex, TrainError> {
     let io =
         |e: &dyn std::fmt::Display| TrainError::Io { file: index_path.display().to_string(), reason: e.to_string() };
-    let mut index: ModelIndex = match std::fs::read_to_string(index_path) {
-        Ok(text) => serde_json::from_str(&text).map_err(|e| io(&e))?,
+    let mut index = match std::fs::read_to_string(index_path) {
+        Ok(text) => ModelIndex::from_json(&text, &index_path.display().to_string())
+            .map_err(|e| TrainError::Io { file: e.file.clone(), reason: format!("{}: {}", e.field, e.reason) })?,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => ModelIndex::default(),
         Err(e) => return Err(io(&e)),
     };
@@ -245,10 +207,9 @@ pub fn add_to_index(index_path: &Path, onnx: &Path, card: &ModelCard, bytes: u64
     };
     let onnx_rel = rel(onnx);
     let id = onnx_rel.trim_end_matches(".onnx").to_string();
-    let cfg: Option<crate::TrainConfig> = serde_json::from_value(card.config.clone()).ok();
-    let family = cfg.as_ref().map(|c| c.data.family.clone()).unwrap_or_default();
-    let val_split = cfg.as_ref().map(|c| c.data.val_split.clone()).unwrap_or_else(|| "val_unheard".into());
-    let entry = IndexEntry {
+    let family = card.family().unwrap_or_default().to_string();
+    let val_split = card.val_split().unwrap_or("val_unheard");
+    index.upsert(IndexEntry {
         name: format!("{} ({family})", method_label(&card.model)),
         family,
         method: card.model.clone(),
@@ -257,23 +218,55 @@ pub fn add_to_index(index_path: &Path, onnx: &Path, card: &ModelCard, bytes: u64
         bytes,
         env_steps: card.env_steps,
         notes: card.notes.clone(),
-        val_unheard: card.metrics.get(&val_split).cloned().unwrap_or_default(),
-        id: id.clone(),
-    };
-    match index.models.iter_mut().find(|m| m.id == id) {
-        Some(m) => *m = entry,
-        None => index.models.push(entry),
-    }
-    index.models.sort_by(|a, b| a.id.cmp(&b.id));
-    let text = serde_json::to_string_pretty(&index).map_err(|e| io(&e))? + "\n";
-    write_atomic(index_path, text.as_bytes())?;
+        val_unheard: card.metrics.get(val_split).cloned().unwrap_or_default(),
+        id,
+    });
+    write_atomic(index_path, index.to_json().as_bytes())?;
     Ok(index)
+}
+
+/// Which checkpoint `sasavan-train export` publishes.
+#[derive(Clone, Debug)]
+pub enum ToPublish {
+    /// This checkpoint file.
+    Checkpoint(PathBuf),
+    /// The run folder's best retained checkpoint ([`select_checkpoint`]), among updates ≤ the
+    /// budget when given.
+    BestOfRun { run: PathBuf, budget_updates: Option<u64> },
+}
+
+/// What [`publish`] wrote.
+#[derive(Clone, Debug)]
+pub struct Published {
+    /// The checkpoint exported, and the selection that chose it (for [`ToPublish::BestOfRun`]).
+    pub checkpoint: PathBuf,
+    pub selection: Option<Selection>,
+    pub card: ModelCard,
+    /// The ONNX file's size.
+    pub bytes: u64,
+    /// The index after the model was added, when one was given.
+    pub index: Option<ModelIndex>,
+}
+
+/// Exports the checkpoint `what` names to `out` (ONNX + model card, [`export_checkpoint`]) and,
+/// with `index`, adds it to that models index ([`add_to_index`]).
+pub fn publish(what: ToPublish, out: &Path, notes: &str, index: Option<&Path>) -> Result<Published, TrainError> {
+    let (checkpoint, selection) = match what {
+        ToPublish::Checkpoint(file) => (file, None),
+        ToPublish::BestOfRun { run, budget_updates } => {
+            let records = read_run_metrics(&run)?;
+            let chosen = select_checkpoint(&run, &records, budget_updates)?;
+            (chosen.file.clone(), Some(chosen))
+        }
+    };
+    let (card, bytes) = export_checkpoint(&checkpoint, out, notes)?;
+    let index = index.map(|i| add_to_index(i, out, &card, bytes)).transpose()?;
+    Ok(Published { checkpoint, selection, card, bytes, index })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::train::read_run_metrics;
 
     fn metrics(spl: f32, softspl: f32) -> EpisodeMetrics {
         EpisodeMetrics { spl, softspl, ..EpisodeMetrics::default() }

@@ -21,7 +21,7 @@
 //! gradient flows through σ = uᵀWv with u, v held constant, as in PyTorch.
 
 use crate::config::Sa2Config;
-use crate::model::{new_linear, LinearInit};
+use crate::layers::{new_linear, LinearInit};
 use burn::module::Module;
 use burn::nn::Linear;
 use burn::tensor::activation::{leaky_relu, log_softmax, relu, softmax, tanh};
@@ -124,10 +124,10 @@ fn row_dots(w: &[f32], cols: usize, v: &[f64], out: &mut [f64]) {
 pub fn spectral_normalized(weight: Tensor<2>) -> Tensor<2> {
     let [d_in, d_out] = weight.dims();
     let device = weight.device();
-    let data = crate::model::to_vec(weight.clone().detach());
+    let data = crate::layers::to_vec(weight.clone().detach());
     let (u, v, _) = top_singular_vectors(&data, d_in, d_out);
-    let u = crate::model::tensor2(u.iter().map(|&x| x as f32).collect(), [1, d_in], &device);
-    let v = crate::model::tensor2(v.iter().map(|&x| x as f32).collect(), [d_out, 1], &device);
+    let u = crate::layers::tensor2(u.iter().map(|&x| x as f32).collect(), [1, d_in], &device);
+    let v = crate::layers::tensor2(v.iter().map(|&x| x as f32).collect(), [d_out, 1], &device);
     let sigma = u.matmul(weight.clone()).matmul(v);
     weight / sigma
 }
@@ -240,7 +240,7 @@ pub fn location_loss(predicted: Tensor<2>, target: Tensor<2>) -> Tensor<1> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::{tensor2, to_vec};
+    use crate::layers::{tensor2, to_vec};
     use burn::tensor::Device;
 
     #[test]

@@ -6,7 +6,8 @@
 //! recipe choice.
 
 use crate::config::{DepthCnn, TrainConfig};
-use crate::train::{read_run_metrics, TrainError, UpdateRecord};
+use crate::error::TrainError;
+use crate::runlog::{read_run_metrics, UpdateRecord};
 use sasavan_results::chart::{fraction_label, steps_label, with_legend, Chart, Mark, Series};
 use sasavan_results::pixel_font::{draw_text_on, Rgba, TEXT_COLOUR};
 use std::fmt::Write as _;

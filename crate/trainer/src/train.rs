@@ -8,95 +8,44 @@
 //! every env back into exactly the state it had (the env is a deterministic function of its
 //! seed and its inputs).
 
-use crate::checkpoint::{
-    apply_parameters, Checkpoint, CheckpointError, CheckpointHeader, EnvReplay, TrainProgress, FORMAT_VERSION,
-};
+use crate::checkpoint::{apply_parameters, Checkpoint, CheckpointHeader, EnvReplay, TrainProgress, FORMAT_VERSION};
 use crate::config::{ConfigError, TrainConfig};
-use crate::data::{self, DataError, Dataset};
+use crate::data::{self, Dataset};
+use crate::error::{io_err, TrainError};
 use crate::eval::{self, BurnPolicy, EvalOptions, EvalReport};
-use crate::model::{tensor2, tensor4, to_vec, AvNavNet, InputShapes};
+use crate::layers::{tensor2, tensor4, to_vec};
+use crate::model::{build_model, input_shapes, AvNavNet, InputShapes};
 use crate::optim::{named_parameters, Adam};
 use crate::ppo::{ppo_update, sample_categorical, RolloutStorage, UpdateStats, UpdateTimes};
+use crate::runlog::{
+    append_record, read_metrics, truncate_metrics, PhaseTimes, RolloutDiagnostics, UpdateRecord, METRICS_FILE,
+};
 use burn::module::Module;
 use burn::tensor::Device;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use sasavan_sim::agent::Action;
-use sasavan_sim::audio::spectrogram::SpectrogramShape;
 use sasavan_sim::env::{AudioGoalEnv, EnvConfig, EpisodeOrder, Observation, StepInfo};
 use sasavan_sim::metrics::{EpisodeMetrics, MetricsSummary};
 use sasavan_sim::rng::Pcg32;
-use sasavan_vec_env::{VecEnv, VecEnvError};
+use sasavan_vec_env::VecEnv;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-#[derive(Debug, thiserror::Error)]
-pub enum TrainError {
-    #[error(transparent)]
-    Config(#[from] ConfigError),
-    #[error(transparent)]
-    Data(#[from] DataError),
-    #[error(transparent)]
-    Checkpoint(#[from] CheckpointError),
-    #[error("environment: {0}")]
-    Env(String),
-    #[error(transparent)]
-    VecEnv(#[from] VecEnvError),
-    #[error("{file}: {reason}")]
-    Io { file: String, reason: String },
-    #[error("evaluation: {0}")]
-    Eval(String),
-    #[error("resuming {file}: {reason}")]
-    Resume { file: String, reason: String },
-    #[error(
-        "update {update}: the {what} is {value}, not a finite number; training stopped, and {latest} still holds the \
-         last good checkpoint (resume from it with another seed or a lower lr)"
-    )]
-    NotFinite { update: u64, what: &'static str, value: f32, latest: String },
-}
-
-fn io_err(path: &Path, e: impl std::fmt::Display) -> TrainError {
-    TrainError::Io { file: path.display().to_string(), reason: e.to_string() }
-}
-
-/// The network's input sizes for a config (depth from the env config; the 16 kHz binaural
-/// spectrogram, 65 × 26).
-pub fn input_shapes(config: &TrainConfig) -> InputShapes {
-    let s = SpectrogramShape::binaural_one_second(16_000);
-    InputShapes {
-        depth_height: config.env.depth.height as usize,
-        depth_width: config.env.depth.width as usize,
-        spectrogram_freq_bins: s.freq_bins,
-        spectrogram_frames: s.frames,
+/// A new run's config from `path` with the command line's overrides (`run.num_updates`,
+/// `run.env_threads`), checked against the machine's memory before anything is allocated (the
+/// error names the file; [`Trainer::new`] checks again).
+pub fn run_config(path: &Path, num_updates: Option<u64>, env_threads: Option<u32>) -> Result<TrainConfig, TrainError> {
+    let mut config = TrainConfig::from_file(path)?;
+    if let Some(u) = num_updates {
+        config.run.num_updates = u;
     }
-}
-
-/// A fresh network for `config`, on `device`. `model.num_classes` must be resolved
-/// ([`resolve_num_classes`]) when the classifier is on.
-pub fn build_model(config: &TrainConfig, device: &Device) -> Result<AvNavNet, TrainError> {
-    let mut model = AvNavNet::new(
-        &config.model,
-        input_shapes(config),
-        config.sa2.classifier,
-        config.sa2.location_predictor,
-        config.run.seed,
-        device,
-    )
-    .map_err(|e| {
-        let field = match e {
-            crate::model::ShapeError::NoClasses => "model.num_classes",
-            crate::model::ShapeError::InputTooSmall { .. } => "env.depth",
-        };
-        TrainError::Config(ConfigError::Invalid { file: "(config)".into(), field, reason: e.to_string() })
-    })?;
-    if let Some(c) = model.classifier.as_mut() {
-        c.spectral_norm = config.sa2.classifier_spectral_norm;
+    if let Some(t) = env_threads {
+        config.run.env_threads = t;
     }
-    model.audio_encoder.spectral_norm = config.model.encoder_spectral_norm;
-    model.depth_encoder.spectral_norm = config.model.encoder_spectral_norm;
-    Ok(model)
+    crate::memory::check_fits(&config, &path.display().to_string(), crate::memory::physical_memory_bytes())?;
+    Ok(config)
 }
 
 /// Fills in `model.num_classes` from the sound library's training categories (the SA²
@@ -118,55 +67,6 @@ pub fn resolve_num_classes(config: &mut TrainConfig, file: &str) -> Result<(), T
         }
     }
     Ok(())
-}
-
-/// Seconds spent in each phase of an update.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct PhaseTimes {
-    pub env_s: f64,
-    pub act_s: f64,
-    pub update_s: f64,
-    /// The update's parts.
-    pub update: UpdateTimes,
-}
-
-/// What the policy did during one rollout: the STOP behaviour behind a stop-early trap or an
-/// agent that walks through the goal without calling STOP. "On the goal" means within the
-/// success distance, where STOP would succeed.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
-pub struct RolloutDiagnostics {
-    /// Mean probability of STOP over the rollout's steps.
-    pub stop_prob: f32,
-    /// Steps taken on the goal.
-    pub goal_steps: u32,
-    /// Mean STOP probability on those steps (0 when there were none).
-    pub stop_prob_on_goal: f32,
-    /// Steps on the goal whose sampled action was not STOP: the agent walked on or turned.
-    pub goal_steps_without_stop: u32,
-    /// STOPs sampled, and how many of them on the goal (successes).
-    pub stops: u32,
-    pub stops_on_goal: u32,
-}
-
-/// One line of `metrics.jsonl`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct UpdateRecord {
-    pub update: u64,
-    pub env_steps: u64,
-    pub episodes: u64,
-    pub wall_clock_s: f64,
-    pub steps_per_s: f64,
-    /// Means over the last `metrics_window` finished training episodes.
-    pub train: EpisodeMetrics,
-    pub train_window: u32,
-    pub losses: UpdateStats,
-    pub times: PhaseTimes,
-    /// Present on updates that ran a validation.
-    pub val: Option<EpisodeMetrics>,
-    /// Absent in runs older than the field.
-    #[serde(default)]
-    pub diagnostics: RolloutDiagnostics,
 }
 
 /// How [`run_training`] behaves.
@@ -586,67 +486,6 @@ pub struct TrainSummary {
     pub out_dir: PathBuf,
 }
 
-fn append_jsonl(path: &Path, record: &UpdateRecord) -> Result<(), TrainError> {
-    let mut f = std::fs::OpenOptions::new().create(true).append(true).open(path).map_err(|e| io_err(path, e))?;
-    let line = serde_json::to_string(record).map_err(|e| io_err(path, e))?;
-    writeln!(f, "{line}").map_err(|e| io_err(path, e))
-}
-
-/// Reads `metrics.jsonl`, skipping lines that do not parse.
-/// A `metrics.jsonl`, checked: a missing file or a malformed line is an error naming the file,
-/// the line and the field (a resume must not silently drop records). Only an unterminated last
-/// line is skipped: a run killed, or still training, may be halfway through writing it.
-pub fn read_metrics(path: &Path) -> Result<Vec<UpdateRecord>, TrainError> {
-    let file = path.display().to_string();
-    let text =
-        std::fs::read_to_string(path).map_err(|e| TrainError::Io { file: file.clone(), reason: e.to_string() })?;
-    let lines: Vec<&str> = text.split_inclusive('\n').collect();
-    let mut records = Vec::with_capacity(lines.len());
-    for (k, line) in lines.iter().enumerate() {
-        if line.trim().is_empty() {
-            continue;
-        }
-        let de = &mut serde_json::Deserializer::from_str(line);
-        match serde_path_to_error::deserialize::<_, UpdateRecord>(de) {
-            Ok(r) => records.push(r),
-            Err(_) if k + 1 == lines.len() && !line.ends_with('\n') => {}
-            Err(e) => {
-                return Err(TrainError::Io {
-                    file,
-                    reason: format!("line {}: field `{}`: {}", k + 1, e.path(), e.inner()),
-                })
-            }
-        }
-    }
-    Ok(records)
-}
-
-/// A run folder's `metrics.jsonl` ([`read_metrics`]), the error saying what the file is.
-pub fn read_run_metrics(run_dir: &Path) -> Result<Vec<UpdateRecord>, TrainError> {
-    let path = run_dir.join("metrics.jsonl");
-    if !path.exists() {
-        return Err(TrainError::Io {
-            file: path.display().to_string(),
-            reason: "not found (a run folder holds the metrics.jsonl its training writes)".into(),
-        });
-    }
-    read_metrics(&path)
-}
-
-/// Keeps only the records up to `updates` (a killed run may have logged past its last checkpoint).
-fn truncate_metrics(path: &Path, updates: u64) -> Result<(), TrainError> {
-    if !path.exists() {
-        return Ok(());
-    }
-    let kept: Vec<UpdateRecord> = read_metrics(path)?.into_iter().filter(|r| r.update <= updates).collect();
-    let mut text = String::new();
-    for r in &kept {
-        text.push_str(&serde_json::to_string(r).map_err(|e| io_err(path, e))?);
-        text.push('\n');
-    }
-    crate::checkpoint::write_atomic(path, text.as_bytes()).map_err(TrainError::from)
-}
-
 fn prune_checkpoints(dir: &Path, keep: u32) {
     let Ok(entries) = std::fs::read_dir(dir) else { return };
     let mut periodic: Vec<PathBuf> = entries
@@ -670,7 +509,7 @@ pub fn run_training(config: Option<TrainConfig>, options: &TrainOptions) -> Resu
     std::fs::create_dir_all(out).map_err(|e| io_err(out, e))?;
     let latest = out.join("latest.ckpt");
     let best = out.join("best.ckpt");
-    let metrics_path = out.join("metrics.jsonl");
+    let metrics_path = out.join(METRICS_FILE);
     let mut trainer = if options.resume {
         let ckpt = Checkpoint::load(&latest)?;
         truncate_metrics(&metrics_path, ckpt.header.progress.updates)?;
@@ -741,7 +580,7 @@ pub fn run_training(config: Option<TrainConfig>, options: &TrainOptions) -> Resu
             val,
             diagnostics: trainer.diagnostics,
         };
-        append_jsonl(&metrics_path, &record)?;
+        append_record(&metrics_path, &record)?;
         let periodic = cfg.run.checkpoint_interval > 0 && u % cfg.run.checkpoint_interval == 0;
         if periodic || u == stop_at {
             let ckpt = trainer.checkpoint();
@@ -832,7 +671,7 @@ mod tests {
     #[test]
     fn an_update_trains_the_audio_encoder_on_the_spectrograms() {
         let mut trainer = Trainer::new(small_config()).unwrap();
-        let weights = |t: &Trainer| crate::model::to_vec(t.model.audio_encoder.convs[0].weight.val());
+        let weights = |t: &Trainer| crate::layers::to_vec(t.model.audio_encoder.convs[0].weight.val());
         let before = weights(&trainer);
         trainer.train_one_update().unwrap();
         // With silent spectrograms the first audio conv's weights get no gradient and stay put.

@@ -6,7 +6,8 @@ use sasavan_policy::{PolicyRunner, MODEL_CARD_METADATA_KEY};
 use sasavan_sim::rng::Pcg32;
 use sasavan_trainer::config::{DepthCnn, EncoderStyle, ModelConfig};
 use sasavan_trainer::eval::{BatchPolicy, BurnPolicy};
-use sasavan_trainer::model::{tensor2, tensor4, to_vec, AvNavNet, InputShapes};
+use sasavan_trainer::layers::{tensor2, tensor4, to_vec};
+use sasavan_trainer::model::{AvNavNet, InputShapes};
 use sasavan_trainer::onnx_export::export_policy_bytes;
 use sasavan_trainer::optim::map_parameters;
 

@@ -2,7 +2,8 @@
 //! the same weights, Adam moments, RNG, recurrent state, env positions and logged metrics.
 
 use sasavan_trainer::checkpoint::Checkpoint;
-use sasavan_trainer::train::{read_metrics, run_training, TrainOptions, UpdateRecord};
+use sasavan_trainer::runlog::{read_metrics, UpdateRecord};
+use sasavan_trainer::train::{run_training, TrainOptions};
 use sasavan_trainer::TrainConfig;
 use std::path::{Path, PathBuf};
 

@@ -1,0 +1,95 @@
+//! The convolution stacks of the encoders as plain numbers (kernel, stride) and the map sizes
+//! they give. Kept apart from the network ([`crate::model`]) so that the config's checks and the
+//! memory estimate ([`crate::memory`]) can ask "does this depth image fit the CNN?" without
+//! depending on the network, which itself depends on the config.
+
+use serde::{Deserialize, Serialize};
+
+/// The depth CNN's geometry: the reference's (k8 s4, k4 s2, k3 s2), or with a stride-1 last
+/// convolution that keeps a 4×4 map at 64×64 depth ([`DEPTH_CONVS_SPATIAL`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DepthCnn {
+    #[default]
+    Reference,
+    Spatial,
+}
+
+/// One convolution's geometry.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ConvGeometry {
+    pub kernel: usize,
+    pub stride: usize,
+}
+
+/// Depth CNN geometry (k8 s4, k4 s2, k3 s2), as the reference.
+pub const DEPTH_CONVS: [ConvGeometry; 3] = [
+    ConvGeometry { kernel: 8, stride: 4 },
+    ConvGeometry { kernel: 4, stride: 2 },
+    ConvGeometry { kernel: 3, stride: 2 },
+];
+/// Audio CNN for inputs at least 30 in both dims (Replica 65×69).
+pub const AUDIO_CONVS_LARGE: [ConvGeometry; 3] = [
+    ConvGeometry { kernel: 8, stride: 4 },
+    ConvGeometry { kernel: 4, stride: 2 },
+    ConvGeometry { kernel: 3, stride: 1 },
+];
+/// Audio CNN for inputs under 30 in either dim (MP3D 65×26).
+pub const AUDIO_CONVS_SMALL: [ConvGeometry; 3] = [
+    ConvGeometry { kernel: 5, stride: 2 },
+    ConvGeometry { kernel: 3, stride: 2 },
+    ConvGeometry { kernel: 3, stride: 1 },
+];
+
+/// The reference's rule for choosing the audio CNN (spec §3).
+pub fn audio_convs(freq_bins: usize, frames: usize) -> [ConvGeometry; 3] {
+    if freq_bins >= 30 && frames >= 30 {
+        AUDIO_CONVS_LARGE
+    } else {
+        AUDIO_CONVS_SMALL
+    }
+}
+
+/// Output size after a stack of unpadded convolutions, `None` if it vanishes.
+pub fn conv_stack_output(h: usize, w: usize, convs: &[ConvGeometry]) -> Option<(usize, usize)> {
+    convs.iter().try_fold((h, w), |(h, w), c| {
+        (h >= c.kernel && w >= c.kernel).then(|| ((h - c.kernel) / c.stride + 1, (w - c.kernel) / c.stride + 1))
+    })
+}
+
+/// The depth CNN with a stride-1 last convolution (k8 s4, k4 s2, k3 s1), as the reference's
+/// audio CNN ends: at 64×64 it keeps a 4×4 map where [`DEPTH_CONVS`] ends at 2×2, so the
+/// encoder still sees where in the view the free space and the walls are.
+pub const DEPTH_CONVS_SPATIAL: [ConvGeometry; 3] = [
+    ConvGeometry { kernel: 8, stride: 4 },
+    ConvGeometry { kernel: 4, stride: 2 },
+    ConvGeometry { kernel: 3, stride: 1 },
+];
+
+/// The depth CNN geometry a config asks for.
+pub fn depth_convs(cnn: DepthCnn) -> [ConvGeometry; 3] {
+    match cnn {
+        DepthCnn::Reference => DEPTH_CONVS,
+        DepthCnn::Spatial => DEPTH_CONVS_SPATIAL,
+    }
+}
+
+/// The depth CNN's output map (height, width) for an `h`×`w` image; `None` when the image is too small.
+pub fn depth_cnn_output(h: usize, w: usize, cnn: DepthCnn) -> Option<(usize, usize)> {
+    conv_stack_output(h, w, &depth_convs(cnn))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn conv_geometry_matches_the_spec() {
+        assert_eq!(depth_cnn_output(128, 128, DepthCnn::Reference), Some((6, 6)));
+        assert_eq!(conv_stack_output(65, 69, &audio_convs(65, 69)), Some((4, 5)));
+        assert_eq!(conv_stack_output(65, 26, &audio_convs(65, 26)), Some((13, 3)));
+        assert_eq!(depth_cnn_output(64, 64, DepthCnn::Reference), Some((2, 2)));
+        assert_eq!(depth_cnn_output(64, 64, DepthCnn::Spatial), Some((4, 4)));
+        assert_eq!(depth_cnn_output(20, 20, DepthCnn::Reference), None);
+    }
+}
