@@ -207,8 +207,14 @@ const MAX_EXTENT_M: f32 = 500.0;
 /// Minimum navigation nodes a scene must have (SoundSpaces drops smaller graphs).
 pub const MIN_NAV_NODES: usize = 10;
 /// Most grid points the rooms' bounding box may span; building the graph visits each one, so
-/// this bounds the work a hostile file can cause (a 700 m² house at 1 m has under 1,000).
-pub const MAX_GRID_POINTS: f64 = 4.0e6;
+/// this bounds the work a hostile file can cause (the committed scenes span at most 805). It was
+/// 4e6 until the fuzzer (crate/fuzz) found a 370-byte scene, one 199 m room at 0.1 m, whose
+/// validation took 17 s; 1e5 points (6,250 m² at 0.25 m) build in well under a second.
+pub const MAX_GRID_POINTS: f64 = 1.0e5;
+/// Most grid points × (rooms + solids) the graph may test: every point and every move is checked
+/// against each room and each solid, so many pieces of furniture on a large grid multiply the
+/// work (the committed scenes need at most 2.3e5).
+pub const MAX_NAV_WORK: f64 = 2.0e7;
 /// Largest scene file, bytes (the committed scenes are under 40 KB).
 pub const MAX_SCENE_FILE_BYTES: usize = 16 << 20;
 /// Most rooms, walls and furniture pieces a scene may list (the committed maxima are 20, 61
@@ -544,6 +550,19 @@ impl Validator<'_> {
                     hi.x - lo.x,
                     hi.y - lo.y,
                     file.grid_m
+                ),
+            ));
+        }
+        let work = points * (rooms.len() + solids.len()) as f64;
+        if work > MAX_NAV_WORK {
+            return Err(self.err(
+                "grid_m",
+                format!(
+                    "{points:.0} grid points at {} m, each tested against {} rooms and {} solids: {work:.1e} tests, \
+                     at most {MAX_NAV_WORK:.1e} are supported (use a coarser grid or fewer pieces)",
+                    file.grid_m,
+                    rooms.len(),
+                    solids.len()
                 ),
             ));
         }

@@ -159,6 +159,36 @@ fn absurd_numbers_are_rejected() {
     );
 }
 
+/// Found by the fuzzer (crate/fuzz, target scene_json): one 199 m room at a 0.1 m grid is a
+/// 370-byte file whose graph has 4 million points and took 17 s to build; with furniture on a
+/// large grid every point is also tested against every piece.
+#[test]
+fn a_small_scene_file_cannot_make_validation_take_seconds() {
+    let big_room = |v: &mut Value| {
+        v["grid_m"] = json!(0.1);
+        v["rooms"] = json!([v["rooms"][0].clone()]);
+        v["rooms"][0]["min"] = json!([0.0, 0.0]);
+        v["rooms"][0]["max"] = json!([199.0, 199.0]);
+        v["walls"] = json!([v["walls"][0].clone()]);
+        v["furniture"] = json!([]);
+    };
+    let start = std::time::Instant::now();
+    assert_rejected(load_edited(big_room), "grid_m", "grid points");
+    // Under the point limit, but each point tested against hundreds of pieces.
+    let many_pieces = |v: &mut Value| {
+        big_room(v);
+        v["grid_m"] = json!(0.7);
+        let piece = |i: usize| {
+            let x = 1.0 + (i % 50) as f64 * 3.0;
+            let z = 1.0 + (i / 50) as f64 * 3.0;
+            json!({"kind": "sofa", "min": [x, z], "max": [x + 0.5, z + 0.5], "height_m": 0.8, "material": "fabric"})
+        };
+        v["furniture"] = Value::Array((0..400).map(piece).collect());
+    };
+    assert_rejected(load_edited(many_pieces), "grid_m", "tests");
+    assert!(start.elapsed().as_secs_f64() < 1.0, "rejecting took {:?}", start.elapsed());
+}
+
 #[test]
 fn scene_size_limits_are_errors_naming_the_field() {
     use sasavan_sim::scene::{MAX_FURNITURE, MAX_ROOMS, MAX_SCENE_FILE_BYTES, MAX_WALLS};
