@@ -110,17 +110,24 @@ pub fn read_run_metrics(run_dir: &Path) -> Result<Vec<UpdateRecord>, TrainError>
 }
 
 /// Keeps only the records up to `updates` (a killed run may have logged past its last checkpoint).
+/// The kept lines stay byte for byte as written: parsing and re-printing them would move some
+/// floats by an ULP (serde_json's default float parser is not exact), and a resumed run's log
+/// must equal the uninterrupted one's.
 pub fn truncate_metrics(path: &Path, updates: u64) -> Result<(), TrainError> {
     if !path.exists() {
         return Ok(());
     }
-    let kept: Vec<UpdateRecord> = read_metrics(path)?.into_iter().filter(|r| r.update <= updates).collect();
-    let mut text = String::new();
-    for r in &kept {
-        text.push_str(&serde_json::to_string(r).map_err(|e| io_err(path, e))?);
-        text.push('\n');
+    let records = read_metrics(path)?;
+    let text = std::fs::read_to_string(path).map_err(|e| io_err(path, e))?;
+    let lines = text.lines().filter(|l| !l.trim().is_empty());
+    let mut kept = String::new();
+    for (record, line) in records.iter().zip(lines) {
+        if record.update <= updates {
+            kept.push_str(line);
+            kept.push('\n');
+        }
     }
-    crate::checkpoint::write_atomic(path, text.as_bytes()).map_err(TrainError::from)
+    crate::checkpoint::write_atomic(path, kept.as_bytes()).map_err(TrainError::from)
 }
 
 /// What the learning curve plots of a run log, as (env steps, value) points: the training
@@ -144,5 +151,41 @@ impl LearningCurve {
             train_spl: train(|r| r.train.spl),
             val_spl: records.iter().filter_map(|r| r.val.map(|v| (r.env_steps as f64, f64::from(v.spl)))).collect(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn truncating_on_resume_keeps_the_kept_lines_byte_for_byte() {
+        let dir = std::env::temp_dir().join(format!("runlog-truncate-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(METRICS_FILE);
+        let line = |update: u64| {
+            let record = UpdateRecord {
+                update,
+                env_steps: update * 100,
+                episodes: 0,
+                wall_clock_s: 0.5,
+                steps_per_s: 1.0,
+                train: Default::default(),
+                train_window: 0,
+                losses: Default::default(),
+                times: Default::default(),
+                val: None,
+                diagnostics: Default::default(),
+            };
+            // A float that serde_json's default parser reads one ULP off: re-printing the
+            // parsed record would write ...668 (what a resumed run's log once showed).
+            serde_json::to_string(&record).unwrap().replace("\"lr\":0.0", "\"lr\":0.0009666666666666667")
+        };
+        let lines: Vec<String> = (1..=4).map(line).collect();
+        assert!(lines[0].contains("0.0009666666666666667"), "{}", lines[0]);
+        std::fs::write(&path, lines.join("\n") + "\n").unwrap();
+        truncate_metrics(&path, 2).unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), format!("{}\n{}\n", lines[0], lines[1]));
+        let _ = std::fs::remove_dir_all(dir);
     }
 }
