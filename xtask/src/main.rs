@@ -77,6 +77,7 @@ COMMANDS:
     test    Run every check CI runs, cheapest first; stop at the first failure
     demo    Build the browser viewer and serve it on http://127.0.0.1:8477/
     bench   Measure the viewer in headless Chromium; ends with one JSON line
+    fuzz    Fuzz every loader (crate/fuzz) for a while; fails on any finding
     help    Print this help (also -h, --help)
 
 cargo xtask test [OPTIONS]
@@ -108,6 +109,15 @@ cargo xtask demo --cli [ARGS...]
         cargo {demo}
     An ARG flag replaces its default (`cargo xtask demo --cli --split val --limit 100`);
     `cargo xtask demo --cli --help` lists the options of `sasavan eval`.
+
+cargo xtask fuzz [--target <NAME>] [--seconds <N> | --execs <N>] [--seed <S>]
+    Builds the tested packages' release test build (the `build` step, which makes
+    target/release/sasavan-fuzz) and runs the fuzzer: each target (all by default; repeat
+    --target or give a comma-separated list; `target/release/sasavan-fuzz --list` names them)
+    starts from its seed corpus in crate/fuzz/corpus/<target>/ and mutates it for N seconds
+    (default 60) or N executions, deterministically from the seed (default 0). Prints a
+    progress line and a table (target, executions, seconds, findings). A panic or an input
+    taking over 1 s is a finding, saved in target/fuzz-findings/<target>/ with its message.
 
 cargo xtask bench [--models <INDEX> | --models-dir <DIR>] [--steps <N>]
     Builds the bundle, serves it on a free port and opens it in headless Debian Chromium
@@ -158,6 +168,19 @@ fn main() {
                 parse_demo_args(rest).and_then(|o| run_demo(&o))
             };
             match result {
+                Ok(()) => 0,
+                Err(e) => {
+                    eprintln!("{} {e:#}", red("error:"));
+                    1
+                }
+            }
+        }
+        Some("fuzz") => {
+            if args[1..].iter().any(|a| a == "-h" || a == "--help") {
+                print!("{}", help());
+                std::process::exit(0);
+            }
+            match parse_fuzz_args(&args[1..]).and_then(|a| steps::run_fuzz(&mut Ctx::new(), &a)) {
                 Ok(()) => 0,
                 Err(e) => {
                     eprintln!("{} {e:#}", red("error:"));
@@ -263,6 +286,54 @@ fn parse_bench_args(args: &[String]) -> Result<BenchOptions> {
             }
             _ => bail!("unknown option `{arg}` for `cargo xtask bench`"),
         }
+    }
+    Ok(o)
+}
+
+/// `cargo xtask fuzz`'s options, passed on to `sasavan-fuzz`.
+#[derive(Debug, PartialEq)]
+pub struct FuzzArgs {
+    pub targets: Vec<String>,
+    pub seconds: Option<f64>,
+    pub execs: Option<u64>,
+    pub seed: u64,
+}
+
+fn parse_fuzz_args(args: &[String]) -> Result<FuzzArgs> {
+    let mut o = FuzzArgs { targets: Vec::new(), seconds: None, execs: None, seed: 0 };
+    let mut it = args.iter();
+    while let Some(arg) = it.next() {
+        let (flag, inline) = split_flag(arg);
+        let mut value =
+            || inline.clone().or_else(|| it.next().cloned()).ok_or_else(|| anyhow::anyhow!("`{flag}` needs a value"));
+        match flag {
+            "--target" => {
+                o.targets.extend(value()?.split(',').map(str::trim).filter(|t| !t.is_empty()).map(String::from))
+            }
+            "--seconds" => {
+                let v = value()?;
+                let s: f64 = v.parse().map_err(|_| anyhow::anyhow!("`--seconds {v}`: not a number"))?;
+                if !(s.is_finite() && s >= 0.0) {
+                    bail!("`--seconds {v}`: not a duration");
+                }
+                o.seconds = Some(s);
+            }
+            "--execs" => {
+                let v = value()?;
+                o.execs = Some(v.parse().map_err(|_| anyhow::anyhow!("`--execs {v}`: not a count"))?);
+            }
+            "--seed" => {
+                let v = value()?;
+                o.seed = v.parse().map_err(|_| anyhow::anyhow!("`--seed {v}`: not a number"))?;
+            }
+            _ => bail!("unknown option `{arg}` for `cargo xtask fuzz`"),
+        }
+    }
+    if o.seconds.is_some() && o.execs.is_some() {
+        bail!("give either --seconds or --execs, not both");
+    }
+    if o.seconds.is_none() && o.execs.is_none() {
+        o.seconds = Some(60.0);
     }
     Ok(o)
 }
@@ -482,6 +553,21 @@ mod tests {
         assert!(parse_demo_args(&strings(&["--split", "val"])).is_err(), "eval options need --cli");
         assert_eq!(parse_bench_args(&strings(&["--steps=50"])).unwrap().steps, 50);
         assert!(parse_bench_args(&strings(&["--steps"])).is_err());
+    }
+
+    #[test]
+    fn fuzz_options_parse() {
+        let o =
+            parse_fuzz_args(&strings(&["--target", "scene_json,onnx_model", "--execs=1000", "--seed", "3"])).unwrap();
+        assert_eq!(
+            o,
+            FuzzArgs { targets: strings(&["scene_json", "onnx_model"]), seconds: None, execs: Some(1000), seed: 3 }
+        );
+        assert_eq!(parse_fuzz_args(&[]).unwrap().seconds, Some(60.0));
+        assert!(parse_fuzz_args(&strings(&["--seconds", "5", "--execs", "5"])).is_err());
+        assert!(parse_fuzz_args(&strings(&["--seconds", "-1"])).is_err());
+        assert!(parse_fuzz_args(&strings(&["--seed"])).is_err());
+        assert!(parse_fuzz_args(&strings(&["--frobnicate"])).is_err());
     }
 
     #[test]

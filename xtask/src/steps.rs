@@ -66,6 +66,15 @@ pub const STEPS: &[Step] = &[
             "re-run one crate with `cargo test --release -p <crate>`, or this step with `cargo xtask test --only test`",
     },
     Step {
+        name: "fuzz",
+        about: "every fuzz target of crate/fuzz for a few seconds from its seed corpus; fails on any finding",
+        wasm: false,
+        preflight: None,
+        run: fuzz,
+        hint: "the input and its panic message are in target/fuzz-findings/<target>/; re-run with `cargo xtask \
+               fuzz --target <target>` (the same seed gives the same inputs) or `cargo xtask test --only fuzz`",
+    },
+    Step {
         name: "py",
         about: "crate/py (the `sasavan` Python package): fmt, clippy, maturin develop into target/py-venv, pytest \
                 (skips without python3)",
@@ -108,7 +117,7 @@ pub const STEPS: &[Step] = &[
 /// (their pure parts and the native policy check run natively), so that their native build
 /// shares one feature set, and one build of tract, with the rest; the `web-wasm` step adds
 /// their wasm32 clippy and browser tests.
-pub const TESTED_PACKAGES: [&str; 10] = [
+pub const TESTED_PACKAGES: [&str; 11] = [
     "sasavan-sim",
     "sasavan-vec-env",
     "sasavan-sound-pack",
@@ -118,6 +127,7 @@ pub const TESTED_PACKAGES: [&str; 10] = [
     "sasavan-trainer",
     "sasavan-web",
     "sasavan-web-3d",
+    "sasavan-fuzz",
     "xtask",
 ];
 
@@ -177,6 +187,36 @@ fn sound_pack(ctx: &mut Ctx) -> Result<()> {
     build(ctx)?;
     let sasavan = crate::web::target_dir(ctx).join("release").join(tools::exe("sasavan"));
     crate::sh::Cmd::new(&sasavan).args(["sounds", "fetch"]).dir(&ctx.root).run()
+}
+
+/// Seconds each fuzz target runs in the `fuzz` step: 12 targets (with the trainer's two) take
+/// under 60 s on the 2-core machine, beside the binary [`build`] already made.
+const FUZZ_STEP_SECONDS: f64 = 4.0;
+
+/// Every fuzz target for [`FUZZ_STEP_SECONDS`] from its seeds, a fixed mutation seed (so a
+/// failure reproduces), failing on any finding. Runs the binary [`build`] made: sasavan-fuzz is
+/// in [`TESTED_PACKAGES`] and its integration test makes cargo build it in the tested build's
+/// feature set (building it alone would resolve other features and rebuild part of burn).
+fn fuzz(ctx: &mut Ctx) -> Result<()> {
+    let args = crate::FuzzArgs { targets: Vec::new(), seconds: Some(FUZZ_STEP_SECONDS), execs: None, seed: 0 };
+    run_fuzz(ctx, &args)
+}
+
+/// `cargo xtask fuzz`: the [`build`] step, then `target/release/sasavan-fuzz` with `args`.
+pub fn run_fuzz(ctx: &mut Ctx, args: &crate::FuzzArgs) -> Result<()> {
+    build(ctx)?;
+    let bin = crate::web::target_dir(ctx).join("release").join(tools::exe("sasavan-fuzz"));
+    let mut cmd = crate::sh::Cmd::new(&bin).dir(&ctx.root).args(["--seed", &args.seed.to_string()]);
+    if !args.targets.is_empty() {
+        cmd = cmd.args(["--target", &args.targets.join(",")]);
+    }
+    if let Some(s) = args.seconds {
+        cmd = cmd.args(["--seconds", &s.to_string()]);
+    }
+    if let Some(n) = args.execs {
+        cmd = cmd.args(["--execs", &n.to_string()]);
+    }
+    cmd.run().context("fuzzing found a crash or a slow input (see the table above)")
 }
 
 /// The Python package: its crate is a workspace member but not in [`TESTED_PACKAGES`] (its
