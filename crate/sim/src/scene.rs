@@ -208,8 +208,9 @@ const MAX_EXTENT_M: f32 = 500.0;
 pub const MIN_NAV_NODES: usize = 10;
 /// Most grid points the rooms' bounding box may span; building the graph visits each one, so
 /// this bounds the work a hostile file can cause (the committed scenes span at most 805). It was
-/// 4e6 until the fuzzer (crate/fuzz) found a 370-byte scene, one 199 m room at 0.1 m, whose
-/// validation took 17 s; 1e5 points (6,250 m² at 0.25 m) build in well under a second.
+/// 4e6 until a 370-byte scene, made while writing the fuzzer's scene_json target (crate/fuzz),
+/// showed the cost: one 199 m room at 0.1 m, whose validation took 17 s; 1e5 points (6,250 m²
+/// at 0.25 m) build in well under a second.
 pub const MAX_GRID_POINTS: f64 = 1.0e5;
 /// Most grid points × (rooms + solids) the graph may test: every point and every move is checked
 /// against each room and each solid, so many pieces of furniture on a large grid multiply the

@@ -159,7 +159,8 @@ fn absurd_numbers_are_rejected() {
     );
 }
 
-/// Found by the fuzzer (crate/fuzz, target scene_json): one 199 m room at a 0.1 m grid is a
+/// Found while writing the fuzzer's scene_json target (crate/fuzz; a hand-made input, not a random
+/// mutation): one 199 m room at a 0.1 m grid is a
 /// 370-byte file whose graph has 4 million points and took 17 s to build; with furniture on a
 /// large grid every point is also tested against every piece.
 #[test]
