@@ -69,10 +69,13 @@ fn the_generated_seeds_are_committed_and_load() {
     }
 }
 
+/// A loader as the seed check calls it: (file name, bytes) → accepted or the error.
+type Check<'a> = &'a dyn Fn(&str, &[u8]) -> Result<(), String>;
+
 /// Every committed seed of the other targets is a valid file its loader accepts.
 #[test]
 fn the_committed_seeds_are_valid_files() {
-    let each = |target: &str, check: &dyn Fn(&str, &[u8]) -> Result<(), String>| {
+    let each = |target: &str, check: Check| {
         for (name, bytes) in load_corpus(corpus(), target).unwrap() {
             check(&name, &bytes).unwrap_or_else(|e| panic!("{target}/{name}: {e}"));
         }
