@@ -30,15 +30,29 @@ pub const SLOW_INPUT: Duration = Duration::from_secs(1);
 /// (a hang cannot be unwound).
 pub const HANG: Duration = Duration::from_secs(20);
 
-/// The seeds of a target: every file in `corpus_root/<target>/`, sorted by name.
+/// Where the binary seeds live: the sound files (generated test tones, not recordings) are the
+/// repository's test fixtures, `tests/fixtures/fuzz/<target>/`, not part of the corpus folder.
+pub const FIXTURE_SEEDS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/fixtures/fuzz");
+
+/// The seeds of a target: every file in `corpus_root/<target>/` and in
+/// [`FIXTURE_SEEDS`]`/<target>/` (whichever exist), sorted by name.
 pub fn load_corpus(corpus_root: &Path, target: &str) -> std::io::Result<Vec<(String, Vec<u8>)>> {
-    let dir = corpus_root.join(target);
+    let dirs = [corpus_root.join(target), Path::new(FIXTURE_SEEDS).join(target)];
+    let existing: Vec<&PathBuf> = dirs.iter().filter(|d| d.is_dir()).collect();
+    if existing.is_empty() {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::NotFound,
+            format!("no seeds for {target} in {} or {}", dirs[0].display(), dirs[1].display()),
+        ));
+    }
     let mut seeds = Vec::new();
-    for entry in std::fs::read_dir(&dir)? {
-        let path = entry?.path();
-        if path.is_file() {
-            let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-            seeds.push((name, std::fs::read(&path)?));
+    for dir in existing {
+        for entry in std::fs::read_dir(dir)? {
+            let path = entry?.path();
+            if path.is_file() {
+                let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+                seeds.push((name, std::fs::read(&path)?));
+            }
         }
     }
     seeds.sort();
