@@ -371,6 +371,12 @@ fn e2e(ctx: &mut Ctx) -> Result<()> {
         .arg(&url)
         .env("E2E_ARTIFACTS", ctx.root.join("target/e2e-artifacts"))
         .run()?;
+    // A policy trained and exported by PyTorch (the Python example's fixture), loaded from disk.
+    crate::sh::Cmd::new("node")
+        .arg(dir.join("torch_policy.test.mjs"))
+        .arg(&url)
+        .env("E2E_ARTIFACTS", ctx.root.join("target/e2e-artifacts"))
+        .run()?;
     // The shipped models (and the real sound pack when fetched); skipped while models/ lists
     // none, the fixture run above then being the only one.
     let models = default_models_index(ctx);
