@@ -14,12 +14,13 @@ use std::sync::Arc;
 
 impl From<DataError> for PyErr {
     fn from(e: DataError) -> PyErr {
+        use sasavan_vec_env::data::DataError as Shared;
         match &e {
-            DataError::Read { source, .. } if source.kind() == std::io::ErrorKind::NotFound => {
+            DataError::Data(Shared::Read { kind: std::io::ErrorKind::NotFound, .. }) => {
                 PyFileNotFoundError::new_err(e.to_string())
             }
-            DataError::Read { .. } => PyOSError::new_err(e.to_string()),
-            DataError::Argument { .. } | DataError::Invalid(_) => PyValueError::new_err(e.to_string()),
+            DataError::Data(Shared::Read { .. }) => PyOSError::new_err(e.to_string()),
+            DataError::Argument { .. } | DataError::Data(_) => PyValueError::new_err(e.to_string()),
         }
     }
 }

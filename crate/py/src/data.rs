@@ -1,14 +1,15 @@
-//! The committed task data an env is built from: scenes under `scenes/{family}/{split}/` and the
-//! episodes under `scenes/episodes/{family}/{dataset}.json.gz`, the layout `sasavan scenes
-//! generate` and `sasavan episodes generate` write (and the CLI and trainer read). Names are
-//! parsed by the simulator's own `Family` / `Split` so the accepted values cannot drift.
+//! The Python arguments that name a task (family, split, sounds, sound bank, held-out families)
+//! and the committed data they load, through the loader the trainer uses
+//! (`sasavan_vec_env::data`): scenes under `scenes/{family}/{split}/`, episodes under
+//! `scenes/episodes/{family}/{dataset}.json.gz`, sounds from the embedded bank or the fetched
+//! real pack. Names are parsed by the simulator's own `Family` / `Split` so the accepted values
+//! cannot drift.
 
+use sasavan_sim::audio::library::SoundSelection;
 use sasavan_sim::env::{EnvConfig, EpisodeOrder};
-use sasavan_sim::episode::{Episode, EpisodeDataset};
 use sasavan_sim::scene_gen::{Family, Split};
-use sasavan_sim::Scene;
+use sasavan_vec_env::data::{CommittedTask, Dataset};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
 /// Why an env could not be built; each variant becomes one Python exception type.
 #[derive(Debug, thiserror::Error)]
@@ -16,14 +17,41 @@ pub enum DataError {
     /// A keyword argument has a value the env does not accept (Python `ValueError`).
     #[error("{argument}: {reason}")]
     Argument { argument: &'static str, reason: String },
-    /// A data file is missing or unreadable (Python `FileNotFoundError` / `OSError`).
-    #[error(
-        "reading {file}: {source} (run `sasavan scenes generate` / `sasavan episodes generate`, or pass scenes_root=)"
-    )]
-    Read { file: String, source: std::io::Error },
-    /// A data file exists but does not parse or validate (Python `ValueError`).
-    #[error("{0}")]
-    Invalid(String),
+    /// The shared loader's error (`sasavan_vec_env::data`): a file missing or unreadable
+    /// (Python `FileNotFoundError` / `OSError`), or data that does not parse or validate
+    /// (`ValueError`). Its config field names become the keyword arguments' names.
+    #[error("{}", data_message(.0))]
+    Data(#[from] sasavan_vec_env::data::DataError),
+}
+
+/// The shared loader's message in the Python API's words: `data.sounds` is the `sound_bank`
+/// argument here, and a missing folder gets the hint a Python user needs.
+fn data_message(e: &sasavan_vec_env::data::DataError) -> String {
+    use sasavan_vec_env::data::DataError as D;
+    match e {
+        D::Config { field, reason } => {
+            let argument = match *field {
+                "sounds" => "sound_bank",
+                other => other,
+            };
+            format!("{argument}: {reason}")
+        }
+        D::Read { .. } => {
+            format!("{e} (run `sasavan scenes generate` / `sasavan episodes generate`, or pass scenes_root=)")
+        }
+        D::Invalid(_) => e.to_string(),
+    }
+}
+
+/// Which sounds a task's episodes carry.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TaskSounds {
+    /// The training categories (SoundSpaces' `test_multiple`).
+    Heard,
+    /// The split's held-out categories (`test_multiple_unheard`).
+    Unheard,
+    /// The unheard tasks with sounds of the families held out of training.
+    UnheardFamily,
 }
 
 /// Which committed episodes an env runs: a family, a scene split and whose sounds.
@@ -31,8 +59,7 @@ pub enum DataError {
 pub struct Task {
     pub family: Family,
     pub split: Split,
-    /// The val/test episodes with held-out sounds (`{split}_unheard`) instead of training ones.
-    pub unheard: bool,
+    pub sounds: TaskSounds,
 }
 
 impl Task {
@@ -45,31 +72,34 @@ impl Task {
             argument: "split",
             reason: e.to_string(),
         })?;
-        let unheard = match (sounds, split) {
-            ("heard", _) => false,
-            ("unheard", Split::Train) => {
+        let sounds = match (sounds, split) {
+            ("heard", _) => TaskSounds::Heard,
+            ("unheard" | "unheard_family", Split::Train) => {
                 return Err(DataError::Argument {
                     argument: "sounds",
                     reason: "the train split has training (heard) sounds only; use split=\"val\" or \"test\"".into(),
                 })
             }
-            ("unheard", _) => true,
+            ("unheard", _) => TaskSounds::Unheard,
+            ("unheard_family", _) => TaskSounds::UnheardFamily,
             (other, _) => {
                 return Err(DataError::Argument {
                     argument: "sounds",
-                    reason: format!("unknown sounds \"{other}\" (expected one of: heard, unheard)"),
+                    reason: format!("unknown sounds \"{other}\" (expected one of: heard, unheard, unheard_family)"),
                 })
             }
         };
-        Ok(Task { family, split, unheard })
+        Ok(Task { family, split, sounds })
     }
 
-    /// The episode file's stem: `train`, `val_heard`, `test_unheard`, ...
+    /// The dataset's name (`sasavan_vec_env::data::SplitName`): `train`, `val_heard`,
+    /// `test_unheard`, `test_unheard_family`, ...
     pub fn dataset(self) -> String {
-        match (self.split, self.unheard) {
+        match (self.split, self.sounds) {
             (Split::Train, _) => "train".into(),
-            (split, false) => format!("{split}_heard"),
-            (split, true) => format!("{split}_unheard"),
+            (split, TaskSounds::Heard) => format!("{split}_heard"),
+            (split, TaskSounds::Unheard) => format!("{split}_unheard"),
+            (split, TaskSounds::UnheardFamily) => format!("{split}_unheard_family"),
         }
     }
 
@@ -83,48 +113,47 @@ impl Task {
     }
 }
 
+/// The sound library a task draws from, as a training config's `data` table says it
+/// (`sounds`, `held_out_families`, and the run seed that re-draws the committed episodes'
+/// sounds): the `sound_bank`, `held_out_families` and `sound_seed` keyword arguments.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct SoundOptions {
+    pub bank: SoundSelection,
+    pub held_out_families: Vec<String>,
+    pub seed: u64,
+}
+
+impl SoundOptions {
+    /// Parses the keyword arguments; errors name the argument.
+    pub fn parse(bank: &str, held_out_families: Option<Vec<String>>, seed: u64) -> Result<SoundOptions, DataError> {
+        let bank: SoundSelection =
+            bank.parse().map_err(|reason: String| DataError::Argument { argument: "sound_bank", reason })?;
+        Ok(SoundOptions { bank, held_out_families: held_out_families.unwrap_or_default(), seed })
+    }
+}
+
 /// The repository's `scenes/` folder: the `scenes_root` argument, else the native tools' one
 /// ([`sasavan_vec_env::layout::scenes_root`]).
 pub fn scenes_root(explicit: Option<&str>) -> PathBuf {
     explicit.map_or_else(sasavan_vec_env::layout::scenes_root, PathBuf::from)
 }
 
-/// Scenes and episodes of one task, loaded once and shared by every env built from them.
-pub struct TaskData {
-    pub scenes: Vec<Arc<Scene>>,
-    pub episodes: Vec<Episode>,
-    /// The episode file, for error messages.
-    pub source: String,
-}
-
-fn read(path: &Path) -> Result<Vec<u8>, DataError> {
-    std::fs::read(path).map_err(|source| DataError::Read { file: path.display().to_string(), source })
-}
-
-/// Loads and validates the scenes and episodes of `task` under `root`.
-pub fn load_task(root: &Path, task: Task) -> Result<TaskData, DataError> {
-    let dir = root.join(task.family.name()).join(task.split.name());
-    let entries =
-        std::fs::read_dir(&dir).map_err(|source| DataError::Read { file: dir.display().to_string(), source })?;
-    let mut paths: Vec<PathBuf> = entries
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "json"))
-        .collect();
-    paths.sort();
-    if paths.is_empty() {
-        return Err(DataError::Invalid(format!("no scene files in {}", dir.display())));
-    }
-    let mut scenes = Vec::with_capacity(paths.len());
-    for path in &paths {
-        let name = path.display().to_string();
-        let scene = Scene::from_json(&read(path)?, &name).map_err(|e| DataError::Invalid(e.to_string()))?;
-        scenes.push(Arc::new(scene));
-    }
-    let path = sasavan_vec_env::layout::episodes_file(root, task.family.name(), &task.dataset());
-    let source = path.display().to_string();
-    let episodes =
-        EpisodeDataset::from_bytes(&read(&path)?, &source).map_err(|e| DataError::Invalid(e.to_string()))?.episodes;
-    Ok(TaskData { scenes, episodes, source })
+/// Loads and validates the scenes and episodes of `task` under `root`, with its sound library,
+/// through the loader the trainer uses (`sasavan_vec_env::data`), so the same arguments give the
+/// same episodes and sounds as a `sasavan-train` config.
+pub fn load_task(root: &Path, task: Task, sounds: &SoundOptions) -> Result<Dataset, DataError> {
+    let dataset = task.dataset();
+    Ok(sasavan_vec_env::data::load_committed(
+        root,
+        &CommittedTask {
+            family: task.family,
+            dataset: &dataset,
+            sounds: sounds.bank,
+            held_out_families: &sounds.held_out_families,
+            seed: sounds.seed,
+            bank: None,
+        },
+    )?)
 }
 
 /// The env config from the `env_config` argument (a JSON object in `EnvConfig`'s serde form,

@@ -2,7 +2,7 @@
 //! wraps it in the Gymnasium API (spaces, `np_random`, argument checks).
 
 use crate::convert::{env_error, info_dict, no_panic, observation_dict, ObservationTransfer};
-use crate::data::{env_config, load_task, scenes_root, DataError, Task, TaskData};
+use crate::data::{env_config, load_task, scenes_root, DataError, SoundOptions, Task};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
@@ -13,16 +13,18 @@ use std::sync::{Arc, Mutex};
 
 /// What every env constructor takes, parsed and loaded once.
 pub struct EnvSetup {
-    pub data: TaskData,
+    pub data: sasavan_vec_env::data::Dataset,
     pub config: EnvConfig,
     pub library: Arc<SoundLibrary>,
 }
 
 impl EnvSetup {
+    #[allow(clippy::too_many_arguments, reason = "one parameter per Python keyword argument")]
     pub fn load(
         family: &str,
         split: &str,
         sounds: &str,
+        sound_options: &SoundOptions,
         env_config_json: Option<&str>,
         episode_order: Option<&str>,
         max_episode_steps: Option<u32>,
@@ -30,8 +32,9 @@ impl EnvSetup {
     ) -> Result<EnvSetup, DataError> {
         let task = Task::parse(family, split, sounds)?;
         let config = env_config(env_config_json, episode_order, max_episode_steps, task)?;
-        let data = load_task(&scenes_root(root), task)?;
-        Ok(EnvSetup { data, config, library: Arc::new(SoundLibrary::embedded()) })
+        let data = load_task(&scenes_root(root), task, sound_options)?;
+        let library = data.library.clone();
+        Ok(EnvSetup { data, config, library })
     }
 
     /// Episodes `index, index + count, ...` of the task: one of `count` disjoint shards that
@@ -92,6 +95,7 @@ pub struct NativeEnv {
     spaces: Py<PyDict>,
     num_episodes: u32,
     train_class_count: u32,
+    episode_sounds: Vec<Option<String>>,
     transfer: ObservationTransfer,
 }
 
@@ -107,7 +111,7 @@ impl NativeEnv {
 impl NativeEnv {
     #[new]
     #[allow(clippy::too_many_arguments, reason = "one parameter per Python keyword argument")]
-    #[pyo3(signature = (family, split, sounds, env_config=None, episode_order=None, max_episode_steps=None, scenes_root=None, zero_copy=false, shard=None))]
+    #[pyo3(signature = (family, split, sounds, env_config=None, episode_order=None, max_episode_steps=None, scenes_root=None, zero_copy=false, shard=None, sound_bank="embedded", held_out_families=None, sound_seed=0))]
     fn new(
         py: Python<'_>,
         family: &str,
@@ -119,18 +123,32 @@ impl NativeEnv {
         scenes_root: Option<&str>,
         zero_copy: bool,
         shard: Option<(u32, u32)>,
+        sound_bank: &str,
+        held_out_families: Option<Vec<String>>,
+        sound_seed: u64,
     ) -> PyResult<NativeEnv> {
+        let sound_options = SoundOptions::parse(sound_bank, held_out_families, sound_seed)?;
         let setup = py.detach(|| {
-            EnvSetup::load(family, split, sounds, env_config, episode_order, max_episode_steps, scenes_root)
+            EnvSetup::load(
+                family,
+                split,
+                sounds,
+                &sound_options,
+                env_config,
+                episode_order,
+                max_episode_steps,
+                scenes_root,
+            )
         })?;
-        let env = match shard {
-            None => setup.build(None)?,
-            Some((index, count)) => setup.build(Some(&setup.shard(index, count)?))?,
-        };
+        let shard_episodes = shard.map(|(index, count)| setup.shard(index, count)).transpose()?;
+        let episodes = shard_episodes.as_deref().unwrap_or(&setup.data.episodes);
+        let env = setup.build(Some(episodes))?;
+        let episode_sounds = episodes.iter().map(|e| e.info.sound.clone()).collect();
         let spaces = spaces_dict(py, &setup.config)?.unbind();
         Ok(NativeEnv {
             num_episodes: env.episodes().len() as u32,
             train_class_count: setup.library.train_class_count(),
+            episode_sounds,
             env: Mutex::new(env),
             spaces,
             transfer: if zero_copy { ObservationTransfer::View } else { ObservationTransfer::Copy },
@@ -152,6 +170,13 @@ impl NativeEnv {
     #[getter]
     fn train_class_count(&self) -> u32 {
         self.train_class_count
+    }
+
+    /// Each episode's sound category (library name, e.g. `real/dog_bark`), in the env's
+    /// episode order; `None` for an episode without one.
+    #[getter]
+    fn episode_sounds(&self) -> Vec<Option<String>> {
+        self.episode_sounds.clone()
     }
 
     /// `(obs, info)` of the next episode; a seed re-seeds the env and rewinds its episode order.

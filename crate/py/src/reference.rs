@@ -26,7 +26,17 @@ pub fn reference_rollout<'py>(
     scenes_root: Option<&str>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let actions = actions.into_iter().map(action_of).collect::<PyResult<Vec<_>>>()?;
-    let setup = EnvSetup::load(family, split, sounds, env_config, episode_order, max_episode_steps, scenes_root)?;
+    let sound_options = crate::data::SoundOptions::default();
+    let setup = EnvSetup::load(
+        family,
+        split,
+        sounds,
+        &sound_options,
+        env_config,
+        episode_order,
+        max_episode_steps,
+        scenes_root,
+    )?;
     let mut env = setup.build(None)?;
     let (mut depth, mut spectrogram) = (Vec::new(), Vec::new());
     let (mut rewards, mut terminated, mut truncated, mut class_ids) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());

@@ -6,7 +6,7 @@
 //! become numpy arrays without a further copy (`PyArray::from_vec`).
 
 use crate::convert::{class_id_or_minus_one, no_panic, vec_env_error};
-use crate::data::DataError;
+use crate::data::{DataError, SoundOptions};
 use crate::env::{spaces_dict, EnvSetup};
 use numpy::{PyArray, PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
@@ -242,7 +242,7 @@ impl NativeVecEnv {
     /// the split once.
     #[new]
     #[allow(clippy::too_many_arguments, reason = "one parameter per Python keyword argument")]
-    #[pyo3(signature = (num_envs, family, split, sounds, env_config=None, episode_order=None, max_episode_steps=None, scenes_root=None, threads=None))]
+    #[pyo3(signature = (num_envs, family, split, sounds, env_config=None, episode_order=None, max_episode_steps=None, scenes_root=None, threads=None, sound_bank="embedded", held_out_families=None, sound_seed=0))]
     fn new(
         py: Python<'_>,
         num_envs: u32,
@@ -254,6 +254,9 @@ impl NativeVecEnv {
         max_episode_steps: Option<u32>,
         scenes_root: Option<&str>,
         threads: Option<u32>,
+        sound_bank: &str,
+        held_out_families: Option<Vec<String>>,
+        sound_seed: u64,
     ) -> PyResult<NativeVecEnv> {
         if num_envs == 0 {
             return Err(DataError::Argument { argument: "num_envs", reason: "must be at least 1".into() }.into());
@@ -261,8 +264,18 @@ impl NativeVecEnv {
         if threads == Some(0) {
             return Err(DataError::Argument { argument: "threads", reason: "must be at least 1".into() }.into());
         }
+        let sound_options = SoundOptions::parse(sound_bank, held_out_families, sound_seed)?;
         let setup = py.detach(|| {
-            EnvSetup::load(family, split, sounds, env_config, episode_order, max_episode_steps, scenes_root)
+            EnvSetup::load(
+                family,
+                split,
+                sounds,
+                &sound_options,
+                env_config,
+                episode_order,
+                max_episode_steps,
+                scenes_root,
+            )
         })?;
         let episode_count = setup.data.episodes.len();
         let sharded = setup.config.episode_order == EpisodeOrder::Sequential;

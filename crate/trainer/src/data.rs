@@ -3,8 +3,7 @@
 
 use crate::config::{DataConfig, DataSource};
 use sasavan_sim::agent::Rotation;
-use sasavan_sim::audio::bank::SoundSplit;
-use sasavan_sim::audio::library::{SoundLibrary, SoundSelection, REAL_PREFIX, USER_PREFIX};
+use sasavan_sim::audio::library::{SoundLibrary, USER_PREFIX};
 use sasavan_sim::episode::{assign_sounds, generate_episodes, min_actions, Episode, EpisodeDataset, EpisodeInfo, Goal};
 use sasavan_sim::nav::{NodeId, UNREACHABLE};
 use sasavan_sim::rng::Pcg32;
@@ -13,25 +12,8 @@ use sasavan_sim::{Pose, Scene};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-#[derive(Debug, thiserror::Error)]
-pub enum DataError {
-    #[error("data.{field}: {reason}")]
-    Config { field: &'static str, reason: String },
-    #[error("reading {file}: {reason}")]
-    Read { file: String, reason: String },
-    #[error("{0}")]
-    Invalid(String),
-}
-
-/// Scenes, the episodes on them and the sound library their sounds come from.
-#[derive(Clone)]
-pub struct Dataset {
-    pub scenes: Vec<Arc<Scene>>,
-    pub episodes: Vec<Episode>,
-    /// Where it came from, for error messages and the model card.
-    pub source: String,
-    pub library: Arc<SoundLibrary>,
-}
+use sasavan_vec_env::data::{selection_with, CommittedTask};
+pub use sasavan_vec_env::data::{split_sound_ids, DataError, Dataset, EvalBank, SplitName};
 
 /// The sound library training draws from: the embedded bank. Its training categories are the
 /// SA² classifier's classes ([`SoundLibrary::train_class_count`], 73).
@@ -42,148 +24,17 @@ pub fn sound_library() -> Arc<SoundLibrary> {
 /// The sound library `config.sounds` selects: the embedded bank, the fetched real pack, or both
 /// (see [`DataConfig::sounds`]). The real pack is read from `sasavan_sound_pack::cache_dir`.
 pub fn sound_library_for(config: &DataConfig) -> Result<Arc<SoundLibrary>, DataError> {
-    let library = if config.sounds.includes_real() {
-        let cache = sasavan_sound_pack::cache_dir(None);
-        sasavan_sound_pack::library(config.sounds, &cache, TRAINING_SAMPLE_RATE_HZ).map_err(|e| DataError::Config {
-            field: "sounds",
-            reason: format!("{e} (fetch it with `sasavan sounds fetch`)"),
-        })?
-    } else {
-        SoundLibrary::embedded()
-    };
-    if config.held_out_families.is_empty() {
-        return Ok(Arc::new(library));
-    }
-    library
-        .with_held_out_families(&config.held_out_families)
-        .map(Arc::new)
-        .map_err(|e| DataError::Config { field: "held_out_families", reason: e.to_string() })
-}
-
-/// The sample rate the policy hears at (the SoundSpaces spectrogram recipe's 16 kHz).
-const TRAINING_SAMPLE_RATE_HZ: u32 = 16_000;
-
-/// Seed salt for re-drawing committed episodes' sounds from a non-embedded library.
-const RESOUND_SEED_SALT: u64 = 0x5e_1e_c7;
-
-/// A dataset name (`train`, `val_heard`, `val_unheard`, `test_heard`, `test_unheard`,
-/// `val_unheard_family`, `test_unheard_family`): the scene split is the part before `_`, the
-/// suffix says which sounds the episodes carry. The `_unheard_family` sets are the `_unheard`
-/// tasks with sounds of the families the config holds out of training
-/// ([`DataConfig::held_out_families`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct SplitName {
-    pub scenes: Split,
-    /// `true` for the held-out (unheard) sounds of the scene split.
-    pub unheard: bool,
-    /// `true` for sounds of the held-out families.
-    pub held_out_family: bool,
-}
-
-impl SplitName {
-    pub const ALL: [&'static str; 7] = [
-        "train",
-        "val_heard",
-        "val_unheard",
-        "test_heard",
-        "test_unheard",
-        "val_unheard_family",
-        "test_unheard_family",
-    ];
-
-    pub fn parse(name: &str) -> Result<SplitName, DataError> {
-        let (scenes, unheard, held_out_family) = match name {
-            "train" => (Split::Train, false, false),
-            "val_heard" => (Split::Val, false, false),
-            "val_unheard" => (Split::Val, true, false),
-            "test_heard" => (Split::Test, false, false),
-            "test_unheard" => (Split::Test, true, false),
-            "val_unheard_family" => (Split::Val, true, true),
-            "test_unheard_family" => (Split::Test, true, true),
-            other => {
-                return Err(DataError::Config {
-                    field: "split",
-                    reason: format!("\"{other}\" is not a dataset; expected one of {}", SplitName::ALL.join(", ")),
-                })
-            }
-        };
-        Ok(SplitName { scenes, unheard, held_out_family })
-    }
-
-    /// The committed episode file's stem: the family sets reuse the unheard sets' tasks.
-    pub fn dataset_stem(self) -> String {
-        let scenes = self.scenes.name();
-        match (self.unheard, self.scenes) {
-            (_, Split::Train) => scenes.to_string(),
-            (false, _) => format!("{scenes}_heard"),
-            (true, _) => format!("{scenes}_unheard"),
-        }
-    }
-
-    /// The sound split its episodes draw from.
-    pub fn sound_split(self) -> SoundSplit {
-        match (self.unheard, self.scenes) {
-            (false, _) | (true, Split::Train) => SoundSplit::Train,
-            (true, Split::Val) => SoundSplit::Val,
-            (true, Split::Test) => SoundSplit::Test,
-        }
-    }
-}
-
-impl Dataset {
-    /// The distinct sound categories of the episodes, sorted.
-    pub fn sound_categories(&self) -> Vec<String> {
-        let mut v: Vec<String> = self.episodes.iter().filter_map(|e| e.info.sound.clone()).collect();
-        v.sort();
-        v.dedup();
-        v
-    }
+    sasavan_vec_env::data::sound_library(config.sounds, &config.held_out_families)
 }
 
 pub use sasavan_vec_env::layout::scenes_root;
 
 fn read(path: &Path) -> Result<Vec<u8>, DataError> {
-    std::fs::read(path).map_err(|e| DataError::Read { file: path.display().to_string(), reason: e.to_string() })
-}
-
-/// One sound bank, for evaluating a policy on the sounds of that bank alone
-/// (`sasavan-train eval --bank`): a policy trained on `data.sounds = "both"` has heard and
-/// unheard categories in each bank, and the issue asks for each bank's numbers separately.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum EvalBank {
-    /// The embedded procedural bank: the committed episodes keep their own (embedded) sounds.
-    Embedded,
-    /// The recorded pack (`real/<name>`): every episode's sound is re-drawn (seeded) from the
-    /// pack's categories of the split's sound split.
-    Real,
-}
-
-impl EvalBank {
-    /// Whether library entry `name` belongs to this bank.
-    pub fn holds(self, name: &str) -> bool {
-        name.starts_with(REAL_PREFIX) == (self == EvalBank::Real)
-    }
-}
-
-impl core::str::FromStr for EvalBank {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "embedded" => Ok(EvalBank::Embedded),
-            "real" => Ok(EvalBank::Real),
-            other => Err(format!("unknown sound bank \"{other}\" (known: embedded, real)")),
-        }
-    }
-}
-
-/// The library an evaluation restricted to `bank` needs: the config's banks plus `bank`.
-fn selection_with(selection: SoundSelection, bank: Option<EvalBank>) -> SoundSelection {
-    match (selection, bank) {
-        (s, None) => s,
-        (SoundSelection::Embedded, Some(EvalBank::Embedded)) => SoundSelection::Embedded,
-        (SoundSelection::Real, Some(EvalBank::Real)) => SoundSelection::Real,
-        _ => SoundSelection::Both,
-    }
+    std::fs::read(path).map_err(|e| DataError::Read {
+        file: path.display().to_string(),
+        reason: e.to_string(),
+        kind: e.kind(),
+    })
 }
 
 /// Loads one split as the config says. `seed` drives generated episodes.
@@ -214,17 +65,7 @@ pub fn load_split_from_bank(
     let config = &DataConfig { sounds: selection_with(config.sounds, bank), ..config.clone() };
     match config.source {
         DataSource::Generated => generated(config, family, split, seed, bank),
-        DataSource::Files => from_files(config, family, split_name, split, seed, bank),
-    }
-}
-
-/// The ids of `library`'s entries the episodes of `name` draw from (its sound split, or the
-/// held-out families), of `bank` only when one is given.
-fn split_sound_ids(library: &SoundLibrary, name: SplitName, bank: Option<EvalBank>) -> Vec<u32> {
-    let ids = if name.held_out_family { library.held_out_family_ids() } else { library.in_split(name.sound_split()) };
-    match bank {
-        None => ids,
-        Some(b) => ids.into_iter().filter(|&i| library.entry(i).is_some_and(|e| b.holds(&e.name))).collect(),
+        DataSource::Files => from_files(config, family, split_name, seed, bank),
     }
 }
 
@@ -232,54 +73,21 @@ fn from_files(
     config: &DataConfig,
     family: Family,
     dataset_name: &str,
-    split_name: SplitName,
     seed: u64,
     bank: Option<EvalBank>,
 ) -> Result<Dataset, DataError> {
-    let root = scenes_root();
-    let dir = root.join(family.name()).join(split_name.scenes.name());
-    let mut paths: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .map_err(|e| DataError::Read {
-            file: dir.display().to_string(),
-            reason: format!("{e} (run `sasavan scenes generate`, or use data.source = \"generated\")"),
-        })?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "json"))
-        .collect();
-    paths.sort();
-    let mut scenes = Vec::new();
-    for p in &paths {
-        let name = p.display().to_string();
-        scenes.push(Arc::new(Scene::from_json(&read(p)?, &name).map_err(|e| DataError::Invalid(e.to_string()))?));
-    }
-    let ep_path = sasavan_vec_env::layout::episodes_file(&root, family.name(), &split_name.dataset_stem());
-    let name = ep_path.display().to_string();
-    let mut episodes =
-        EpisodeDataset::from_bytes(&read(&ep_path)?, &name).map_err(|e| DataError::Invalid(e.to_string()))?.episodes;
-    let library = sound_library_for(config)?;
-    let mut source = name;
-    // The committed episodes carry embedded sounds: kept as they are for the embedded bank (or
-    // an embedded-only library), re-drawn from the library (or the real bank) otherwise.
-    // With families held out, every set is re-drawn: committed episodes may carry their sounds.
-    let redraw = split_name.held_out_family
-        || !config.held_out_families.is_empty()
-        || match bank {
-            Some(b) => b == EvalBank::Real,
-            None => config.sounds != SoundSelection::Embedded,
-        };
-    if redraw {
-        let sound_ids = split_sound_ids(&library, split_name, bank);
-        if sound_ids.is_empty() {
-            return Err(DataError::Invalid(format!("{dataset_name}: the sound library has no sounds for it")));
-        }
-        assign_sounds(&mut episodes, &library, &sound_ids, seed ^ RESOUND_SEED_SALT);
-        let drawn_from = if bank.is_some() { SoundSelection::Real } else { config.sounds };
-        source = format!("{source} with {:?} sounds", drawn_from).to_lowercase();
-        if split_name.held_out_family {
-            source = format!("{source} of the held-out families {}", config.held_out_families.join(", "));
-        }
-    }
-    Ok(Dataset { scenes, episodes, source, library })
+    // `config.sounds` already holds `bank`'s bank (load_split_from_bank); the shared loader adds it again, idempotently.
+    sasavan_vec_env::data::load_committed(
+        &scenes_root(),
+        &CommittedTask {
+            family,
+            dataset: dataset_name,
+            sounds: config.sounds,
+            held_out_families: &config.held_out_families,
+            seed,
+            bank,
+        },
+    )
 }
 
 fn generated(
@@ -436,7 +244,11 @@ pub fn load_episode_file(
     let candidates = match scenes_dir {
         Some(dir) => {
             let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
-                .map_err(|e| DataError::Read { file: dir.display().to_string(), reason: e.to_string() })?
+                .map_err(|e| DataError::Read {
+                    file: dir.display().to_string(),
+                    reason: e.to_string(),
+                    kind: e.kind(),
+                })?
                 .filter_map(|e| e.ok().map(|e| e.path()))
                 .filter(|p| p.extension().is_some_and(|x| x == "json"))
                 .collect();
@@ -478,8 +290,12 @@ pub fn library_with_sound_folder(dir: &Path, sample_rate_hz: u32) -> Result<(Sou
             reason: format!("\"{}\" is neither `heard`, `unheard` nor a folder of sound files", dir.display()),
         });
     }
-    let (sounds, problems) = sasavan_sound_pack::load_sound_folder(dir, sample_rate_hz)
-        .map_err(|e| DataError::Read { file: dir.display().to_string(), reason: e.to_string() })?;
+    let (sounds, problems) =
+        sasavan_sound_pack::load_sound_folder(dir, sample_rate_hz).map_err(|e| DataError::Read {
+            file: dir.display().to_string(),
+            reason: e.to_string(),
+            kind: std::io::ErrorKind::InvalidData,
+        })?;
     if sounds.is_empty() {
         return Err(DataError::Invalid(format!(
             "{}: no decodable sound files (WAV, OGG, FLAC){}",

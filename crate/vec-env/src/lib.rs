@@ -10,6 +10,7 @@
 //! metrics) and observation. This is Gymnasium's `AutoresetMode.SAME_STEP` and what
 //! habitat-baselines' rollouts expect (the not-done mask zeroes the recurrent state).
 
+pub mod data;
 pub mod layout;
 
 use sasavan_sim::agent::Action;

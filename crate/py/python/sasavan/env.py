@@ -29,8 +29,21 @@ class AudioGoalEnv(gym.Env):
     Args:
         family: ``"apartment"`` (Replica-scale) or ``"house"`` (Matterport3D-scale).
         split: ``"train"``, ``"val"`` or ``"test"``.
-        sounds: ``"heard"`` (training sound categories) or ``"unheard"`` (the split's held-out
-            ones; val and test only).
+        sounds: ``"heard"`` (training sound categories), ``"unheard"`` (the split's held-out
+            ones; val and test only) or ``"unheard_family"`` (the unheard tasks with sounds of
+            the families in ``held_out_families``, kinds of sound never trained on).
+        sound_bank: where the sounds come from, as a training config's ``data.sounds``:
+            ``"embedded"`` (the procedural bank, no files; default), ``"real"`` (the recorded
+            pack, fetched by ``sasavan sounds fetch`` into ``$SASAVAN_SOUND_CACHE`` or
+            ``.cache/sound-pack``) or ``"both"`` (what the shipped recipe-v2 models train on).
+            Other than the embedded bank, each episode's sound is re-drawn from the bank's
+            categories of the split, seeded by ``sound_seed``.
+        held_out_families: sound families moved out of training (a config's
+            ``data.held_out_families``, e.g. ``["voice", "water", "nature_crowd"]``); their
+            sounds leave the training set and make up ``sounds="unheard_family"``.
+        sound_seed: the seed of the re-drawn sounds; the trainer uses the run's seed for the
+            train split and the seed + 1 for validation, so ``sound_seed=0`` on the train split
+            gives a seed-0 run's training sounds.
         env_config: the simulator's ``EnvConfig`` as a dict (e.g. a model card's
             ``config["env"]``); depth and audio settings, reward, success distance.
         episode_order: ``"shuffled"`` (default for train) or ``"sequential"`` (default for val
@@ -69,6 +82,9 @@ class AudioGoalEnv(gym.Env):
         zero_copy: bool = False,
         shard: tuple[int, int] | None = None,
         render_mode: str | None = None,
+        sound_bank: str = "embedded",
+        held_out_families: list[str] | None = None,
+        sound_seed: int = 0,
     ):
         if render_mode is not None:
             raise ValueError(f"render_mode: {render_mode!r} is not supported (none are)")
@@ -82,12 +98,21 @@ class AudioGoalEnv(gym.Env):
             None if scenes_root is None else str(scenes_root),
             bool(zero_copy),
             None if shard is None else (int(shard[0]), int(shard[1])),
+            sound_bank,
+            None if held_out_families is None else [str(f) for f in held_out_families],
+            int(sound_seed),
         )
         sizes = self._native.spaces
         self.observation_space = observation_space(sizes)
         self.action_space = action_space()
         self.num_episodes = self._native.num_episodes
         self.num_sound_classes = self._native.train_class_count
+
+    @property
+    def episode_sounds(self) -> list[str | None]:
+        """Each episode's sound category (e.g. ``"real/dog_bark"``), in the env's episode
+        order (the dataset's, or the shard's)."""
+        return self._native.episode_sounds
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         """Starts the next episode; a seed re-seeds the simulator and rewinds the episode order

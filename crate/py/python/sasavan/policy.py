@@ -35,6 +35,21 @@ class Policy:
             return None
         return self.model_card.get("config", {}).get("env")
 
+    @property
+    def sound_options(self) -> dict:
+        """The env arguments that give the sounds ``sasavan-train eval`` evaluates this policy on:
+        its card's ``config.data.sounds`` as ``sound_bank``, ``config.data.held_out_families``,
+        and ``config.run.seed + 1`` as ``sound_seed`` (the validation seed). Pass them to
+        `sasavan.env.AudioGoalEnv` (``AudioGoalEnv(..., **policy.sound_options)``). Without a
+        card: the embedded bank, nothing held out."""
+        config = (self.model_card or {}).get("config", {})
+        data, run = config.get("data", {}), config.get("run", {})
+        return {
+            "sound_bank": data.get("sounds", "embedded"),
+            "held_out_families": list(data.get("held_out_families", [])),
+            "sound_seed": (int(run.get("seed", 0)) + 1) % 2**64,
+        }
+
     def initial_state(self, batch: int) -> np.ndarray:
         return self._native.initial_state(batch)
 

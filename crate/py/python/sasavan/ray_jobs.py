@@ -151,6 +151,7 @@ def _evaluate_shard(model: str, task: dict, shard: tuple[int, int], seed: int, l
     from sasavan.policy import Policy
 
     policy = Policy(model)
+    task = {**policy.sound_options, **task}
     env = AudioGoalEnv(**task, env_config=policy.env_config, episode_order="sequential", shard=shard)
     index, count = shard
     episodes = []
@@ -184,10 +185,16 @@ def evaluate_sharded(
     limit: int | None = None,
     max_episode_steps: int | None = None,
     cpus_per_shard: float = 1.0,
+    sound_bank: str | None = None,
+    held_out_families: list[str] | None = None,
 ) -> dict:
     """Evaluates ``model`` on the split's episodes (the first ``limit``, default all) in
     ``shards`` Ray tasks; returns the mean metrics (`sasavan.metrics.summarize`) and every
-    episode's, in split order. ``max_episode_steps`` overrides the model card's step limit."""
+    episode's, in split order. ``max_episode_steps`` overrides the model card's step limit.
+    The sounds are the model's (`sasavan.policy.Policy.sound_options`: its card's sound bank
+    and held-out families, as ``sasavan-train eval`` uses them) unless ``sound_bank`` or
+    ``held_out_families`` say otherwise; ``sounds="unheard_family"`` runs the held-out
+    families."""
     import ray
 
     from sasavan.metrics import summarize
@@ -197,6 +204,10 @@ def evaluate_sharded(
         task["max_episode_steps"] = max_episode_steps
     if scenes_root is not None:
         task["scenes_root"] = str(scenes_root)
+    if sound_bank is not None:
+        task["sound_bank"] = sound_bank
+    if held_out_families is not None:
+        task["held_out_families"] = list(held_out_families)
     remote = ray.remote(num_cpus=cpus_per_shard)(_evaluate_shard)
     parts = ray.get([remote.remote(str(Path(model).resolve()), task, (i, shards), seed, limit) for i in range(shards)])
     episodes = sorted((e for part in parts for e in part), key=lambda e: e["episode"])

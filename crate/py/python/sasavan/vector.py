@@ -42,6 +42,9 @@ class AudioGoalVectorEnv(VectorEnv):
         scenes_root: str | None = None,
         threads: int | None = None,
         render_mode: str | None = None,
+        sound_bank: str = "embedded",
+        held_out_families: list[str] | None = None,
+        sound_seed: int = 0,
     ):
         if render_mode is not None:
             raise ValueError(f"render_mode: {render_mode!r} is not supported (none are)")
@@ -57,6 +60,9 @@ class AudioGoalVectorEnv(VectorEnv):
             max_episode_steps,
             None if scenes_root is None else str(scenes_root),
             threads,
+            sound_bank,
+            None if held_out_families is None else [str(f) for f in held_out_families],
+            int(sound_seed),
         )
         self.num_envs = int(num_envs)
         self.single_observation_space = observation_space(self._native.spaces)
