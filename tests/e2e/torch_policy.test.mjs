@@ -38,6 +38,21 @@ try {
     return a && { label: a.label, kind: a.kind, checked: a.checked, model: a.info.card?.model, parameters: a.info.card?.parameters, notes: a.info.card?.notes ?? '' };
   });
   check(info?.kind === 'policy' && info.checked && info.model === 'av_nav', 'it is listed as a checked policy and its embedded model card is read', JSON.stringify(info));
+  // Its card lists the 73 training sounds of the embedded bank (read from the envs it trained on),
+  // so every embedded sound gets a heard / unheard mark for it, following the bank's split.
+  const marks = await page.evaluate(() => {
+    const a = window.sasavan.agents.find((x) => x.key === 'torch_ppo_tiny.onnx');
+    const train = new Set(a.info.train_sounds ?? []);
+    const out = { train: train.size, heard: 0, unheard: 0, wrong: [] };
+    for (const s of window.sasavan.sounds.filter((x) => x.origin === 'embedded')) {
+      const tag = document.querySelector(`#sound-list label[data-name="${CSS.escape(s.name)}"] .tag[data-model="${CSS.escape(a.label)}"]`);
+      const mark = tag && ['heard', 'unheard', 'unknown'].find((c) => tag.classList.contains(c));
+      const want = s.split === 'train' ? 'heard' : 'unheard';
+      if (mark === want && train.has(s.name) === (want === 'heard')) out[want]++; else out.wrong.push(`${s.name}:${s.split}:${mark}`);
+    }
+    return out;
+  });
+  check(marks.train === 73 && marks.wrong.length === 0 && marks.heard === 73 && marks.unheard > 0, 'its card\'s training sounds mark every embedded sound heard or unheard for it', `${marks.train} training sounds; ${marks.heard} heard, ${marks.unheard} unheard${marks.wrong.length ? `; wrong: ${marks.wrong.slice(0, 5).join(', ')}` : ''}`);
 
   // Only the PyTorch policy and the oracle: the fixture policies are unchecked.
   for (const label of ['AV-Nav (tiny fixture)', 'SA² + AV-Nav (tiny fixture)']) {

@@ -456,10 +456,21 @@ def model_card(ckpt: dict, model: AvNavPolicy, notes: str) -> dict:
         "updates": ckpt["update"],
         "wall_clock_s": float(ckpt["wall_clock_s"]),
         "git_commit": None,
-        "sound_split": {"train": [], "val": [], "episode_sources": [f"scenes/episodes/{args['family']}/train.json.gz"]},
+        "sound_split": sound_split(args["family"]),
         "parameters": parameter_count(model),
         "metrics": metrics,
         "notes": notes,
+    }
+
+
+def sound_split(family: str) -> dict:
+    """The card's training and validation sound categories, read from the envs the run trained
+    and validated on (the embedded bank), so the viewer marks each sound heard or unheard."""
+    categories = lambda **task: sorted({s for s in sasavan.AudioGoalEnv(family=family, **task).episode_sounds if s})  # noqa: E731
+    return {
+        "train": categories(split="train"),
+        "val": categories(split="val", sounds="unheard"),
+        "episode_sources": [f"scenes/episodes/{family}/train.json.gz", f"scenes/episodes/{family}/val_unheard.json.gz"],
     }
 
 
