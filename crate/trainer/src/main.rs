@@ -13,6 +13,24 @@ use sasavan_trainer::{bench, collect, data, probe, publish, study, TrainConfig};
 use sasavan_vec_env::layout;
 use std::path::PathBuf;
 
+/// `print!` that never panics: once stdout is closed (`sasavan-train eval … | head -1`) the rest
+/// of the output is dropped and the command finishes its work; `println!` would panic on the
+/// broken pipe and skip the files still to be written.
+macro_rules! say_text {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let mut out = std::io::stdout().lock();
+        let _ = out.write_fmt(format_args!($($arg)*)).and_then(|()| out.flush());
+    }};
+}
+
+/// `println!` that never panics (see [`say_text!`]).
+macro_rules! say {
+    ($($arg:tt)*) => {
+        say_text!("{}\n", format_args!($($arg)*))
+    };
+}
+
 #[derive(Parser)]
 #[command(name = "sasavan-train", about = "PPO training of the AV-Nav policy with the SA² heads")]
 struct Cli {
@@ -274,7 +292,9 @@ struct StderrLog;
 
 impl Log for StderrLog {
     fn line(&self, text: &str) {
-        eprintln!("{text}");
+        use std::io::Write as _;
+        // A closed stderr (`2>&1 | head`) must not stop a training or an evaluation either.
+        let _ = writeln!(std::io::stderr().lock(), "{text}");
     }
 }
 
@@ -308,7 +328,7 @@ fn main() -> Result<()> {
                 export_at_end: true,
             };
             let summary = run_training(cfg, &options)?;
-            println!("{}", serde_json::to_string(&summary)?);
+            say!("{}", serde_json::to_string(&summary)?);
         }
         Command::Eval {
             model,
@@ -352,10 +372,12 @@ fn main() -> Result<()> {
                 },
             };
             let report = eval::evaluate_request(policy.as_mut(), &cfg, &request, &log)?;
-            print!("{}", eval::format_report(&report));
             if let Some(out) = &out {
                 write_atomic(out, &serde_json::to_vec_pretty(&report)?)?;
-                println!("wrote the report and {} trajectories to {}", report.records.len(), out.display());
+            }
+            say_text!("{}", eval::format_report(&report));
+            if let Some(out) = &out {
+                say!("wrote the report and {} trajectories to {}", report.records.len(), out.display());
             }
         }
         Command::Export { checkpoint, run, budget_updates, out, index, notes } => {
@@ -366,14 +388,14 @@ fn main() -> Result<()> {
             };
             let published = publish::publish(what, &out, &notes, index.as_deref())?;
             if let Some(chosen) = &published.selection {
-                println!(
+                say!(
                     "selected {} (update {}) by validation SPL, then SoftSPL{}",
                     chosen.file.display(),
                     chosen.update,
                     budget_updates.map_or(String::new(), |b| format!(", among updates ≤ {b}"))
                 );
             }
-            println!(
+            say!(
                 "wrote {} ({} parameters, {:.1} MB) and {}",
                 out.display(),
                 published.card.parameters,
@@ -381,7 +403,7 @@ fn main() -> Result<()> {
                 publish::card_path(&out).display()
             );
             if let (Some(index), Some(idx)) = (&index, &published.index) {
-                println!("{} lists {} models", index.display(), idx.models.len());
+                say!("{} lists {} models", index.display(), idx.models.len());
             }
         }
         Command::Results {
@@ -436,7 +458,7 @@ fn main() -> Result<()> {
             };
             let started = std::time::Instant::now();
             let written = collect::collect(&options)?;
-            println!(
+            say!(
                 "wrote {} results files in {:.0} s; render them with `sasavan results render`",
                 written.len(),
                 started.elapsed().as_secs_f64()
@@ -445,7 +467,7 @@ fn main() -> Result<()> {
         Command::Probe { config, train_episodes, eval_episodes, eval_split, epochs, seed } => {
             let request = probe::ProbeRequest { config, train_episodes, eval_episodes, eval_split, epochs, seed };
             let report = probe::run(&request, &log)?;
-            println!("{}", serde_json::to_string(&report)?);
+            say!("{}", serde_json::to_string(&report)?);
         }
         Command::Study { run, figure, out } => {
             let runs = run
@@ -455,7 +477,7 @@ fn main() -> Result<()> {
             let table = study::table(&runs);
             match out {
                 Some(path) => write_atomic(&path, table.as_bytes())?,
-                None => print!("{table}"),
+                None => say_text!("{table}"),
             }
             if let Some(path) = figure {
                 let png = study::figure_png(&runs).map_err(anyhow::Error::msg)?;
@@ -466,7 +488,7 @@ fn main() -> Result<()> {
         Command::Bench { updates, preset, config, data } => {
             let request = bench::BenchRequest { configs: config, presets: preset, updates, data };
             let report = bench::run(&request, &log)?;
-            println!("{}", serde_json::to_string(&report)?);
+            say!("{}", serde_json::to_string(&report)?);
         }
     }
     Ok(())
