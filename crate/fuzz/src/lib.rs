@@ -112,6 +112,10 @@ pub fn install_quiet_panic_hook() {
 }
 
 /// Runs `f(input)`; `Err` is the panic's message, or says the input was slow.
+///
+/// A run over [`SLOW_INPUT`] is timed [`SLOW_RETRIES`] more times and the input counts as slow
+/// only when every run was: on a busy machine (the fuzzer shares two cores with trainings) the
+/// scheduler can stall one run, and an input that decodes in milliseconds once took 1.15 s.
 pub fn run_one(f: fn(&[u8]), input: &[u8]) -> Result<Duration, String> {
     LAST_PANIC.with(|p| *p.borrow_mut() = None);
     let t = Instant::now();
@@ -119,10 +123,30 @@ pub fn run_one(f: fn(&[u8]), input: &[u8]) -> Result<Duration, String> {
     let took = t.elapsed();
     match outcome {
         Err(_) => Err(LAST_PANIC.with(|p| p.borrow_mut().take()).unwrap_or_else(|| "panicked".into())),
-        Ok(()) if took > SLOW_INPUT => Err(format!("slow input: {:.2} s (limit {:.0} s)", took.as_secs_f64(), 1.0)),
+        Ok(()) if took > SLOW_INPUT => {
+            let mut fastest = took;
+            for _ in 0..SLOW_RETRIES {
+                let t = Instant::now();
+                // The first run did not panic, and the targets are deterministic.
+                let _ = catch_unwind(AssertUnwindSafe(|| f(input)));
+                fastest = fastest.min(t.elapsed());
+                if fastest <= SLOW_INPUT {
+                    return Ok(fastest);
+                }
+            }
+            Err(format!(
+                "slow input: {:.2} s at best of {} runs (limit {:.0} s)",
+                fastest.as_secs_f64(),
+                SLOW_RETRIES + 1,
+                SLOW_INPUT.as_secs_f64()
+            ))
+        }
         Ok(()) => Ok(took),
     }
 }
+
+/// How many more times a slow input is timed before it counts as a finding.
+pub const SLOW_RETRIES: u32 = 2;
 
 /// FNV-1a of the input, for finding file names.
 fn fnv1a(bytes: &[u8]) -> u64 {

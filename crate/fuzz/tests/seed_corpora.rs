@@ -94,3 +94,23 @@ fn the_committed_seeds_are_valid_files() {
         sasavan_policy::ModelIndex::from_json(&text(b)?, n).map(drop).map_err(|e| e.to_string())
     });
 }
+
+#[test]
+fn an_input_slow_once_is_not_a_finding_but_one_slow_every_time_is() {
+    use std::sync::atomic::{AtomicU32, Ordering};
+    use std::time::Duration;
+    static CALLS: AtomicU32 = AtomicU32::new(0);
+    // Stalls on its first call only, as a run the scheduler held up.
+    fn stalls_once(_: &[u8]) {
+        if CALLS.fetch_add(1, Ordering::SeqCst) == 0 {
+            std::thread::sleep(sasavan_fuzz::SLOW_INPUT + Duration::from_millis(50));
+        }
+    }
+    fn always_slow(_: &[u8]) {
+        std::thread::sleep(sasavan_fuzz::SLOW_INPUT + Duration::from_millis(50));
+    }
+    assert!(sasavan_fuzz::run_one(stalls_once, b"x").is_ok());
+    assert_eq!(CALLS.load(Ordering::SeqCst), 2, "timed again once, and fast then");
+    let slow = sasavan_fuzz::run_one(always_slow, b"x").expect_err("slow every time");
+    assert!(slow.starts_with("slow input") && slow.contains("best of 3 runs"), "{slow}");
+}
