@@ -1,5 +1,5 @@
-//! Native vectorised environments: N [`AudioGoalEnv`]s stepped in parallel on persistent worker
-//! threads. (The simulator itself has no threads so it runs in the browser; this crate is native
+//! Native vectorised environments: N [`AudioGoalEnv`]s (or AV-WaN's [`WaypointEnv`]s, any
+//! [`SteppableEnv`]) stepped in parallel on persistent worker threads. (The simulator itself has no threads so it runs in the browser; this crate is native
 //! only.)
 //!
 //! ## Auto-reset mode: same step
@@ -15,35 +15,111 @@ pub mod layout;
 
 use sasavan_sim::agent::Action;
 use sasavan_sim::env::{AudioGoalEnv, Observation, StepInfo};
+use sasavan_sim::waypoint::{Waypoint, WaypointEnv, WaypointInfo, WaypointObservation};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::mpsc::{channel, Receiver, Sender};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 
-/// One env's result of a vectorised step.
+/// An environment the workers can step: the primitive [`AudioGoalEnv`] or AV-WaN's
+/// [`WaypointEnv`] (one waypoint per step). The vectorised machinery (claiming, auto-reset,
+/// panics as errors) is the same for both.
+pub trait SteppableEnv: Send + 'static {
+    type Action: Copy + Send + Sync + 'static;
+    type Observation: Send + 'static;
+    type Info: Send + 'static;
+    /// Starts the next episode; a seed re-seeds the env.
+    fn reset(&mut self, seed: Option<u64>) -> (Self::Observation, Self::Info);
+    /// One step of the env's own action space.
+    fn step(&mut self, action: Self::Action) -> EnvStep<Self::Observation, Self::Info>;
+}
+
+/// One env's step, as [`SteppableEnv::step`] returns it.
 #[derive(Clone, Debug)]
-pub struct VecStepResult {
-    pub observation: Observation,
+pub struct EnvStep<O, I> {
+    pub observation: O,
     pub reward: f32,
     pub terminated: bool,
     pub truncated: bool,
-    pub info: StepInfo,
-    /// The finished episode's last info (with `episode_metrics`), when this step ended one.
-    pub final_info: Option<StepInfo>,
-    pub final_observation: Option<Observation>,
+    pub info: I,
 }
 
+impl SteppableEnv for AudioGoalEnv {
+    type Action = Action;
+    type Observation = Observation;
+    type Info = StepInfo;
+    fn reset(&mut self, seed: Option<u64>) -> (Observation, StepInfo) {
+        AudioGoalEnv::reset(self, seed)
+    }
+    fn step(&mut self, action: Action) -> EnvStep<Observation, StepInfo> {
+        let r = AudioGoalEnv::step(self, action);
+        EnvStep {
+            observation: r.observation,
+            reward: r.reward,
+            terminated: r.terminated,
+            truncated: r.truncated,
+            info: r.info,
+        }
+    }
+}
+
+/// One step is one waypoint (up to 10 primitive steps); its reward is their sum.
+impl SteppableEnv for WaypointEnv {
+    type Action = Waypoint;
+    type Observation = WaypointObservation;
+    type Info = WaypointInfo;
+    fn reset(&mut self, seed: Option<u64>) -> (WaypointObservation, WaypointInfo) {
+        WaypointEnv::reset(self, seed)
+    }
+    fn step(&mut self, action: Waypoint) -> EnvStep<WaypointObservation, WaypointInfo> {
+        let r = self.step_waypoint(action);
+        EnvStep {
+            observation: r.observation,
+            reward: r.reward,
+            terminated: r.terminated,
+            truncated: r.truncated,
+            info: r.info,
+        }
+    }
+}
+
+/// One env's result of a vectorised step.
+#[derive(Clone, Debug)]
+pub struct VecStepResult<O = Observation, I = StepInfo> {
+    pub observation: O,
+    pub reward: f32,
+    pub terminated: bool,
+    pub truncated: bool,
+    pub info: I,
+    /// The finished episode's last info (with `episode_metrics`), when this step ended one.
+    pub final_info: Option<I>,
+    pub final_observation: Option<O>,
+}
+
+/// A vectorised step's result for env type `E`.
+pub type VecStepOf<E> = VecStepResult<<E as SteppableEnv>::Observation, <E as SteppableEnv>::Info>;
+/// What a reset gives for env type `E`: the first observation and info of its episode.
+pub type ResetOf<E> = (<E as SteppableEnv>::Observation, <E as SteppableEnv>::Info);
+
 /// What every worker does with the envs it claims in one call.
-#[derive(Clone)]
-enum Job {
+enum Job<A> {
     Reset(Option<u64>),
-    Step(Arc<[Action]>),
+    Step(Arc<[A]>),
+}
+
+impl<A> Clone for Job<A> {
+    fn clone(&self) -> Self {
+        match self {
+            Job::Reset(seed) => Job::Reset(*seed),
+            Job::Step(actions) => Job::Step(actions.clone()),
+        }
+    }
 }
 
 /// One call's work: the job, and the next env index not yet claimed by any worker.
-struct Command {
-    job: Job,
+struct Command<A> {
+    job: Job<A>,
     next_env: Arc<AtomicU32>,
 }
 
@@ -51,8 +127,8 @@ struct Command {
 /// reply on channels of their own, so each call reads only replies of its own kind.
 type Reply<T> = (u32, Result<T, String>);
 
-struct Worker {
-    commands: Sender<Command>,
+struct Worker<A> {
+    commands: Sender<Command<A>>,
     handle: Option<JoinHandle<()>>,
 }
 
@@ -65,10 +141,11 @@ struct Worker {
 /// claiming).
 /// Each env is stepped by exactly one worker per call and its result goes back to its index, so
 /// results do not depend on which worker took which env (tested against 1, 2 and 4 threads).
-pub struct VecEnv {
-    workers: Vec<Worker>,
-    reset_replies: Receiver<Reply<(Observation, StepInfo)>>,
-    step_replies: Receiver<Reply<VecStepResult>>,
+/// `VecEnv` alone is the primitive env's; `VecEnv<WaypointEnv>` steps AV-WaN's.
+pub struct VecEnv<E: SteppableEnv = AudioGoalEnv> {
+    workers: Vec<Worker<E::Action>>,
+    reset_replies: Receiver<Reply<ResetOf<E>>>,
+    step_replies: Receiver<Reply<VecStepOf<E>>>,
     num_envs: u32,
 }
 
@@ -85,7 +162,7 @@ pub enum VecEnvError {
     EnvPanicked(String),
 }
 
-fn step_one(env: &mut AudioGoalEnv, action: Action) -> VecStepResult {
+fn step_one<E: SteppableEnv>(env: &mut E, action: E::Action) -> VecStepOf<E> {
     let r = env.step(action);
     if r.terminated || r.truncated {
         let (observation, info) = env.reset(None);
@@ -112,15 +189,20 @@ fn step_one(env: &mut AudioGoalEnv, action: Action) -> VecStepResult {
 }
 
 /// The two reply channels' sending ends, which every worker holds.
-#[derive(Clone)]
-struct ReplySenders {
-    resets: Sender<Reply<(Observation, StepInfo)>>,
-    steps: Sender<Reply<VecStepResult>>,
+struct ReplySenders<E: SteppableEnv> {
+    resets: Sender<Reply<ResetOf<E>>>,
+    steps: Sender<Reply<VecStepOf<E>>>,
+}
+
+impl<E: SteppableEnv> Clone for ReplySenders<E> {
+    fn clone(&self) -> Self {
+        ReplySenders { resets: self.resets.clone(), steps: self.steps.clone() }
+    }
 }
 
 /// Runs `job` on env `index` (see [`guarded`]) and sends the reply on the job's channel; false
 /// when the `VecEnv` is gone.
-fn run_job(env: &Mutex<AudioGoalEnv>, index: u32, job: &Job, replies: &ReplySenders) -> bool {
+fn run_job<E: SteppableEnv>(env: &Mutex<E>, index: u32, job: &Job<E::Action>, replies: &ReplySenders<E>) -> bool {
     match job {
         Job::Reset(seed) => {
             let seed = seed.map(|s| s.wrapping_add(u64::from(index)));
@@ -151,21 +233,21 @@ fn guarded<E, T>(env: &Mutex<E>, index: u32, work: impl FnOnce(&mut E) -> T) -> 
     })
 }
 
-impl VecEnv {
+impl<E: SteppableEnv> VecEnv<E> {
     /// Puts `envs` behind `threads` workers (at most one per env).
-    pub fn new(envs: Vec<AudioGoalEnv>, threads: u32) -> Result<VecEnv, VecEnvError> {
+    pub fn new(envs: Vec<E>, threads: u32) -> Result<VecEnv<E>, VecEnvError> {
         if envs.is_empty() {
             return Err(VecEnvError::Empty);
         }
         let num_envs = envs.len() as u32;
         let threads = threads.clamp(1, num_envs);
-        let envs: Arc<[Mutex<AudioGoalEnv>]> = envs.into_iter().map(Mutex::new).collect();
+        let envs: Arc<[Mutex<E>]> = envs.into_iter().map(Mutex::new).collect();
         let (resets, reset_replies) = channel();
         let (steps, step_replies) = channel();
         let senders = ReplySenders { resets, steps };
         let mut workers = Vec::new();
         for t in 0..threads {
-            let (commands, command_rx) = channel::<Command>();
+            let (commands, command_rx) = channel::<Command<E::Action>>();
             let envs = envs.clone();
             let senders = senders.clone();
             let handle = std::thread::Builder::new()
@@ -192,7 +274,7 @@ impl VecEnv {
     }
 
     /// Hands `job` to every worker.
-    fn dispatch(&self, job: Job) -> Result<(), VecEnvError> {
+    fn dispatch(&self, job: Job<E::Action>) -> Result<(), VecEnvError> {
         let next_env = Arc::new(AtomicU32::new(0));
         for w in &self.workers {
             let command = Command { job: job.clone(), next_env: next_env.clone() };
@@ -226,13 +308,13 @@ impl VecEnv {
     }
 
     /// Resets every env; env `i` gets seed `seed + i` when a seed is given.
-    pub fn reset(&mut self, seed: Option<u64>) -> Result<Vec<(Observation, StepInfo)>, VecEnvError> {
+    pub fn reset(&mut self, seed: Option<u64>) -> Result<Vec<ResetOf<E>>, VecEnvError> {
         self.dispatch(Job::Reset(seed))?;
         self.gather(&self.reset_replies)
     }
 
     /// Steps every env with its action (same-step auto-reset, see the crate docs).
-    pub fn step(&mut self, actions: &[Action]) -> Result<Vec<VecStepResult>, VecEnvError> {
+    pub fn step(&mut self, actions: &[E::Action]) -> Result<Vec<VecStepOf<E>>, VecEnvError> {
         if actions.len() as u32 != self.num_envs {
             return Err(VecEnvError::WrongActionCount { expected: self.num_envs, got: actions.len() as u32 });
         }
@@ -241,7 +323,7 @@ impl VecEnv {
     }
 }
 
-impl Drop for VecEnv {
+impl<E: SteppableEnv> Drop for VecEnv<E> {
     fn drop(&mut self) {
         for w in &mut self.workers {
             // Closing the channel ends the worker loop.

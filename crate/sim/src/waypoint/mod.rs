@@ -9,7 +9,10 @@
 pub mod env;
 pub mod planner;
 
-pub use env::{WaypointEnv, WaypointEnvConfig, WaypointObservation, WaypointStepResult};
+pub use env::{
+    WaypointEnd, WaypointEnv, WaypointEnvConfig, WaypointExecution, WaypointInfo, WaypointObservation,
+    WaypointStepResult,
+};
 pub use planner::Planner;
 
 use serde::{Deserialize, Serialize};
