@@ -1,6 +1,7 @@
 //! `sasavan._native`: the Rust side of the `sasavan` Python package (crate/py/python/sasavan).
 //!
-//! It exposes the simulator's `AudioGoalEnv` ([`env::NativeEnv`]), the threaded `VecEnv`
+//! It exposes the simulator's `AudioGoalEnv` ([`env::NativeEnv`]), AV-WaN's `WaypointEnv`
+//! ([`waypoint::NativeWaypointEnv`]), the threaded `VecEnv`
 //! ([`vec_env::NativeVecEnv`], stepped without the GIL), the metrics and the ONNX policy
 //! runner. The Gymnasium classes, spaces and registration are Python (`sasavan.env`,
 //! `sasavan.vector`), where Gymnasium's users read them. Every Rust error becomes a Python
@@ -14,6 +15,7 @@ mod metrics;
 mod policy;
 mod reference;
 mod vec_env;
+mod waypoint;
 
 use pyo3::prelude::*;
 
@@ -21,6 +23,7 @@ use pyo3::prelude::*;
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<env::NativeEnv>()?;
     m.add_class::<vec_env::NativeVecEnv>()?;
+    m.add_class::<waypoint::NativeWaypointEnv>()?;
     m.add_class::<policy::Policy>()?;
     m.add_class::<convert::SharedTensor>()?;
     m.add_function(wrap_pyfunction!(metrics::episode_metrics, m)?)?;

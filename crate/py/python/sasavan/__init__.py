@@ -1,6 +1,7 @@
 """sasavan: the AudioGoal task (SoundSpaces) of the sasavan simulator under the Gymnasium API.
 
-Importing the package registers ``sasavan/AudioGoal-v0``::
+Importing the package registers ``sasavan/AudioGoal-v0`` and AV-WaN's waypoint version
+``sasavan/AudioGoalWaypoint-v0`` (`sasavan.waypoint`)::
 
     import gymnasium as gym
     import sasavan
@@ -19,8 +20,10 @@ from sasavan import metrics
 from sasavan.env import ACTIONS, AudioGoalEnv
 from sasavan.policy import Policy
 from sasavan.vector import AudioGoalVectorEnv
+from sasavan.waypoint import STOP_WAYPOINT, AudioGoalWaypointEnv
 
 ENV_ID = "sasavan/AudioGoal-v0"
+WAYPOINT_ENV_ID = "sasavan/AudioGoalWaypoint-v0"
 
 if ENV_ID not in gymnasium.registry:
     gymnasium.register(
@@ -28,5 +31,17 @@ if ENV_ID not in gymnasium.registry:
         entry_point="sasavan.env:AudioGoalEnv",
         vector_entry_point="sasavan.vector:AudioGoalVectorEnv",
     )
+if WAYPOINT_ENV_ID not in gymnasium.registry:
+    gymnasium.register(id=WAYPOINT_ENV_ID, entry_point="sasavan.waypoint:AudioGoalWaypointEnv")
 
-__all__ = ["ACTIONS", "ENV_ID", "AudioGoalEnv", "AudioGoalVectorEnv", "Policy", "metrics"]
+__all__ = [
+    "ACTIONS",
+    "ENV_ID",
+    "STOP_WAYPOINT",
+    "WAYPOINT_ENV_ID",
+    "AudioGoalEnv",
+    "AudioGoalVectorEnv",
+    "AudioGoalWaypointEnv",
+    "Policy",
+    "metrics",
+]
