@@ -12,6 +12,7 @@
 
 pub mod audio;
 pub mod consistency;
+pub mod evaluation;
 /// The panic hook, shared with the 3D module (both install it when they start).
 pub use sasavan_web_3d::panic_hook;
 pub mod models;
@@ -21,6 +22,7 @@ pub mod run;
 pub mod timing;
 pub mod world;
 
+pub use evaluation::Evaluation;
 pub use policy::WebPolicy;
 pub use run::Run;
 pub use world::World;

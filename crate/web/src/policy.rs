@@ -107,6 +107,14 @@ impl WebPolicy {
         .to_string()
     }
 
+    /// Whether this policy was trained on sound `name`: `true` when its model card lists it
+    /// among the training sounds, `false` when the card lists others, `undefined` when there is
+    /// no card or it lists none (an old or tiny card says nothing, which is not "unheard").
+    pub fn hears(&self, name: &str) -> Option<bool> {
+        let train = self.card.as_ref()?.train_sounds();
+        (!train.is_empty()).then(|| train.iter().any(|s| s == name))
+    }
+
     /// One raw step on caller-given inputs (the contract's flat tensors): `[logits…(4),
     /// value, location…(3), state…(S)]`. Used by the tests that compare wasm with native.
     pub fn raw_step(&self, depth: &[f32], spectrogram: &[f32], state: &[f32]) -> Result<Vec<f32>, JsError> {

@@ -19,8 +19,15 @@ use std::rc::Rc;
 use wasm_bindgen::prelude::*;
 
 enum Driver {
-    Policy { runner: Rc<RefCell<PolicyRunner>>, greedy: bool, rng: Pcg32, state: Vec<f32> },
+    Policy {
+        runner: Rc<RefCell<PolicyRunner>>,
+        greedy: bool,
+        rng: Pcg32,
+        state: Vec<f32>,
+    },
     Builtin(Box<dyn Agent + Send>),
+    /// The visitor at the keyboard: each action comes from [`Run::act`].
+    ByHand,
 }
 
 /// What the agent decided at the current observation.
@@ -118,6 +125,16 @@ impl Run {
         Ok(run)
     }
 
+    /// The episode's metrics once it has ended.
+    pub(crate) fn metrics(&self) -> Option<EpisodeMetrics> {
+        self.metrics
+    }
+
+    /// The sound the episode plays (a library name).
+    pub(crate) fn sound_name(&self) -> Option<&str> {
+        self.sound.as_deref()
+    }
+
     fn think(&mut self) -> Result<(), JsError> {
         let t = timing::now_ms();
         self.decision = match &mut self.driver {
@@ -154,6 +171,8 @@ impl Run {
             Driver::Builtin(agent) => {
                 Decision { action: Some(agent.act(&self.observation, &self.info)), ..Decision::default() }
             }
+            // No decision until a key is pressed.
+            Driver::ByHand => Decision::default(),
         };
         self.decision.policy_ms = timing::now_ms() - t;
         self.policy_ms_total += self.decision.policy_ms;
@@ -194,14 +213,39 @@ impl Run {
         Run::build(world, episode, sound, config, Driver::Builtin(a))
     }
 
+    /// The visitor walking the episode by hand ([`Run::act`]), on the standard task (the same
+    /// env config, metrics and step limit the built-in agents are scored on).
+    pub fn by_hand(world: &World, episode: u32, sound: Option<String>) -> Result<Run, JsError> {
+        Run::build(world, episode, sound, EnvConfig::default(), Driver::ByHand)
+    }
+
+    /// Whether this run waits for [`Run::act`] (a by-hand run) instead of deciding itself.
+    pub fn by_hand_run(&self) -> bool {
+        matches!(self.driver, Driver::ByHand)
+    }
+
+    /// Takes `action` (`STOP`, `MOVE_FORWARD`, `TURN_LEFT`, `TURN_RIGHT`) in a by-hand run and
+    /// returns the new [`Run::frame_json`]; the metrics come with the frame of the STOP (or
+    /// of the step limit). An error for any other run or action name.
+    pub fn act(&mut self, action: &str) -> Result<String, JsError> {
+        if !self.by_hand_run() {
+            return Err(JsError::new("act: only a by-hand run takes its actions from the page"));
+        }
+        let action = Action::ALL.into_iter().find(|a| a.name() == action).ok_or_else(|| {
+            JsError::new(&format!("act: unknown action \"{action}\" (STOP, MOVE_FORWARD, TURN_LEFT, TURN_RIGHT)"))
+        })?;
+        self.decision.action = Some(action);
+        self.step()
+    }
+
     pub fn done(&self) -> bool {
         self.metrics.is_some()
     }
 
     /// Takes the decided action; returns [`Run::frame_json`] of the new state. A finished run
-    /// stays finished.
+    /// stays finished, and a by-hand run with no key pressed stays where it is.
     pub fn step(&mut self) -> Result<String, JsError> {
-        if self.metrics.is_some() {
+        if self.metrics.is_some() || self.decision.action.is_none() && self.by_hand_run() {
             return Ok(self.frame_json());
         }
         let action = self.decision.action.unwrap_or(Action::Stop);
@@ -230,7 +274,7 @@ impl Run {
     /// Steps until the episode ends (at most `max_steps`); returns the final frame.
     pub fn run_to_end(&mut self, max_steps: u32) -> Result<String, JsError> {
         for _ in 0..max_steps {
-            if self.metrics.is_some() {
+            if self.metrics.is_some() || self.by_hand_run() {
                 break;
             }
             self.step()?;
