@@ -110,3 +110,33 @@ export async function sidewaysOverflow(page, selectors) {
     return out;
   }, selectors);
 }
+
+/** Opens the viewer at `url` and waits until it has started (or shown an error); returns the
+ * error text or '' . */
+export async function openViewer(page, url, timeout = 60000) {
+  // A fresh load even when only the hash differs from the page's URL.
+  await page.goto('about:blank');
+  await page.goto(url);
+  await page.waitForFunction(() => document.body.dataset.ready === '1' || !document.getElementById('error').hidden, null, { timeout });
+  return page.evaluate(() => (!document.getElementById('error').hidden && document.getElementById('error-text').textContent) || '');
+}
+
+/** Clicks the single-task map on navigation node `node` of the scene on screen. */
+export async function clickMapNode(page, node) {
+  const at = await page.evaluate(async (node) => {
+    const { makeTransform } = await import('./js/map.js');
+    const s = window.sasavan;
+    const c = document.getElementById('map');
+    const [cx, cy] = makeTransform(s.map, c.width, c.height).toCanvas(s.map.nodes[node]);
+    const r = c.getBoundingClientRect();
+    return { x: cx * r.width / c.width, y: cy * r.height / c.height };
+  }, node);
+  // Relative to the canvas, so Playwright scrolls it into view first.
+  await page.locator('#map').click({ position: at });
+}
+
+/** The runs on screen: key → {step, done, trajectory (array), metrics}. */
+export async function runsOnScreen(page) {
+  return page.evaluate(() => Object.fromEntries(window.sasavan.runs.map((r) => [r.agent.key,
+    { step: r.frame.step, done: r.frame.done, trajectory: Array.from(r.trajectory), metrics: r.frame.metrics }])));
+}

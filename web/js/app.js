@@ -3,7 +3,9 @@
 // Everything simulated runs in the wasm module (crate/web); this file only drives and draws.
 
 import init, * as wasm from '../pkg/sasavan_web.js';
-import { drawTask, makeTransform, palette } from './map.js';
+import { drawTask, makeTransform, palette, YOU_SLOT } from './map.js';
+import { LiveSound } from './live.js';
+import { readLink, writeLink } from './link.js';
 import { drawDepth, drawSpectrograms, drawCompass, drawProbs } from './panels.js';
 import { setupView3d } from './view3d.js';
 import { loadPack, ensureSounds, heardClass, heardText, heardTags, PACK_BASE } from './sounds.js';
@@ -197,6 +199,7 @@ function renderSelectedAgent() {
     if (!a.checked) return;
     const o = document.createElement('option'); o.value = i; o.textContent = a.label; sel.append(o);
   });
+  if (youRun()) { const o = document.createElement('option'); o.value = 'you'; o.textContent = YOU.label; sel.append(o); }
   if ([...sel.options].some((o) => o.value === prev)) sel.value = prev;
 }
 $('selected-agent').onchange = () => drawAll();
@@ -290,7 +293,8 @@ $('model-file').onchange = guarded(async (e) => {
 });
 
 // ---------------------------------------------------------------- scenes and tasks
-async function loadDataset() {
+/** Lists the scenes of the family and split picked; loads `scene` when it is one, else the first. */
+async function loadDataset(scene) {
   const family = $('family').value, split = $('split').value;
   const bytes = await fetchBytes(datasetPath(family, split));
   const scenes = JSON.parse(wasm.dataset_scenes_json(bytes, datasetPath(family, split)));
@@ -299,6 +303,8 @@ async function loadDataset() {
   for (const s of scenes) {
     const o = document.createElement('option'); o.value = s.scene_id; o.textContent = `${s.scene_id} (${s.episodes} episodes)`; sel.append(o);
   }
+  if (scene && scenes.some((s) => s.scene_id === scene)) sel.value = scene;
+  else if (scene) showError(`link: no scene "${scene}" in ${datasetPath(family, split)}`);
   await loadScene();
 }
 
@@ -311,6 +317,8 @@ async function loadScene() {
 }
 
 async function setWorld(world) {
+  endWalk();
+  state.sceneFromFile = null;
   state.world = world;
   state.map = JSON.parse(world.map_json());
   await refreshEpisodes(0);
@@ -332,6 +340,7 @@ async function refreshEpisodes(select) {
 async function selectEpisode() {
   const e = state.episodes[Number($('episode').value)];
   if (!e) return;
+  endWalk();
   state.task = { ...e, shortestPath: state.world.shortest_path(e.index) };
   await prepareSounds([e.sound, $('sound').value]);
   const s = state.sounds.find((x) => x.name === e.sound);
@@ -353,6 +362,7 @@ $('scene-file').onchange = guarded(async (e) => {
   // Errors (malformed JSON, a bad field) are thrown here and shown; the current scene stays.
   const world = new wasm.World(new Uint8Array(await f.arrayBuffer()), f.name);
   await setWorld(world);
+  state.sceneFromFile = f.name;
   status(`loaded scene ${f.name}: place start and goal on the map`);
   state.placing = 'start';
 });
@@ -378,10 +388,11 @@ $('map').onclick = guarded(async (ev) => {
 });
 
 // ---------------------------------------------------------------- runs
+/** Frees the agents' runs; the visitor's walk (if any) stays on screen beside the next ones. */
 function clearRuns() {
   pause();
-  for (const r of state.runs) r.run.free();
-  state.runs = [];
+  for (const r of state.runs) if (r.agent.kind !== 'you') r.run.free();
+  state.runs = state.runs.filter((r) => r.agent.kind === 'you');
   renderRunTable();
 }
 
@@ -403,21 +414,26 @@ function startRuns() {
     const frame = JSON.parse(run.frame_json());
     state.runs.push({ agent, run, frame, trajectory: run.trajectory(), slot: agent.slot });
   }
+  state.stepCount = 0;
   drawAll();
   if (state.timings.firstFrameMs === null) state.timings.firstFrameMs = performance.now();
 }
 
-function stepRuns() {
+/** One step of every agent still running; returns whether any is still running after it. */
+function stepRuns({ draw = true } = {}) {
   let active = false;
+  let stepped = false;
   for (const r of state.runs) {
-    if (r.frame.done) continue;
+    if (r.frame.done || r.agent.kind === 'you') continue;
+    stepped = true;
     r.frame = JSON.parse(r.run.step());
     r.trajectory = r.run.trajectory();
     if (r.agent.kind === 'policy') state.timings.policy.push(r.frame.policy_ms);
     state.timings.env.push(r.frame.env_ms);
     active ||= !r.frame.done;
   }
-  drawAll();
+  if (stepped) state.stepCount++;
+  if (draw) drawAll();
   return active;
 }
 
@@ -443,14 +459,193 @@ $('pause').onclick = () => pause();
 $('step').onclick = guarded(async () => { pause(); if (!state.runs.length) startRuns(); else stepRuns(); });
 $('speed').oninput = () => { $('speed-label').textContent = $('speed').value; };
 
+// ---------------------------------------------------------------- walk it yourself
+// A by-hand run (crate/web Run.by_hand) on the task on screen: the keys choose its actions,
+// the simulator steps and scores it like any agent (its SR / SPL / SNA come with the STOP's
+// frame), the panels show what it sees and hears, and its binaural sound loops at its pose.
+const YOU = { key: 'you', label: 'You (keyboard)', kind: 'you', slot: YOU_SLOT };
+const KEYS = {
+  ArrowUp: 'MOVE_FORWARD', w: 'MOVE_FORWARD', W: 'MOVE_FORWARD',
+  ArrowLeft: 'TURN_LEFT', a: 'TURN_LEFT', A: 'TURN_LEFT',
+  ArrowRight: 'TURN_RIGHT', d: 'TURN_RIGHT', D: 'TURN_RIGHT',
+  ' ': 'STOP',
+};
+const live = new LiveSound();
+/** Your actions in the link, one letter each. */
+const ACTION_LETTERS = { MOVE_FORWARD: 'F', TURN_LEFT: 'L', TURN_RIGHT: 'R', STOP: 'S' };
+function youRun() { return state.runs.find((r) => r.agent.kind === 'you') || null; }
+/** The sound you hear: the picked one, the episode's, or (a placed task plays none) the first. */
+function walkSound() { return currentSound() || state.sounds.find((s) => s.loaded)?.name || null; }
+
+function startWalk() {
+  if (!state.task) throw new Error('pick or place an episode first');
+  endWalk();
+  const sound = walkSound();
+  const run = wasm.Run.by_hand(state.world, state.task.index, sound || undefined);
+  const r = { agent: YOU, run, frame: JSON.parse(run.frame_json()), trajectory: run.trajectory(), slot: YOU_SLOT, sound, actions: '' };
+  state.runs.push(r);
+  state.walkRenders = 0;
+  state.youSound = null;
+  renderSelectedAgent();
+  $('selected-agent').value = 'you';
+  $('walk').textContent = '■ End walk';
+  $('walk-result').textContent = 'walking: ↑/W forward, ←/A and →/D turn, space STOP';
+  drawAll();
+  renderYouSound();
+}
+
+function endWalk() {
+  const r = youRun();
+  live.stop();
+  if (!r) return;
+  r.run.free();
+  state.runs = state.runs.filter((x) => x !== r);
+  $('walk').textContent = '🚶 Walk it yourself';
+  $('walk-result').textContent = '';
+  renderSelectedAgent();
+}
+
+function youAct(action) {
+  const r = youRun();
+  if (!r || r.frame.done) return;
+  r.frame = JSON.parse(r.run.act(action));
+  r.actions += ACTION_LETTERS[action];
+  r.trajectory = r.run.trajectory();
+  drawAll();
+  if (r.frame.done) {
+    const m = r.frame.metrics;
+    $('walk-result').textContent = `You: success ${fmt(m.success, 0)} · SPL ${fmt(m.spl)} · SNA ${fmt(m.sna)} · ${r.frame.step} actions (the simulator's metrics, as the agents are scored)`;
+    live.stop();
+    status('your walk ended; press ⟲ Run to see the agents on the same task beside your path');
+  } else {
+    renderYouSound();
+  }
+}
+
+/** Renders the binaural sound at your pose (only the latest pose when keys come faster). */
+function renderYouSound() {
+  if (state.walkSoundPending) { state.walkSoundPending = 'again'; return; }
+  state.walkSoundPending = true;
+  setTimeout(guarded(async () => {
+    try {
+      const r = youRun();
+      if (!r || r.frame.done || !r.sound || !$('walk-sound').checked) return;
+      await prepareSounds([r.sound]);
+      const both = state.world.binaural(state.task.index, r.sound, 0, r.frame.node, r.frame.quarter_turns, RATE);
+      const n = both.length / 2;
+      const channels = [both.slice(0, n), both.slice(n)];
+      live.play(channels, RATE);
+      const rms = channels.map((c) => Math.sqrt(c.reduce((a, v) => a + v * v, 0) / Math.max(1, c.length)));
+      state.walkRenders = (state.walkRenders || 0) + 1;
+      state.youSound = { name: r.sound, node: r.frame.node, quarter_turns: r.frame.quarter_turns, samples: n, rms, renders: state.walkRenders, context: live.ctx.state };
+    } finally {
+      const again = state.walkSoundPending === 'again';
+      state.walkSoundPending = false;
+      if (again) renderYouSound();
+    }
+  }), 0);
+}
+
+$('walk').onclick = guarded(async () => {
+  // Off the button, so that space is STOP and not another click on it.
+  $('walk').blur();
+  if (youRun()) endWalk(); else startWalk();
+});
+$('walk-sound').onchange = () => { if ($('walk-sound').checked) renderYouSound(); else live.stop(); };
+document.addEventListener('keydown', (e) => {
+  const action = KEYS[e.key];
+  if (!action || !youRun() || e.ctrlKey || e.metaKey || e.altKey) return;
+  if (e.target.closest?.('input, select, textarea')) return;
+  e.preventDefault();
+  try { youAct(action); } catch (err) { showError(err?.message ?? err); }
+});
+
+// ---------------------------------------------------------------- shareable link (link.js)
+/** What the link holds, read from the page. */
+function currentView() {
+  const t = state.task;
+  const placed = t && t.source === '(placed on the map)'
+    ? { startNode: t.start_node, quarterTurns: Math.round(t.start_deg / 90) % 4, goalNode: t.goal_node, heightM: t.source_height_m }
+    : null;
+  return {
+    family: $('family').value, split: $('split').value, scene: state.map?.name ?? $('scene').value,
+    episode: t && !placed ? t.index : null, placed,
+    sound: $('sound').value,
+    agents: state.agents.filter((a) => a.checked).map((a) => a.key),
+    seed: Math.max(0, Math.floor(Number($('seed').value) || 0)), greedy: $('greedy').checked,
+    tab: state.tab || 'single', step: state.stepCount || 0,
+    you: youRun()?.actions || '',
+  };
+}
+function linkHash() { return writeLink(currentView()); }
+/** Keeps the URL's hash on what is shown (at most every 300 ms: browsers throttle history calls). */
+function updateLink() {
+  if (document.body.dataset.ready !== '1' || state.linkTimer) return;
+  state.linkTimer = setTimeout(() => {
+    state.linkTimer = null;
+    history.replaceState(null, '', state.sceneFromFile ? location.pathname + location.search : linkHash());
+    state.lastHash = location.hash;
+  }, 300);
+}
+// A link pasted into this tab's address bar (only the hash changes): show that view.
+window.addEventListener('hashchange', () => { if (location.hash !== state.lastHash) location.reload(); });
+$('copy-link').onclick = guarded(async () => {
+  if (state.sceneFromFile) throw new Error(`a scene loaded from a file (${state.sceneFromFile}) cannot be put in a link: the link names scenes the page serves`);
+  const url = location.href.split('#')[0] + linkHash();
+  $('link-text').value = url;
+  $('link-text').hidden = false;
+  $('link-text').select();
+  try { await navigator.clipboard.writeText(url); status('link copied'); } catch { status('link selected: copy it with Ctrl+C'); }
+});
+
+/** Restores the view a link holds (after the default start): agents, sound, task, runs, step, tab. */
+async function applyLink(link) {
+  if (link.agents) {
+    for (const a of state.agents) a.checked = false;
+    for (const key of link.agents) {
+      const a = state.agents.find((x) => x.key === key);
+      if (!a) { showError(`link: no agent "${key}" here (models from ${MODELS_INDEX})`); continue; }
+      await ensurePolicy(a);
+      a.checked = true;
+    }
+  }
+  renderAgents();
+  if (link.sound) {
+    if (![...$('sound').options].some((o) => o.value === link.sound)) showError(`link: no sound "${link.sound}" here`);
+    else { $('sound').value = link.sound; await prepareSounds([link.sound]); showSoundInfo(); }
+  }
+  if (link.placed) {
+    const p = link.placed;
+    await refreshEpisodes(state.world.place_episode(p.startNode, p.quarterTurns, p.goalNode, p.heightM));
+  } else if (link.episode != null) {
+    if (!state.episodes[link.episode]) throw new Error(`link: ${state.map.name} has no episode ${link.episode}`);
+    $('episode').value = link.episode;
+    await selectEpisode();
+  } else {
+    startRuns();
+  }
+  while (state.stepCount < link.step && stepRuns({ draw: false }));
+  if (link.you) {
+    startWalk();
+    for (const c of link.you) {
+      const action = Object.keys(ACTION_LETTERS).find((k) => ACTION_LETTERS[k] === c);
+      if (action) youAct(action);
+    }
+  }
+  drawAll();
+  if (link.tab) document.querySelector(`.tabs button[data-tab="${CSS.escape(link.tab)}"]`)?.click();
+}
+
 // ---------------------------------------------------------------- drawing
 function selectedRun() {
-  const i = Number($('selected-agent').value);
-  return state.runs.find((r) => r.slot === i) || state.runs[0];
+  const v = $('selected-agent').value;
+  if (v === 'you') return youRun() || state.runs[0];
+  return state.runs.find((r) => r.slot === Number(v) && r.agent.kind !== 'you') || state.runs[0];
 }
 
 function drawAll() {
   if (!state.map) return;
+  updateLink();
   drawTask($('map'), state.map, state.task, state.runs);
   $('legend').innerHTML = '<span class="swatch" style="background:#ffd60a"></span>start <span class="swatch" style="background:#e3262b"></span>goal <span class="swatch" style="background:#2ca02c"></span>shortest path ' +
     state.runs.map((r) => `<span class="swatch" style="background:${agentSlotColour(r.slot)}"></span>${r.agent.label} (dark → light = early → late)`).join(' ');
@@ -544,6 +739,8 @@ for (const b of document.querySelectorAll('.tabs button')) {
   b.onclick = () => {
     for (const o of document.querySelectorAll('.tabs button')) o.classList.toggle('active', o === b);
     for (const t of document.querySelectorAll('.tab')) t.hidden = t.id !== `tab-${b.dataset.tab}`;
+    state.tab = b.dataset.tab;
+    updateLink();
     if (b.dataset.tab === 'speed') renderSpeed();
     showView3d(b.dataset.tab === 'view3d').catch((e) => showError(e?.message ?? e));
   };
@@ -633,6 +830,7 @@ async function worldFor(family, split, sceneId) {
 }
 
 $('batch-stop').onclick = () => { state.batchStop = true; };
+$('heat-stop').onclick = () => { state.batchStop = true; };
 $('batch-run').onclick = guarded(async () => {
   state.batchStop = false;
   const family = $('family').value;
@@ -651,35 +849,60 @@ $('batch-run').onclick = guarded(async () => {
       const take = Math.min(left, s.episodes);
       const eps = JSON.parse(w.episodes_json());
       await prepareSounds(eps.slice(0, take).map(episodeSound));
-      for (let i = 0; i < take; i++) jobs.push({ split, world: w, episode: i, sound: episodeSound(eps[i]) });
+      for (let i = 0; i < take; i++) jobs.push({ world: w, episode: i, sound: '', group: split });
       left -= take;
     }
   }
-  const results = {};
-  const total = jobs.length * agents.length;
-  let done = 0;
+  // Running and averaging happen in crate/web (Evaluation); the page only shows progress.
   const t = performance.now();
-  for (const agent of agents) {
-    for (const job of jobs) {
-      if (state.batchStop) { status('batch evaluation stopped'); renderBatch(results, agents, splits); return; }
-      const res = await runToEnd(agent, job.world, job.episode, '');
-      const key = `${agent.label}|${job.split}`;
-      const heard = agent.info?.train_sounds ? agent.info.train_sounds.includes(job.sound) : null;
-      (results[key] ??= []).push({ ...res.frame.metrics, heard_by_model: heard });
-      done++;
-      $('batch-bar').style.width = `${(100 * done) / total}%`;
-      const eta = ((performance.now() - t) / done) * (total - done) / 1000;
-      $('batch-status').textContent = `${done} / ${total} episodes · ${agent.label} · ${job.split} · about ${eta.toFixed(0)} s left`;
-    }
-    renderBatch(results, agents, splits);
-  }
-  $('batch-status').textContent = `${total} episodes in ${((performance.now() - t) / 1000).toFixed(1)} s`;
-  state.batchResults = results;
-  renderBatch(results, agents, splits);
+  const evaluation = await evaluate(agents, jobs, (done, total, agent, job) => {
+    $('batch-bar').style.width = `${(100 * done) / total}%`;
+    const eta = ((performance.now() - t) / done) * (total - done) / 1000;
+    $('batch-status').textContent = `${done} / ${total} episodes · ${agent.label} · ${job.group} · about ${eta.toFixed(0)} s left`;
+  }, (ev) => renderBatch(ev, agents, splits));
+  if (!evaluation) { status('batch evaluation stopped'); return; }
+  $('batch-status').textContent = `${evaluation.episodes()} episodes in ${((performance.now() - t) / 1000).toFixed(1)} s`;
+  renderBatch(evaluation, agents, splits);
+  state.batchResults = JSON.parse(evaluation.summary_json());
+  evaluation.free();
 });
 
-function renderBatch(results, agents, splits) {
-  const mean = (list, k) => list.reduce((s, m) => s + m[k], 0) / list.length;
+/**
+ * Runs every agent on every job ({world, episode, sound, group}) through a wasm Evaluation and
+ * returns it (the caller frees it), or null when stopped. The runs step in wasm, 25 steps a call
+ * between yields to the page; `progress(done, total, agent, job)` after each episode and
+ * `perAgent(evaluation)` after each agent.
+ */
+async function evaluate(agents, jobs, progress, perAgent = () => {}) {
+  const evaluation = new wasm.Evaluation();
+  const total = jobs.length * agents.length;
+  let done = 0;
+  for (const agent of agents) {
+    for (const job of jobs) {
+      if (state.batchStop) { perAgent(evaluation); evaluation.free(); return null; }
+      const run = makeRun(agent, job.world, job.episode, job.sound);
+      try {
+        while (!run.done()) { run.run_to_end(25); await yieldToPage(); }
+        const sound = wasm.run_sound(run);
+        const heard = agent.policy && sound ? agent.policy.hears(sound) : undefined;
+        evaluation.finish(run, agent.label, job.group, heard, 0);
+      } finally {
+        run.free();
+      }
+      progress(++done, total, agent, job);
+    }
+    perAgent(evaluation);
+  }
+  return evaluation;
+}
+
+/** The evaluation's summary as a map `agent|group` → cell. */
+function summaryCells(evaluation) {
+  return new Map(JSON.parse(evaluation.summary_json()).map((c) => [`${c.agent}|${c.group}`, c]));
+}
+
+function renderBatch(evaluation, agents, splits) {
+  const cells = summaryCells(evaluation);
   // "heard" / "unheard" are the dataset's splits; the last column of each says how many of
   // those episodes' sounds are in that model's own training sounds (its card).
   let html = '<tr><th rowspan="2">method</th>' + splits.map((s) => `<th colspan="4">${s.replace('test_', '')}</th>`).join('') + '</tr><tr>' +
@@ -687,14 +910,58 @@ function renderBatch(results, agents, splits) {
   for (const a of agents) {
     html += `<tr><td>${a.label}</td>`;
     for (const s of splits) {
-      const list = results[`${a.label}|${s}`];
-      const known = list?.filter((m) => m.heard_by_model !== null) ?? [];
-      const byModel = known.length ? `${known.filter((m) => m.heard_by_model).length}/${known.length}` : '—';
-      html += list?.length ? `<td>${fmt(mean(list, 'success'), 3)}</td><td>${fmt(mean(list, 'spl'), 3)}</td><td>${fmt(mean(list, 'sna'), 3)}</td><td>${byModel}</td>` : '<td></td><td></td><td></td><td></td>';
+      const c = cells.get(`${a.label}|${s}`);
+      const byModel = c?.heard_known ? `${c.heard}/${c.heard_known}` : '—';
+      html += c ? `<td>${fmt(c.mean.success, 3)}</td><td>${fmt(c.mean.spl, 3)}</td><td>${fmt(c.mean.sna, 3)}</td><td>${byModel}</td>` : '<td></td><td></td><td></td><td></td>';
     }
     html += '</tr>';
   }
   $('batch-table').innerHTML = html;
+}
+
+// ---------------------------------------------------------------- across sounds: heat map
+/** Heat-map colour of a score in [0, 1]: pale (0) to the accent blue (1). */
+function heat(v) {
+  const t = Math.max(0, Math.min(1, v));
+  const lo = [247, 249, 252], hi = [31, 95, 168];
+  return `rgb(${lo.map((c, i) => Math.round(c + (hi[i] - c) * t)).join(',')})`;
+}
+$('heat-run').onclick = guarded(async () => {
+  if (!state.task) throw new Error('pick or place an episode first');
+  state.batchStop = false;
+  let sounds = pickedSounds();
+  if (sounds.length < 2) { $('pick-mixed').onclick(); sounds = pickedSounds(); }
+  await prepareSounds(sounds);
+  const n = Math.max(1, Math.min(state.episodes.length, Number($('heat-n').value) || 1));
+  const agents = state.agents.filter((a) => a.checked);
+  // The first n episodes of the scene on screen, each with every picked sound.
+  const jobs = sounds.flatMap((sound) => state.episodes.slice(0, n).map((e) => ({ world: state.world, episode: e.index, sound, group: sound })));
+  const evaluation = await evaluate(agents, jobs, (done, total) => { $('heat-bar').style.width = `${(100 * done) / total}%`; });
+  if (!evaluation) { status('aggregate stopped'); return; }
+  renderHeat(evaluation, agents, sounds, n);
+  state.heat = JSON.parse(evaluation.summary_json());
+  evaluation.free();
+  status(`aggregate: ${agents.length} agents × ${sounds.length} sounds × ${n} episodes`);
+});
+
+function renderHeat(evaluation, agents, sounds, n) {
+  const cells = summaryCells(evaluation);
+  const mark = (c) => (!c?.heard_known ? ['unknown', '?', 'no model card says'] : c.heard === c.heard_known ? ['heard', '✓', 'heard in training'] : c.heard === 0 ? ['unheard', '✗', 'not heard in training'] : ['mixed', '±', 'heard in some episodes']);
+  let html = `<caption class="small">SR and SPL over ${n} episode${n === 1 ? '' : 's'} of ${esc(state.map.name)} per agent and sound; ✓ heard / ✗ unheard in that model's training (its card), ? no card. Darker = higher.</caption>`;
+  html += '<tr><th>agent</th>' + sounds.map((s) => `<th>${esc(s)}</th>`).join('') + '</tr>';
+  for (const a of agents) {
+    html += `<tr><td><span class="swatch" style="background:${agentSlotColour(a.slot)}"></span>${esc(a.label)}</td>`;
+    for (const s of sounds) {
+      const c = cells.get(`${a.label}|${s}`);
+      const [cls, sym, word] = mark(c);
+      const sr = c?.mean.success ?? 0, spl = c?.mean.spl ?? 0;
+      html += `<td class="heat" data-agent="${esc(a.label)}" data-sound="${esc(s)}" data-heard="${cls}" data-sr="${sr}" data-spl="${spl}" title="${esc(a.label)} · ${esc(s)}: ${word}, ${c?.episodes ?? 0} episodes">` +
+        `<span class="tag ${cls}">${sym}</span><div class="heat-pair"><span style="background:${heat(sr)};color:${sr > 0.55 ? '#fff' : 'inherit'}">SR ${fmt(sr)}</span>` +
+        `<span style="background:${heat(spl)};color:${spl > 0.55 ? '#fff' : 'inherit'}">SPL ${fmt(spl)}</span></div></td>`;
+    }
+    html += '</tr>';
+  }
+  $('heat-table').innerHTML = html;
 }
 
 // ---------------------------------------------------------------- speed
@@ -749,6 +1016,13 @@ async function main() {
   // Policies and the default task load side by side: the map (scene, start, goal, shortest
   // path) is the first frame; the agents join it when their files have arrived.
   status('loading scenes and policies…');
+  // A shared link (link.js) picks the family, split, scene and sampling before anything loads.
+  let link = null;
+  try { link = readLink(location.hash); } catch (e) { showError(e?.message ?? e); }
+  if (link?.family && [...$('family').options].some((o) => o.value === link.family)) $('family').value = link.family;
+  if (link?.split && [...$('split').options].some((o) => o.value === link.split)) $('split').value = link.split;
+  if (link?.seed != null) $('seed').value = link.seed;
+  if (link) $('greedy').checked = link.greedy;
   const policiesLoading = loadModelsIndex($('family').value);
   const builtins = [
     { key: 'shortest-path', label: 'Oracle (shortest path)', kind: 'builtin', checked: false },
@@ -761,16 +1035,21 @@ async function main() {
   if (state.pack.error) showError(state.pack.note);
   $('pack-note').textContent = state.pack.note;
   if (state.pack.available) { state.sounds = JSON.parse(wasm.sounds_json()); fillSounds(); }
-  await loadDataset(); // draws the first frame
+  await loadDataset(link?.scene); // draws the first frame
   const policies = await policiesLoading;
   state.timings.policiesLoadedMs = performance.now();
   builtins[0].checked = !policies.some((a) => a.checked);
   state.agents = [...policies, ...builtins];
-  renderAgents();
-  startRuns();
+  if (link) {
+    await applyLink(link);
+  } else {
+    renderAgents();
+    startRuns();
+  }
   state.timings.agentsReadyMs = performance.now();
   const loaded = policies.filter((a) => a.policy).length;
   status(`ready: ${loaded} of ${policies.length} polic${policies.length === 1 ? 'y' : 'ies'} from ${MODELS_INDEX} loaded (the ${$('family').value} ones), ${state.sounds.length} sounds${state.pack.available ? ` (${state.pack.count} from the real pack)` : ''}`);
   document.body.dataset.ready = '1';
+  updateLink();
 }
 main().catch((e) => { showError(e?.message ?? e); status('failed to start'); });

@@ -8,7 +8,11 @@ export const PALETTES = [
   [[127, 39, 4], [253, 174, 107]],    // brown-orange (not green: that is the shortest path)
   [[0, 90, 100], [150, 215, 225]],    // teal
   [[60, 60, 60], [200, 200, 200]],    // grey
+  [[122, 1, 119], [247, 104, 161]],   // magenta: the visitor walking by hand (YOU_SLOT)
 ];
+
+/** The slot of the "you" run (walk it yourself). */
+export const YOU_SLOT = 5;
 
 export function palette(slot) {
   return PALETTES[slot % PALETTES.length];

@@ -371,6 +371,12 @@ fn e2e(ctx: &mut Ctx) -> Result<()> {
         .arg(&url)
         .env("E2E_ARTIFACTS", ctx.root.join("target/e2e-artifacts"))
         .run()?;
+    // Walking by hand, the shared link and the heat map, on the fixtures too.
+    crate::sh::Cmd::new("node")
+        .arg(dir.join("session.test.mjs"))
+        .arg(&url)
+        .env("E2E_ARTIFACTS", ctx.root.join("target/e2e-artifacts"))
+        .run()?;
     // The shipped models (and the real sound pack when fetched); skipped while models/ lists
     // none, the fixture run above then being the only one.
     let models = default_models_index(ctx);
