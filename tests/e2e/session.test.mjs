@@ -6,7 +6,8 @@
 //   - walk it yourself: the keyboard moves the "you" agent, the binaural buffer follows the
 //     pose, STOP shows the simulator's SR / SPL / SNA (the oracle's actions by hand score 1),
 //     your path stays beside the agents'; also in a scene loaded from a file;
-//   - shareable link: the URL reopened in a new tab gives exactly the same trajectories.
+//   - shareable link: the URL reopened in a new tab gives exactly the same trajectories;
+//   - timeline: scrubbing back shows what map, panels and table showed live at that step; ← →.
 import { clickMapNode, e2eSetup, launch, openViewer, pathPixels, runsOnScreen, sidewaysOverflow } from './browser.mjs';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
@@ -180,6 +181,66 @@ try {
   const placedSame = Object.keys(placedHere).length >= 3 && Object.keys(placedHere).every((k) => JSON.stringify(placedHere[k]) === JSON.stringify(placedThere[k]));
   check(/&start=\d+\.\d&goal=\d+/.test(placedLink) && placedSame, 'a link to a task placed on the map reproduces its trajectories too', `${placedLink.split('#')[1]}; ${Object.entries(placedHere).map(([k, r]) => `${k}: ${r.step} steps`).join(', ')}`);
   await other.close();
+
+  // ------------------------------------------------------------ timeline
+  await page.selectOption('#scene', scenes[0]);
+  await page.waitForFunction((s) => window.sasavan.map?.name === s && window.sasavan.task, scenes[0]);
+  await page.selectOption('#episode', '1');
+  await page.selectOption('#selected-agent', { label: 'AV-Nav (tiny fixture)' });
+  // What the panels, the table and the map showed live at each step.
+  const grab = () => page.evaluate(() => {
+    const px = (id) => { const c = document.getElementById(id); return Array.from(c.getContext('2d').getImageData(0, 0, c.width, c.height).data); };
+    const s = window.sasavan;
+    (window.liveRecord ??= []).push({
+      step: s.stepCount, info: document.getElementById('frame-info').textContent,
+      table: document.getElementById('run-table').textContent,
+      depth: px('depth'), spec: px('spec-left'), probs: px('probs'),
+      points: s.runs.map((r) => r.trajectory.length / 2),
+    });
+  });
+  await page.evaluate(() => { window.liveRecord = []; });
+  await grab();
+  for (let i = 0; i < 12; i++) { await page.click('#step'); await grab(); }
+  const compare = (k) => page.evaluate((k) => {
+    const rec = window.liveRecord.find((r) => r.step === k);
+    const px = (id) => { const c = document.getElementById(id); return Array.from(c.getContext('2d').getImageData(0, 0, c.width, c.height).data); };
+    // Depth and spectrograms come back from the history to 1/255 of their range: a grey or
+    // colour level or two.
+    const diff = (a, b) => a.reduce((m, v, i) => Math.max(m, Math.abs(v - b[i])), 0);
+    const s = window.sasavan;
+    return {
+      k, viewStep: s.viewStep, slider: document.getElementById('timeline').value,
+      info: document.getElementById('frame-info').textContent === rec.info,
+      table: document.getElementById('run-table').textContent === rec.table,
+      depth: diff(px('depth'), rec.depth), spec: diff(px('spec-left'), rec.spec), probs: diff(px('probs'), rec.probs),
+      points: JSON.stringify(s.shown.map((r) => r.trajectory.length / 2)) === JSON.stringify(rec.points),
+    };
+  }, k);
+  const ok = (c) => c.info && c.table && c.points && c.depth <= 8 && c.spec <= 8 && c.probs === 0;
+  await page.fill('#timeline', '5');
+  await page.dispatchEvent('#timeline', 'input');
+  const at5 = await compare(5);
+  check(ok(at5) && at5.viewStep === 5, 'timeline: scrubbed to step 5, the map, panels and table show what they showed live at step 5', JSON.stringify(at5));
+  await shot(page, 'session-4-timeline');
+  await page.locator('#map').click({ position: { x: 2, y: 2 } }); // focus off the slider
+  await page.keyboard.press('ArrowLeft');
+  await page.keyboard.press('ArrowLeft');
+  const at3 = await compare(3);
+  await page.keyboard.press('ArrowRight');
+  const at4 = await compare(4);
+  check(ok(at3) && ok(at4) && at3.viewStep === 3 && at4.viewStep === 4, '← and → step the timeline while paused (5 → 3 → 4)', `${JSON.stringify(at3)} ${JSON.stringify(at4)}`);
+  const viewLink = (await page.waitForFunction(() => /&at=4/.test(location.hash) && location.href)).jsonValue();
+  const linkAt = await viewLink;
+  const other2 = await b.page.context().newPage();
+  await openViewer(other2, linkAt);
+  const seenThere = await other2.evaluate(() => [window.sasavan.viewStep, document.getElementById('frame-info').textContent, [...document.querySelectorAll('#run-table tr')].map((tr) => [...tr.children].slice(0, -2).map((c) => c.textContent).join('|')).join('\n')]);
+  const seenHere = await page.evaluate(() => [window.sasavan.viewStep, document.getElementById('frame-info').textContent, [...document.querySelectorAll('#run-table tr')].map((tr) => [...tr.children].slice(0, -2).map((c) => c.textContent).join('|')).join('\n')]);
+  // (the table's policy / env ms columns are timings, different in every tab: left out)
+  check(JSON.stringify(seenThere) === JSON.stringify(seenHere), 'the link holds the timeline step too (at=4): the new tab shows step 4 of the same runs', `${seenThere[0]}: ${seenThere[1]}`);
+  await other2.close();
+  for (let i = 0; i < 9; i++) await page.keyboard.press('ArrowRight');
+  const live = await page.evaluate(() => [window.sasavan.viewStep, window.sasavan.stepCount]);
+  check(live[0] === null && live[1] === 13, '→ at the live end steps the runs on', JSON.stringify(live));
 } catch (e) {
   checks.failures++;
   console.log(`FAIL - ${e.message}`);

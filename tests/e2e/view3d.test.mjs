@@ -6,7 +6,8 @@
 // Each one walks the shortest-path oracle on a task, opens the 3D tab and reads the view's
 // pixels back (an offscreen render of the same frame): the scene's walls, the oracle's
 // trajectory (its palette gradient) and its pose (a post in its dark colour) must be on screen,
-// dragging must turn the camera and the cut-away must lower the walls. The 3D module is a
+// dragging must turn the camera, the cut-away must lower the walls and the timeline scrubbed
+// back must shorten the path. The 3D module is a
 // separate wasm file: it must not be fetched before the tab opens.
 // Screenshots go to $E2E_ARTIFACTS (default target/e2e-artifacts) as 6-view3d-*.png.
 import { FLAGS, e2eSetup, launch } from './browser.mjs';
@@ -103,6 +104,20 @@ async function scenario(name, flags, query, expectBackend) {
     const turned = await census(page, slot);
     check(turned && turned.digest !== first.digest && turned.wall > 0, `${name}: drag and wheel move the camera`, `digest ${first?.digest} → ${turned?.digest}`);
     await page.screenshot({ path: path.join(artifacts, `6-view3d-${name}-orbit.png`), fullPage: true });
+    // The timeline (app.js): scrubbed back to half the run the view shows part of the path,
+    // and back at the live end the whole path again.
+    const scrub = (to) => page.evaluate((to) => { const t = document.getElementById('timeline'); t.value = to === 'end' ? t.max : Math.floor(t.max / 2); t.dispatchEvent(new Event('input')); }, to);
+    await page.evaluate(() => window.sasavanView3d.resetCamera());
+    await page.waitForTimeout(300);
+    const whole = await census(page, slot);
+    await scrub('half');
+    await page.waitForTimeout(300);
+    const part = await census(page, slot);
+    await scrub('end');
+    await page.waitForTimeout(300);
+    const again = await census(page, slot);
+    check(whole && part && again && part.trajectory > 0 && part.trajectory < whole.trajectory * 0.9 && again.trajectory === whole.trajectory,
+      `${name}: the 3D view follows the timeline (part of the path at half the run, then all of it again)`, `trajectory pixels ${whole?.trajectory} → ${part?.trajectory} → ${again?.trajectory}`);
     const frame = await page.evaluate(() => { const f = [...window.sasavanView3d.frameMs].sort((a, b) => a - b); return { frames: f.length, median_ms: f[f.length >> 1] }; });
     console.log(`${name}: render() ${JSON.stringify(frame)}`);
     const err = await page.evaluate(() => !document.getElementById('error').hidden && document.getElementById('error-text').textContent);

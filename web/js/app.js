@@ -393,6 +393,7 @@ function clearRuns() {
   pause();
   for (const r of state.runs) if (r.agent.kind !== 'you') r.run.free();
   state.runs = state.runs.filter((r) => r.agent.kind === 'you');
+  state.shown = null;
   renderRunTable();
 }
 
@@ -411,16 +412,19 @@ function startRuns() {
   const sound = $('sound').value;
   for (const agent of state.agents.filter((a) => a.checked)) {
     const run = makeRun(agent, state.world, state.task.index, sound);
+    run.keep_history(); // for the timeline
     const frame = JSON.parse(run.frame_json());
     state.runs.push({ agent, run, frame, trajectory: run.trajectory(), slot: agent.slot });
   }
   state.stepCount = 0;
+  state.viewStep = null;
   drawAll();
   if (state.timings.firstFrameMs === null) state.timings.firstFrameMs = performance.now();
 }
 
 /** One step of every agent still running; returns whether any is still running after it. */
 function stepRuns({ draw = true } = {}) {
+  state.viewStep = null; // stepping shows the live end again
   let active = false;
   let stepped = false;
   for (const r of state.runs) {
@@ -482,6 +486,7 @@ function startWalk() {
   endWalk();
   const sound = walkSound();
   const run = wasm.Run.by_hand(state.world, state.task.index, sound || undefined);
+  run.keep_history();
   const r = { agent: YOU, run, frame: JSON.parse(run.frame_json()), trajectory: run.trajectory(), slot: YOU_SLOT, sound, actions: '' };
   state.runs.push(r);
   state.walkRenders = 0;
@@ -500,6 +505,7 @@ function endWalk() {
   if (!r) return;
   r.run.free();
   state.runs = state.runs.filter((x) => x !== r);
+  state.shown = null;
   $('walk').textContent = '🚶 Walk it yourself';
   $('walk-result').textContent = '';
   renderSelectedAgent();
@@ -508,6 +514,7 @@ function endWalk() {
 function youAct(action) {
   const r = youRun();
   if (!r || r.frame.done) return;
+  state.viewStep = null;
   r.frame = JSON.parse(r.run.act(action));
   r.actions += ACTION_LETTERS[action];
   r.trajectory = r.run.trajectory();
@@ -573,7 +580,7 @@ function currentView() {
     sound: $('sound').value,
     agents: state.agents.filter((a) => a.checked).map((a) => a.key),
     seed: Math.max(0, Math.floor(Number($('seed').value) || 0)), greedy: $('greedy').checked,
-    tab: state.tab || 'single', step: state.stepCount || 0,
+    tab: state.tab || 'single', step: state.stepCount || 0, at: state.viewStep,
     you: youRun()?.actions || '',
   };
 }
@@ -632,6 +639,7 @@ async function applyLink(link) {
       if (action) youAct(action);
     }
   }
+  if (link.at != null) state.viewStep = Math.min(link.at, lastStep());
   drawAll();
   if (link.tab) document.querySelector(`.tabs button[data-tab="${CSS.escape(link.tab)}"]`)?.click();
 }
@@ -643,34 +651,72 @@ function selectedRun() {
   return state.runs.find((r) => r.slot === Number(v) && r.agent.kind !== 'you') || state.runs[0];
 }
 
+// ---------------------------------------------------------------- timeline
+// state.viewStep: the step the timeline shows (null: the live end). Every run on screen keeps
+// its history in wasm (Run.keep_history), so map, panels, table and 3D view show that step.
+function lastStep() { return state.runs.reduce((m, r) => Math.max(m, r.frame.step), 0); }
+/** The runs as the timeline shows them: {agent, slot, run, frame, trajectory, live}. */
+function shownRuns() {
+  const k = state.viewStep;
+  return state.runs.map((r) => {
+    if (k == null || k >= r.frame.step) return { ...r, live: true };
+    return { ...r, frame: JSON.parse(r.run.frame_at(k)), trajectory: r.trajectory.slice(0, 2 * (k + 1)), live: false };
+  });
+}
+function showStep(k) {
+  pause();
+  const last = lastStep();
+  state.viewStep = k >= last ? null : Math.max(0, k);
+  drawAll();
+}
+$('timeline').oninput = () => showStep(Number($('timeline').value));
+document.addEventListener('keydown', (e) => {
+  if (e.key !== 'ArrowLeft' && e.key !== 'ArrowRight') return;
+  if ((youRun() && !youRun().frame.done) || state.playing || !state.runs.length) return;
+  if (e.target.closest?.('input, select, textarea') || e.ctrlKey || e.metaKey || e.altKey) return;
+  e.preventDefault();
+  const at = state.viewStep ?? lastStep();
+  if (e.key === 'ArrowLeft') showStep(at - 1);
+  else if (state.viewStep != null) showStep(at + 1);
+  else { try { stepRuns(); } catch (err) { showError(err?.message ?? err); } }
+});
+
 function drawAll() {
   if (!state.map) return;
   updateLink();
-  drawTask($('map'), state.map, state.task, state.runs);
+  const runs = shownRuns();
+  state.shown = runs;
+  const last = lastStep();
+  $('timeline').max = last;
+  $('timeline').value = state.viewStep ?? last;
+  $('timeline-label').textContent = state.viewStep == null ? `step ${last} (live)` : `step ${state.viewStep} of ${last}`;
+  drawTask($('map'), state.map, state.task, runs);
   $('legend').innerHTML = '<span class="swatch" style="background:#ffd60a"></span>start <span class="swatch" style="background:#e3262b"></span>goal <span class="swatch" style="background:#2ca02c"></span>shortest path ' +
-    state.runs.map((r) => `<span class="swatch" style="background:${agentSlotColour(r.slot)}"></span>${r.agent.label} (dark → light = early → late)`).join(' ');
-  const r = selectedRun();
+    runs.map((r) => `<span class="swatch" style="background:${agentSlotColour(r.slot)}"></span>${r.agent.label} (dark → light = early → late)`).join(' ');
+  const sel = selectedRun();
+  const r = sel && runs.find((x) => x.run === sel.run);
   for (const id of ['depth', 'spec-left', 'spec-right', 'compass', 'probs']) if (!r) $(id).getContext('2d').clearRect(0, 0, 1e4, 1e4);
   if (!r) $('frame-info').textContent = 'no agent checked';
   if (r) {
-    drawDepth($('depth'), r.run.depth(), r.run.depth_shape());
-    drawSpectrograms($('spec-left'), $('spec-right'), r.run.spectrogram(), r.run.spectrogram_shape());
+    const k = r.frame.step;
+    drawDepth($('depth'), r.live ? r.run.depth() : r.run.depth_at(k), r.run.depth_shape());
+    drawSpectrograms($('spec-left'), $('spec-right'), r.live ? r.run.spectrogram() : r.run.spectrogram_at(k), r.run.spectrogram_shape());
     const pred = r.frame.location_predicted;
     const hasPred = pred && pred.some((v) => v !== 0);
     drawCompass($('compass'), r.frame.location_target, hasPred ? pred : null);
     drawProbs($('probs'), r.frame.probs, r.frame.value, r.frame.next_action);
     $('frame-info').textContent = `step ${r.frame.step}, ${r.frame.distance_to_goal_m.toFixed(1)} m to goal${r.frame.collision ? ', collided' : ''}${r.frame.done ? ' — done' : `, next ${r.frame.next_action}`}`;
   }
-  renderRunTable();
+  renderRunTable(runs);
 }
 
 const fmt = (v, d = 2) => (v == null || Number.isNaN(v) ? '—' : Number(v).toFixed(d));
 
-function renderRunTable() {
+function renderRunTable(runs = state.shown ?? state.runs) {
   const t = $('run-table');
-  if (!state.runs.length) { t.innerHTML = ''; return; }
+  if (!runs.length) { t.innerHTML = ''; return; }
   t.innerHTML = '<tr><th>agent</th><th>step</th><th>done</th><th>success</th><th>SPL</th><th>SoftSPL</th><th>SNA</th><th>DTG (m)</th><th>policy ms</th><th>env ms</th></tr>' +
-    state.runs.map((r) => {
+    runs.map((r) => {
       const m = r.frame.metrics;
       return `<tr><td><span class="swatch" style="background:${agentSlotColour(r.slot)}"></span>${r.agent.label}</td><td>${r.frame.step}</td><td>${r.frame.done ? 'yes' : ''}</td>` +
         `<td>${m ? fmt(m.success, 0) : ''}</td><td>${m ? fmt(m.spl) : ''}</td><td>${m ? fmt(m.softspl) : ''}</td><td>${m ? fmt(m.sna) : ''}</td>` +

@@ -4,13 +4,14 @@
 // options of the page.
 //
 //   #family=apartment&split=test_heard&scene=apartment-test-02&ep=3&sound=…&agents=k1,k2
-//    &seed=1&greedy=0&tab=single&step=12&you=LFFRS
+//    &seed=1&greedy=0&tab=single&step=12&at=5&you=LFFRS
 //
+// `step` is how far the runs went; `at`, when the timeline is scrubbed back, the step shown.
 // A placed task is `start=<node>.<quarter turns>&goal=<node>&height=<m>` instead of `ep`; `you`
 // is your walk, one letter an action (F forward, L / R turn, S stop).
 
 /** The hash for `view`: {family, split, scene, episode | placed: {startNode, quarterTurns,
- * goalNode, heightM}, sound, agents: [key], seed, greedy, tab, step, you}. */
+ * goalNode, heightM}, sound, agents: [key], seed, greedy, tab, step, at, you}. */
 export function writeLink(view) {
   const p = new URLSearchParams();
   p.set('family', view.family);
@@ -29,6 +30,7 @@ export function writeLink(view) {
   p.set('greedy', view.greedy ? '1' : '0');
   p.set('tab', view.tab);
   p.set('step', String(view.step));
+  if (view.at != null) p.set('at', String(view.at));
   if (view.you) p.set('you', view.you);
   return `#${p.toString()}`;
 }
@@ -58,6 +60,7 @@ export function readLink(hash) {
     greedy: p.get('greedy') === '1',
     tab: p.get('tab') ?? undefined,
     step: int('step') ?? 0,
+    at: int('at'),
     you: /^[FLRS]*$/.test(p.get('you') ?? '') ? (p.get('you') ?? '') : '',
   };
 }

@@ -68,19 +68,21 @@ export function setupView3d(state, prefer) {
       dirty = true;
     }
     const task = state.task;
+    // The runs as the timeline shows them (app.js: state.shown), else as they are.
+    const runs = state.shown ?? state.runs;
     if (task && shown.task !== task) {
       view.set_markers(task.start[0], task.start[1], task.goal[0], task.goal[1]);
       shown.task = task;
       shown.paths = '';
       shown.poses = '';
     }
-    const key = state.runs.map((r) => `${r.slot}:${r.trajectory.length}`).join(',') + `|${task?.index}`;
+    const key = runs.map((r) => `${r.slot}:${r.trajectory.length}`).join(',') + `|${task?.index}`;
     if (key !== shown.paths) {
-      const lengths = new Uint32Array(state.runs.map((r) => r.trajectory.length / 2));
+      const lengths = new Uint32Array(runs.map((r) => r.trajectory.length / 2));
       const flat = new Float32Array(lengths.reduce((a, n) => a + 2 * n, 0));
-      const colours = new Float32Array(6 * state.runs.length);
+      const colours = new Float32Array(6 * runs.length);
       let at = 0;
-      state.runs.forEach((r, k) => {
+      runs.forEach((r, k) => {
         flat.set(r.trajectory, at);
         at += r.trajectory.length;
         const [d, l] = PALETTES[r.slot % PALETTES.length];
@@ -91,10 +93,10 @@ export function setupView3d(state, prefer) {
       dirty = true;
     }
     // Each agent where it stands now (the frame's pose), in its palette's dark colour.
-    const poses = posesOn ? state.runs.map((r) => [r.frame.position?.[0], r.frame.position?.[1], r.frame.heading_deg]) : [];
+    const poses = posesOn ? runs.map((r) => [r.frame.position?.[0], r.frame.position?.[1], r.frame.heading_deg]) : [];
     const poseKey = JSON.stringify(poses);
     if (poseKey !== shown.poses && poses.every((p) => p.every(Number.isFinite))) {
-      const rgb = (posesOn ? state.runs : []).flatMap((r) => PALETTES[r.slot % PALETTES.length][0].map((v) => v / 255));
+      const rgb = (posesOn ? runs : []).flatMap((r) => PALETTES[r.slot % PALETTES.length][0].map((v) => v / 255));
       view.set_agents(new Float32Array(poses.flat()), new Float32Array(rgb));
       shown.poses = poseKey;
       dirty = true;

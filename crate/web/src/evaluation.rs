@@ -122,17 +122,7 @@ pub fn run_sound(run: &Run) -> Option<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::World;
-    use sasavan_sim::scene_gen::{generate_scene, Family, Split};
-
-    fn world_with_episode() -> (World, u32) {
-        let json = sasavan_sim::scene::scene_file_to_json(&generate_scene(Family::Apartment, Split::Test, 1));
-        let mut world = World::new(json.as_bytes(), "generated apartment-test-01").unwrap_or_else(|_| panic!("loads"));
-        let n =
-            serde_json::from_str::<serde_json::Value>(&world.map_json()).unwrap()["nodes"].as_array().unwrap().len();
-        let episode = world.place_episode(0, 0, (n - 1) as u32, 1.2).unwrap_or_else(|_| panic!("placed"));
-        (world, episode)
-    }
+    use crate::test_world::with_placed_episode as world_with_episode;
 
     #[test]
     fn the_means_are_the_simulators_summary_of_the_recorded_episodes() {

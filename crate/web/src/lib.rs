@@ -82,3 +82,19 @@ pub fn dataset_scenes_json(bytes: &[u8], file: &str) -> Result<String, JsError> 
 pub(crate) fn js_error(e: impl std::fmt::Display) -> JsError {
     JsError::new(&e.to_string())
 }
+
+/// A generated apartment with one episode placed across it, for the native unit tests.
+#[cfg(test)]
+pub(crate) mod test_world {
+    use crate::World;
+    use sasavan_sim::scene_gen::{generate_scene, Family, Split};
+
+    pub fn with_placed_episode() -> (World, u32) {
+        let json = sasavan_sim::scene::scene_file_to_json(&generate_scene(Family::Apartment, Split::Test, 1));
+        let mut world = World::new(json.as_bytes(), "generated apartment-test-01").unwrap_or_else(|_| panic!("loads"));
+        let n =
+            serde_json::from_str::<serde_json::Value>(&world.map_json()).unwrap()["nodes"].as_array().unwrap().len();
+        let episode = world.place_episode(0, 0, (n - 1) as u32, 1.2).unwrap_or_else(|_| panic!("placed"));
+        (world, episode)
+    }
+}

@@ -41,6 +41,41 @@ struct Decision {
     policy_ms: f64,
 }
 
+/// Values quantised to bytes over their own range, for the timeline's panels (a picture's worth
+/// of precision: 1/255 of the range).
+#[derive(Clone)]
+struct Quantised {
+    lo: f32,
+    hi: f32,
+    data: Vec<u8>,
+}
+
+impl Quantised {
+    fn new(values: &[f32]) -> Quantised {
+        let lo = values.iter().copied().fold(f32::INFINITY, f32::min);
+        let hi = values.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+        let (lo, hi) = if lo.is_finite() && hi.is_finite() { (lo, hi) } else { (0.0, 0.0) };
+        let span = hi - lo;
+        let data = values
+            .iter()
+            .map(|&v| if span > 0.0 { (((v - lo) / span) * 255.0).round().clamp(0.0, 255.0) as u8 } else { 0 })
+            .collect();
+        Quantised { lo, hi, data }
+    }
+
+    fn values(&self) -> Vec<f32> {
+        let span = self.hi - self.lo;
+        self.data.iter().map(|&q| self.lo + span * f32::from(q) / 255.0).collect()
+    }
+}
+
+/// What the panels showed at one step: the frame and the observation.
+struct Snapshot {
+    frame: String,
+    depth: Quantised,
+    spectrogram: Quantised,
+}
+
 #[wasm_bindgen]
 pub struct Run {
     env: AudioGoalEnv,
@@ -59,6 +94,11 @@ pub struct Run {
     steps: u32,
     /// The sound this run's episode plays (a library name).
     sound: Option<String>,
+    /// Step by step, once [`Run::keep_history`] is called (the runs on screen, for the timeline;
+    /// batch runs keep none). About 8 KB a step.
+    history: Option<Vec<Snapshot>>,
+    /// The step of `history[0]`.
+    history_from: u32,
 }
 
 fn softmax(logits: &[f32]) -> [f32; 4] {
@@ -117,12 +157,35 @@ impl Run {
             env_ms_total: 0.0,
             steps: 0,
             sound,
+            history: None,
+            history_from: 0,
         };
         if let Driver::Builtin(agent) = &mut run.driver {
             agent.reset();
         }
         run.think()?;
         Ok(run)
+    }
+
+    fn snapshot(&mut self) {
+        if self.history.is_some() {
+            let snapshot = Snapshot {
+                frame: self.frame_json(),
+                depth: Quantised::new(&self.observation.depth.data),
+                spectrogram: Quantised::new(&self.observation.spectrogram.data),
+            };
+            if let Some(h) = &mut self.history {
+                h.push(snapshot);
+            }
+        }
+    }
+
+    fn snapshot_at(&self, step: u32) -> Result<&Snapshot, JsError> {
+        let history = self.history.as_ref().ok_or_else(|| JsError::new("this run keeps no history (keep_history)"))?;
+        history
+            .get(step.saturating_sub(self.history_from) as usize)
+            .or(history.last())
+            .ok_or_else(|| JsError::new("empty history"))
     }
 
     /// The episode's metrics once it has ended.
@@ -268,7 +331,35 @@ impl Run {
         if self.metrics.is_none() {
             self.think()?;
         }
+        self.snapshot();
         Ok(self.frame_json())
+    }
+
+    /// Starts keeping every step's frame and observation from now on (the current one first),
+    /// for [`Run::frame_at`], [`Run::depth_at`] and [`Run::spectrogram_at`].
+    pub fn keep_history(&mut self) {
+        if self.history.is_none() {
+            self.history = Some(Vec::new());
+            self.history_from = self.steps;
+            self.snapshot();
+        }
+    }
+
+    /// The frame ([`Run::frame_json`]) at `step`; a step past the end gives the last one (a
+    /// finished run stays where it ended), one before the history began its first. An error
+    /// without [`Run::keep_history`].
+    pub fn frame_at(&self, step: u32) -> Result<String, JsError> {
+        Ok(self.snapshot_at(step)?.frame.clone())
+    }
+
+    /// The depth image at `step` (as [`Run::depth`], to 1/255 of its range).
+    pub fn depth_at(&self, step: u32) -> Result<Vec<f32>, JsError> {
+        Ok(self.snapshot_at(step)?.depth.values())
+    }
+
+    /// The spectrogram at `step` (as [`Run::spectrogram`], to 1/255 of its range).
+    pub fn spectrogram_at(&self, step: u32) -> Result<Vec<f32>, JsError> {
+        Ok(self.snapshot_at(step)?.spectrogram.values())
     }
 
     /// Steps until the episode ends (at most `max_steps`); returns the final frame.
@@ -338,5 +429,39 @@ impl Run {
     /// `[F, T, 2]` of [`Run::spectrogram`].
     pub fn spectrogram_shape(&self) -> Vec<u32> {
         self.observation.spectrogram.shape.to_vec()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_history_gives_back_each_steps_frame_and_its_observation_to_a_255th_of_its_range() {
+        let (world, episode) = crate::test_world::with_placed_episode();
+        let mut run = Run::with_agent(&world, episode, None, "shortest-path", 1).unwrap_or_else(|_| panic!("run"));
+        run.keep_history();
+        let mut live = vec![(run.frame_json(), run.depth(), run.spectrogram())];
+        while !run.done() {
+            let frame = run.step().unwrap_or_else(|_| panic!("steps"));
+            live.push((frame, run.depth(), run.spectrogram()));
+        }
+        assert!(live.len() > 3);
+        let close = |a: &[f32], b: &[f32]| {
+            let (lo, hi) = b.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
+            a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() <= (hi - lo) / 255.0 * 0.51 + 1e-6)
+        };
+        for (k, (frame, depth, spectrogram)) in live.iter().enumerate() {
+            let k = k as u32;
+            assert_eq!(&run.frame_at(k).unwrap_or_default(), frame, "step {k}");
+            assert!(close(&run.depth_at(k).unwrap_or_default(), depth), "depth at step {k}");
+            assert!(close(&run.spectrogram_at(k).unwrap_or_default(), spectrogram), "spectrogram at step {k}");
+        }
+        let last = live.len() as u32 - 1;
+        assert_eq!(
+            run.frame_at(last + 10).unwrap_or_default(),
+            run.frame_at(last).unwrap_or_default(),
+            "past the end: the end"
+        );
     }
 }
