@@ -50,8 +50,8 @@ export function e2eSetup(name) {
  * dark → light gradient (within a small RGB distance). */
 export async function pathPixels(page, slot, canvasSelector = '#map', nth = 0) {
   return page.evaluate(async ({ slot, canvasSelector, nth }) => {
-    const { PALETTES } = await import('./js/map.js');
-    const [d, l] = PALETTES[slot];
+    const { palette } = await import('./js/map.js');
+    const [d, l] = palette(slot);
     const c = document.querySelectorAll(canvasSelector)[nth];
     const px = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
     let n = 0;

@@ -17,7 +17,7 @@ const { check } = checks;
 const root = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
 const shot = (page, name) => page.screenshot({ path: path.join(artifacts, `${name}.png`), fullPage: true });
 const errorShown = (page) => page.evaluate(() => !document.getElementById('error').hidden && document.getElementById('error-text').textContent);
-const YOU_SLOT = 5;
+const YOU_SLOT = 100; // web/js/map.js
 
 const b = await launch();
 const { page } = b;
@@ -107,6 +107,12 @@ try {
   const after = await page.evaluate(() => window.sasavan.runs.map((r) => r.agent.kind));
   check(youPixels > 40 && after.includes('you') && after.length >= 3 && (await pathPixels(page, YOU_SLOT)) > 0, 'your path is drawn, and stays beside the agents\' after ⟲ Run on the same task', `${youPixels} pixels of your colour; runs ${after.join(', ')}`);
   await shot(page, 'session-2-walk');
+  // Your colour is yours: no agent slot shares it (the shipped index lists 6 agents, more later).
+  const shared = await page.evaluate(async (you) => {
+    const { palette } = await import('./js/map.js');
+    return [...Array(8).keys()].filter((k) => JSON.stringify(palette(k)) === JSON.stringify(palette(you)));
+  }, YOU_SLOT);
+  check(shared.length === 0, 'your path\'s colours are no agent\'s (slots 0-7)', shared.join(', ') || 'none shared');
 
   // A scene file from disk: place start and goal on the map, then walk it.
   await page.setInputFiles('#scene-file', path.join(root, 'scenes/apartment/test/apartment-test-00.json'));

@@ -19,12 +19,12 @@ const { check } = checks;
 /** Background / wall / oracle-path pixel counts of the 3D view, and a digest of the image. */
 async function census(page, slot) {
   return page.evaluate(async (slot) => {
-    const { PALETTES } = await import('./js/map.js');
+    const { palette } = await import('./js/map.js');
     const shot = await window.sasavanView3d.readPixels();
     if (!shot) return null;
     const px = shot.pixels;
     const bg = [18, 20, 28]; // BACKGROUND_RGB in crate/web-3d/src/view3d.rs × 255
-    const [d, l] = PALETTES[slot];
+    const [d, l] = palette(slot);
     const seg = l.map((v, i) => v - d[i]);
     const len2 = seg.reduce((s, v) => s + v * v, 0);
     let background = 0, wall = 0, trajectory = 0, agent = 0, digest = 0;

@@ -8,14 +8,15 @@ export const PALETTES = [
   [[127, 39, 4], [253, 174, 107]],    // brown-orange (not green: that is the shortest path)
   [[0, 90, 100], [150, 215, 225]],    // teal
   [[60, 60, 60], [200, 200, 200]],    // grey
-  [[122, 1, 119], [247, 104, 161]],   // magenta: the visitor walking by hand (YOU_SLOT)
+  [[85, 75, 20], [215, 205, 140]],    // olive
 ];
 
-/** The slot of the "you" run (walk it yourself). */
-export const YOU_SLOT = 5;
+/** The slot of the "you" run (walk it yourself): its own colours, whatever the agent count. */
+export const YOU_SLOT = 100;
+const YOU_PALETTE = [[122, 1, 119], [247, 104, 161]]; // magenta
 
 export function palette(slot) {
-  return PALETTES[slot % PALETTES.length];
+  return slot === YOU_SLOT ? YOU_PALETTE : PALETTES[slot % PALETTES.length];
 }
 
 function mix(a, b, t) {

@@ -5,7 +5,7 @@
 // opens, so the rest of the page never waits for wgpu. Orbit camera: drag to rotate, wheel to
 // zoom, double-click to reset; the cut-away box lowers the walls. Redraws only on change.
 
-import { PALETTES } from './map.js';
+import { palette } from './map.js';
 
 const DEFAULT_YAW = 0.6, DEFAULT_PITCH = 1.0;
 
@@ -85,7 +85,7 @@ export function setupView3d(state, prefer) {
       runs.forEach((r, k) => {
         flat.set(r.trajectory, at);
         at += r.trajectory.length;
-        const [d, l] = PALETTES[r.slot % PALETTES.length];
+        const [d, l] = palette(r.slot);
         colours.set([...d, ...l].map((v) => v / 255), 6 * k);
       });
       view.set_trajectories(flat, lengths, colours, task?.shortestPath ?? new Float32Array());
@@ -96,7 +96,7 @@ export function setupView3d(state, prefer) {
     const poses = posesOn ? runs.map((r) => [r.frame.position?.[0], r.frame.position?.[1], r.frame.heading_deg]) : [];
     const poseKey = JSON.stringify(poses);
     if (poseKey !== shown.poses && poses.every((p) => p.every(Number.isFinite))) {
-      const rgb = (posesOn ? runs : []).flatMap((r) => PALETTES[r.slot % PALETTES.length][0].map((v) => v / 255));
+      const rgb = (posesOn ? runs : []).flatMap((r) => palette(r.slot)[0].map((v) => v / 255));
       view.set_agents(new Float32Array(poses.flat()), new Float32Array(rgb));
       shown.poses = poseKey;
       dirty = true;
