@@ -8,7 +8,7 @@ import { LiveSound } from './live.js';
 import { readLink, writeLink } from './link.js';
 import { drawDepth, drawSpectrograms, drawCompass, drawProbs } from './panels.js';
 import { setupView3d } from './view3d.js';
-import { loadPack, ensureSounds, heardClass, heardText, heardTags, PACK_BASE } from './sounds.js';
+import { loadPack, ensureSounds, heardClass, heardText, heardTags, useMarks, PACK_BASE } from './sounds.js';
 
 const $ = (id) => document.getElementById(id);
 const params = new URLSearchParams(location.search);
@@ -1055,6 +1055,7 @@ async function main() {
   await init();
   state.timings.wasmInitMs = performance.now() - t0;
   $('version').textContent = wasm.version();
+  useMarks(wasm, () => state.sounds);
   state.sounds = JSON.parse(wasm.sounds_json());
   fillSounds();
   // The real pack's index (small); its clips come when a sound is first used.

@@ -69,24 +69,45 @@ async function loadOne(wasm, sound, envRateHz) {
   wasm.add_pack_sound(sound.name, all, new Uint32Array(files.map((f) => f.length)), rate, folder);
 }
 
+// The verdicts and classes come from crate/web (SoundMarks: the same rule as
+// WebPolicy.hears), computed once for every sound whenever the checked policies change.
+let marksWasm = null;
+let soundList = () => [];
+const marksCache = { key: null, list: null, agents: [], bySound: new Map() };
+
+/** Gives the marks the wasm module and the page's sound list (a function returning it; the
+ * page replaces the array whenever the sounds change). */
+export function useMarks(wasm, sounds) {
+  marksWasm = wasm;
+  soundList = sounds;
+  marksCache.key = null;
+}
+
+function marksFor(agents) {
+  const models = agents.filter((a) => a.kind === 'policy' && a.checked);
+  const list = soundList();
+  const key = models.map((a) => `${a.key}:${a.info?.train_sounds?.length ?? 0}`).join('|');
+  if ((key !== marksCache.key || list !== marksCache.list) && marksWasm) {
+    const marks = new marksWasm.SoundMarks();
+    for (const a of models) marks.add_model(a.label, a.info?.train_sounds ?? []);
+    marksCache.bySound = new Map(Object.entries(JSON.parse(marks.marks_json(list.map((s) => s.name)))));
+    marks.free();
+    Object.assign(marksCache, { key, list, agents: models });
+  }
+  return marksCache;
+}
+
 /** The checked policy agents' verdicts on sound `name`: [{agent, heard}] (heard null: the card lists
  * no training sounds). */
 export function heardBy(agents, name) {
-  // The checked policies: the marks describe the agents being run (other families' models stay quiet).
-  return agents.filter((a) => a.kind === 'policy' && a.checked).map((a) => {
-    const train = a.info?.train_sounds;
-    // An empty list (an old or tiny card) says nothing: unknown, not "unheard".
-    return { agent: a, heard: Array.isArray(train) && train.length ? train.includes(name) : null };
-  });
+  const m = marksFor(agents);
+  const verdicts = m.bySound.get(name)?.heard;
+  return m.agents.map((agent, i) => ({ agent, heard: verdicts?.[i] ?? null }));
 }
 
 /** 'heard' | 'unheard' | 'mixed' | 'unknown' over the policy agents (unknown: no model cards). */
 export function heardClass(agents, sound) {
-  const v = heardBy(agents, sound.name).filter((x) => x.heard !== null);
-  if (!v.length) return 'unknown';
-  if (v.every((x) => x.heard)) return 'heard';
-  if (v.every((x) => !x.heard)) return 'unheard';
-  return 'mixed';
+  return marksFor(agents).bySound.get(sound.name)?.class ?? 'unknown';
 }
 
 /** Short text for a sound's marks, e.g. "heard" or "AV-Nav: heard · SA²: unheard". */

@@ -47,6 +47,66 @@ pub fn card_info(card: &ModelCard) -> Value {
     })
 }
 
+/// Whether a model whose card lists `train` as its training sounds heard sound `name`: `None`
+/// when the list is empty (an old or tiny card says nothing, which is not "unheard").
+pub fn heard_in_training(train: &[String], name: &str) -> Option<bool> {
+    (!train.is_empty()).then(|| train.iter().any(|s| s == name))
+}
+
+/// The page's heard / unheard marks: the models on screen (a label and the training sounds of
+/// its card each) and, for any sound, each one's verdict and the sound's class over them.
+#[wasm_bindgen]
+#[derive(Default)]
+pub struct SoundMarks {
+    models: Vec<(String, Vec<String>)>,
+}
+
+impl SoundMarks {
+    /// The verdicts on `sound` (in the order the models were added) and its class: `heard`
+    /// (every model that says heard it), `unheard` (none did), `mixed`, or `unknown` (no card
+    /// says).
+    pub fn marks(&self, sound: &str) -> (Vec<Option<bool>>, &'static str) {
+        let verdicts: Vec<_> = self.models.iter().map(|(_, train)| heard_in_training(train, sound)).collect();
+        let known: Vec<bool> = verdicts.iter().flatten().copied().collect();
+        let class = if known.is_empty() {
+            "unknown"
+        } else if known.iter().all(|&h| h) {
+            "heard"
+        } else if known.iter().all(|&h| !h) {
+            "unheard"
+        } else {
+            "mixed"
+        };
+        (verdicts, class)
+    }
+}
+
+#[wasm_bindgen]
+impl SoundMarks {
+    #[wasm_bindgen(constructor)]
+    pub fn new() -> SoundMarks {
+        SoundMarks::default()
+    }
+
+    /// Adds a model: its label and its card's training sounds (empty: the card says nothing).
+    pub fn add_model(&mut self, label: &str, train_sounds: Vec<String>) {
+        self.models.push((label.to_string(), train_sounds));
+    }
+
+    /// `{<sound>: {class, heard: [true | false | null, one per model in the order added]}}` for
+    /// every name in `sounds` (see [`SoundMarks::marks`]).
+    pub fn marks_json(&self, sounds: Vec<String>) -> String {
+        let map: serde_json::Map<String, Value> = sounds
+            .into_iter()
+            .map(|name| {
+                let (heard, class) = self.marks(&name);
+                (name, json!({"class": class, "heard": heard}))
+            })
+            .collect();
+        Value::Object(map).to_string()
+    }
+}
+
 /// [`index_for_page`] as JSON text; errors name the file.
 #[wasm_bindgen]
 pub fn models_index_json(text: &str, index_url: &str) -> Result<String, JsError> {
@@ -84,6 +144,27 @@ mod tests {
         let errors = page["errors"].as_array().unwrap();
         assert!(errors.len() == 1 && errors[0].as_str().unwrap().starts_with("index.json: models[1]"), "{errors:?}");
         assert!(index_for_page("<html>", "m/index.json").unwrap_err().to_string().starts_with("m/index.json: "));
+    }
+
+    #[test]
+    fn a_sound_is_heard_unheard_mixed_or_unknown_over_the_models_cards() {
+        let train = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        assert_eq!(heard_in_training(&train(&["a", "b"]), "a"), Some(true));
+        assert_eq!(heard_in_training(&train(&["a", "b"]), "c"), Some(false));
+        assert_eq!(heard_in_training(&[], "a"), None, "an empty list says nothing");
+        let mut marks = SoundMarks::new();
+        assert_eq!(marks.marks("a").1, "unknown", "no model");
+        marks.add_model("AV-Nav", train(&["a", "b"]));
+        marks.add_model("SA²", train(&["a"]));
+        marks.add_model("tiny", vec![]);
+        assert_eq!(marks.marks("a"), (vec![Some(true), Some(true), None], "heard"));
+        assert_eq!(marks.marks("b"), (vec![Some(true), Some(false), None], "mixed"));
+        assert_eq!(marks.marks("z"), (vec![Some(false), Some(false), None], "unheard"));
+        let page: Value = serde_json::from_str(&marks.marks_json(vec!["b".into(), "z".into()])).unwrap();
+        assert_eq!(
+            page,
+            json!({"b": {"class": "mixed", "heard": [true, false, null]}, "z": {"class": "unheard", "heard": [false, false, null]}})
+        );
     }
 
     #[test]

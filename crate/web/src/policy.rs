@@ -111,8 +111,7 @@ impl WebPolicy {
     /// among the training sounds, `false` when the card lists others, `undefined` when there is
     /// no card or it lists none (an old or tiny card says nothing, which is not "unheard").
     pub fn hears(&self, name: &str) -> Option<bool> {
-        let train = self.card.as_ref()?.train_sounds();
-        (!train.is_empty()).then(|| train.iter().any(|s| s == name))
+        crate::models::heard_in_training(self.card.as_ref()?.train_sounds(), name)
     }
 
     /// One raw step on caller-given inputs (the contract's flat tensors): `[logits…(4),
