@@ -50,8 +50,8 @@ export function e2eSetup(name) {
  * dark → light gradient (within a small RGB distance). */
 export async function pathPixels(page, slot, canvasSelector = '#map', nth = 0) {
   return page.evaluate(async ({ slot, canvasSelector, nth }) => {
-    const { PALETTES } = await import('./js/map.js');
-    const [d, l] = PALETTES[slot];
+    const { palette } = await import('./js/map.js');
+    const [d, l] = palette(slot);
     const c = document.querySelectorAll(canvasSelector)[nth];
     const px = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
     let n = 0;
@@ -109,4 +109,34 @@ export async function sidewaysOverflow(page, selectors) {
     }
     return out;
   }, selectors);
+}
+
+/** Opens the viewer at `url` and waits until it has started (or shown an error); returns the
+ * error text or '' . */
+export async function openViewer(page, url, timeout = 60000) {
+  // A fresh load even when only the hash differs from the page's URL.
+  await page.goto('about:blank');
+  await page.goto(url);
+  await page.waitForFunction(() => document.body.dataset.ready === '1' || !document.getElementById('error').hidden, null, { timeout });
+  return page.evaluate(() => (!document.getElementById('error').hidden && document.getElementById('error-text').textContent) || '');
+}
+
+/** Clicks the single-task map on navigation node `node` of the scene on screen. */
+export async function clickMapNode(page, node) {
+  const at = await page.evaluate(async (node) => {
+    const { makeTransform } = await import('./js/map.js');
+    const s = window.sasavan;
+    const c = document.getElementById('map');
+    const [cx, cy] = makeTransform(s.map, c.width, c.height).toCanvas(s.map.nodes[node]);
+    const r = c.getBoundingClientRect();
+    return { x: cx * r.width / c.width, y: cy * r.height / c.height };
+  }, node);
+  // Relative to the canvas, so Playwright scrolls it into view first.
+  await page.locator('#map').click({ position: at });
+}
+
+/** The runs on screen: key → {step, done, trajectory (array), metrics}. */
+export async function runsOnScreen(page) {
+  return page.evaluate(() => Object.fromEntries(window.sasavan.runs.map((r) => [r.agent.key,
+    { step: r.frame.step, done: r.frame.done, trajectory: Array.from(r.trajectory), metrics: r.frame.metrics }])));
 }

@@ -12,6 +12,7 @@
 
 pub mod audio;
 pub mod consistency;
+pub mod evaluation;
 /// The panic hook, shared with the 3D module (both install it when they start).
 pub use sasavan_web_3d::panic_hook;
 pub mod models;
@@ -21,6 +22,7 @@ pub mod run;
 pub mod timing;
 pub mod world;
 
+pub use evaluation::Evaluation;
 pub use policy::WebPolicy;
 pub use run::Run;
 pub use world::World;
@@ -79,4 +81,20 @@ pub fn dataset_scenes_json(bytes: &[u8], file: &str) -> Result<String, JsError> 
 
 pub(crate) fn js_error(e: impl std::fmt::Display) -> JsError {
     JsError::new(&e.to_string())
+}
+
+/// A generated apartment with one episode placed across it, for the native unit tests.
+#[cfg(test)]
+pub(crate) mod test_world {
+    use crate::World;
+    use sasavan_sim::scene_gen::{generate_scene, Family, Split};
+
+    pub fn with_placed_episode() -> (World, u32) {
+        let json = sasavan_sim::scene::scene_file_to_json(&generate_scene(Family::Apartment, Split::Test, 1));
+        let mut world = World::new(json.as_bytes(), "generated apartment-test-01").unwrap_or_else(|_| panic!("loads"));
+        let n =
+            serde_json::from_str::<serde_json::Value>(&world.map_json()).unwrap()["nodes"].as_array().unwrap().len();
+        let episode = world.place_episode(0, 0, (n - 1) as u32, 1.2).unwrap_or_else(|_| panic!("placed"));
+        (world, episode)
+    }
 }
