@@ -34,12 +34,17 @@ enum BenchWhat {
     /// Cold binaural RIRs (one source → one receiver, 4 headings), spectrograms, convolution and
     /// env steps with audio (warm and cold), per core.
     Audio(AudioBenchArgs),
+    /// Env steps with audio as training meets them: random episodes of a committed episode
+    /// file, the trainer's depth size, caches cold at each new episode; CPU time per cold step
+    /// (a spectrogram miss), the audio caches' hit rates and a digest of the spectrograms.
+    ColdStep(ColdStepBenchArgs),
 }
 
 pub fn run(args: BenchArgs) -> Result<()> {
     match args.what {
         BenchWhat::Sim(args) => bench_sim(args),
         BenchWhat::Audio(args) => bench_audio(args),
+        BenchWhat::ColdStep(args) => bench_cold_step(args),
     }
 }
 
@@ -515,6 +520,144 @@ fn bench_audio(args: AudioBenchArgs) -> Result<()> {
         "goal_cold_rir_ms": GOAL_COLD_RIR_MS,
         "goal_spectrogram_ms": GOAL_SPECTROGRAM_MS,
         "goal_env_steps_per_s": GOAL_ENV_STEPS_PER_S,
+    });
+    say!("{figures}");
+    Ok(())
+}
+
+#[derive(Args)]
+struct ColdStepBenchArgs {
+    /// Scene family of the committed episodes.
+    #[arg(long, default_value = "apartment")]
+    family: String,
+    /// Dataset of that family (`train`, `val_heard`, …).
+    #[arg(long, default_value = "train")]
+    dataset: String,
+    /// Episodes run per repeat (shuffled from the dataset by the seed, the same in every repeat).
+    #[arg(long, default_value_t = 100)]
+    episodes: u32,
+    /// Actions per episode at most (a random walk: mostly forward, turning now and then).
+    #[arg(long, default_value_t = 60)]
+    max_steps: u32,
+    /// Timed repeats; each builds a fresh env and replays the same episodes and actions; the
+    /// median is reported (at least 5).
+    #[arg(long, default_value_t = 5)]
+    repeats: u32,
+    /// Seed of episodes and actions.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+}
+
+/// This thread's CPU time in seconds (Linux `schedstat`, nanoseconds; falls back to a wall
+/// clock elsewhere): contention from other processes stretches wall time, hardly CPU time.
+fn thread_cpu_s(wall: Instant) -> f64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next().and_then(|ns| ns.parse::<u64>().ok()))
+        .map_or_else(|| wall.elapsed().as_secs_f64(), |ns| ns as f64 * 1e-9)
+}
+
+fn bench_cold_step(args: ColdStepBenchArgs) -> Result<()> {
+    use sasavan_sim::env::AudioCacheStats;
+
+    if args.repeats < 5 {
+        bail!("--repeats must be at least 5 (got {}): the figures are medians of noisy runs", args.repeats);
+    }
+    if args.episodes == 0 || args.max_steps == 0 {
+        bail!("--episodes and --max-steps must be positive");
+    }
+    let split = args.dataset.split('_').next().unwrap_or(&args.dataset).to_string();
+    let scenes = data::load_scenes(&args.family, &split)?;
+    let path = data::episodes_path(&args.family, &args.dataset);
+    let episodes = data::load_episodes(&path)?;
+    // The trainer's env: 64² depth, audio on with its defaults.
+    let config =
+        EnvConfig { depth: DepthConfig { width: 64, height: 64, ..DepthConfig::default() }, ..EnvConfig::default() };
+    say!(
+        "sasavan bench cold-step — single thread, thread CPU time, median of {} repeats\n{}: {} episodes on {} \
+         scenes; {} episodes × ≤ {} random-walk actions per repeat",
+        args.repeats,
+        path.display(),
+        episodes.len(),
+        scenes.len(),
+        args.episodes,
+        args.max_steps
+    );
+    let mut pick = Pcg32::new(args.seed, 0xc01d);
+    let order: Vec<u32> = (0..args.episodes).map(|_| pick.below(episodes.len() as u32)).collect();
+    let wall = Instant::now();
+    let mut cold_us = Vec::new();
+    let mut step_us = Vec::new();
+    let mut caches = AudioCacheStats::default();
+    let (mut steps, mut reset_hits) = (0u64, 0u64);
+    // FNV-1a of every spectrogram seen: equal digests across builds mean equal observations.
+    let mut digest = 0u64;
+    for _ in 0..args.repeats {
+        let mut env = AudioGoalEnv::new(scenes.clone(), &episodes, config.clone(), &path.display().to_string())?;
+        let mut rng = Pcg32::new(args.seed, 0xe4f);
+        let mut heard = Vec::new();
+        (steps, reset_hits) = (0, 0);
+        // The CPU clock is read around the whole repeat: the kernel may update a running
+        // thread's figure only at scheduler ticks, too coarse for single steps.
+        let start = thread_cpu_s(wall);
+        for &index in &order {
+            let misses = env.audio_cache_stats().spectrogram_misses;
+            heard.push(black_box(env.reset_to(index)).0.spectrogram.data);
+            reset_hits += u64::from(env.audio_cache_stats().spectrogram_misses == misses);
+            for _ in 0..args.max_steps {
+                steps += 1;
+                let result = black_box(env.step(walk_action(&mut rng)));
+                heard.push(result.observation.spectrogram.data);
+                if result.truncated {
+                    break;
+                }
+            }
+        }
+        let cpu_s = thread_cpu_s(wall) - start;
+        caches = env.audio_cache_stats();
+        cold_us.push(cpu_s * 1e6 / caches.spectrogram_misses.max(1) as f64);
+        step_us.push(cpu_s * 1e6 / heard.len() as f64);
+        let mut h = sasavan_sim::digest::Fnv1a::default();
+        for spectrogram in &heard {
+            h.f32s(spectrogram);
+        }
+        digest = h.finish();
+    }
+    let mut table = Table::default();
+    let cold = Summary::of(cold_us.iter().copied());
+    let all = Summary::of(step_us.iter().copied());
+    table.row("all steps' CPU time per cold step (spectrogram miss)".into(), "µs CPU", &cold);
+    table.row("CPU time per observation (reset or step)".into(), "µs CPU", &all);
+    table.print();
+    let lookups = (caches.spectrogram_hits + caches.spectrogram_misses).max(1) as f64;
+    let hit_rate = caches.spectrogram_hits as f64 / lookups;
+    let rir_reuse_rate = caches.rir_reuses as f64 / caches.spectrogram_misses.max(1) as f64;
+    say!("spectrogram digest {digest:016x} (FNV-1a of every observation's spectrogram)");
+    say!(
+        "caches per repeat ({} observations): spectrogram hits {:.1} %, misses {}; resets that hit (heard in an \
+         earlier episode) {reset_hits} of {}; node acoustics reused on {:.1} % of the misses (turns), computed {}",
+        caches.spectrogram_hits + caches.spectrogram_misses,
+        100.0 * hit_rate,
+        caches.spectrogram_misses,
+        order.len(),
+        100.0 * rir_reuse_rate,
+        caches.rir_renders
+    );
+    let figures = json!({
+        "bench": "cold_step",
+        "threads": 1,
+        "repeats": args.repeats,
+        "episodes": args.episodes,
+        "steps": steps,
+        "cold_step_cpu_us": round1(cold.median),
+        "cold_step_cpu_us_min": round1(cold.min),
+        "step_cpu_us": round1(all.median),
+        "reset_hits": reset_hits,
+        "spectrogram_hit_rate": round3(hit_rate),
+        "spectrogram_misses": caches.spectrogram_misses,
+        "rir_reuse_rate": round3(rir_reuse_rate),
+        "rir_renders": caches.rir_renders,
+        "spectrogram_digest": format!("{digest:016x}"),
     });
     say!("{figures}");
     Ok(())
