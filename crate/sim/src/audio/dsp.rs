@@ -84,15 +84,33 @@ const MAX_FFT_LEN: usize = 1 << 30;
 
 /// A complex FFT of one power-of-two size: iterative radix-2 decimation in time.
 ///
-/// The plan holds the bit-reversal swaps and one contiguous twiddle run per stage (so the inner
-/// loop reads twiddles sequentially). It is immutable, so one plan can serve many buffers.
+/// The plan holds the bit-reversal permutation and one contiguous twiddle run per stage (so the
+/// inner loop reads twiddles sequentially). It is immutable, so one plan can serve many buffers.
+///
+/// The butterflies run on split real/imaginary arrays ([`FftScratch`]): the bit-reversed
+/// gather fills them (fused with the first two stages, whose twiddles are 1 and ∓i), the later
+/// stages vectorise without shuffles, and the result is written back interleaved. Every
+/// butterfly is the same scalar arithmetic on the same operands as the in-place interleaved
+/// form, so the results are the same bits; only the memory layout differs.
 #[derive(Clone, Debug)]
 pub struct FftPlan {
     len: usize,
-    /// Index pairs `(i, j)`, `i < j`, swapped by the bit-reversal permutation.
-    bitrev_swaps: Vec<(u32, u32)>,
-    /// Stage with half-size `h` uses `twiddles[h - 1 .. 2h - 1]`, entry `j` = `e^{-iπj/h}`.
-    twiddles: Vec<Complex32>,
+    /// For each group of four outputs of the fused first two stages, `bitrev(4q)`: the group
+    /// reads inputs `r`, `r + N/2`, `r + N/4`, `r + 3N/4` (for `N ≥ 4`).
+    quad_sources: Vec<u32>,
+    /// Stage with half-size `h` uses entries `h - 1 .. 2h - 1`, entry `j` = `e^{-iπj/h}`, split
+    /// into real parts, imaginary parts and the negated imaginary parts (the inverse's conjugate).
+    twiddle_re: Vec<f32>,
+    twiddle_im: Vec<f32>,
+    twiddle_im_conj: Vec<f32>,
+}
+
+/// Split real/imaginary work arrays for [`FftPlan`]; reused across calls so transforms do not
+/// allocate.
+#[derive(Clone, Debug, Default)]
+pub struct FftScratch {
+    re: Vec<f32>,
+    im: Vec<f32>,
 }
 
 impl FftPlan {
@@ -104,24 +122,24 @@ impl FftPlan {
             return Err(DspError::TooLarge { len });
         }
         let bits = len.trailing_zeros();
-        let mut bitrev_swaps = Vec::new();
-        if bits > 0 {
-            for i in 0..len {
-                let j = (i as u32).reverse_bits() >> (32 - bits);
-                if (i as u32) < j {
-                    bitrev_swaps.push((i as u32, j));
-                }
-            }
-        }
-        let mut twiddles = Vec::with_capacity(len.saturating_sub(1));
+        let quad_sources = if len >= 4 {
+            (0..len / 4).map(|q| ((4 * q) as u32).reverse_bits() >> (32 - bits)).collect()
+        } else {
+            Vec::new()
+        };
+        let mut twiddle_re = Vec::with_capacity(len.saturating_sub(1));
+        let mut twiddle_im = Vec::with_capacity(len.saturating_sub(1));
         let mut half = 1;
         while half < len {
             for j in 0..half {
-                twiddles.push(Complex32::from_angle_rad(-core::f64::consts::PI * j as f64 / half as f64));
+                let w = Complex32::from_angle_rad(-core::f64::consts::PI * j as f64 / half as f64);
+                twiddle_re.push(w.re);
+                twiddle_im.push(w.im);
             }
             half *= 2;
         }
-        Ok(FftPlan { len, bitrev_swaps, twiddles })
+        let twiddle_im_conj = twiddle_im.iter().map(|&v| -v).collect();
+        Ok(FftPlan { len, quad_sources, twiddle_re, twiddle_im, twiddle_im_conj })
     }
 
     pub fn len(&self) -> usize {
@@ -137,7 +155,14 @@ impl FftPlan {
     /// # Panics
     /// If `data.len()` differs from the plan's size (a bug in the caller).
     pub fn forward(&self, data: &mut [Complex32]) {
-        self.transform::<false>(data);
+        self.forward_with(data, &mut FftScratch::default());
+    }
+
+    /// [`FftPlan::forward`] with caller-owned work arrays (no allocation once they have grown).
+    pub fn forward_with(&self, data: &mut [Complex32], scratch: &mut FftScratch) {
+        assert_eq!(data.len(), self.len, "FFT buffer length must equal the plan size");
+        self.transform::<false>(|i| data[i], scratch);
+        store_interleaved(scratch, data);
     }
 
     /// In-place inverse transform, normalised by `1/N` so `inverse(forward(x)) == x`.
@@ -145,60 +170,90 @@ impl FftPlan {
     /// # Panics
     /// If `data.len()` differs from the plan's size.
     pub fn inverse(&self, data: &mut [Complex32]) {
-        self.transform::<true>(data);
+        assert_eq!(data.len(), self.len, "FFT buffer length must equal the plan size");
+        let mut scratch = FftScratch::default();
+        self.transform::<true>(|i| data[i], &mut scratch);
+        store_interleaved(&scratch, data);
         let scale = 1.0 / self.len as f32;
         for z in data.iter_mut() {
             *z = z.scale(scale);
         }
     }
 
-    /// The unnormalised inverse (`e^{+…}` twiddles), for callers that fold `1/N` elsewhere.
-    fn inverse_unscaled(&self, data: &mut [Complex32]) {
-        self.transform::<true>(data);
-    }
-
-    fn transform<const INVERSE: bool>(&self, data: &mut [Complex32]) {
-        assert_eq!(data.len(), self.len, "FFT buffer length must equal the plan size");
-        for &(i, j) in &self.bitrev_swaps {
-            data.swap(i as usize, j as usize);
-        }
+    /// The transform of the sequence `input(0), …, input(N−1)`, left in natural order in
+    /// `scratch` (`re`, `im`, each `N` long). Forward uses `e^{-…}` twiddles, `INVERSE` their
+    /// conjugates; neither scales.
+    fn transform<const INVERSE: bool>(&self, input: impl Fn(usize) -> Complex32, scratch: &mut FftScratch) {
         let n = self.len;
-        // Stages h = 1 and h = 2 fused: their twiddles are 1 and ∓i, so no multiplies.
-        let mut half = match n {
-            1 => 1,
+        let FftScratch { re, im } = scratch;
+        re.clear();
+        im.clear();
+        re.resize(n, 0.0);
+        im.resize(n, 0.0);
+        // Bit-reversed gather fused with stages h = 1 and h = 2 (twiddles 1 and ∓i: no multiplies).
+        match n {
+            1 => {
+                let a = input(0);
+                (re[0], im[0]) = (a.re, a.im);
+                return;
+            }
             2 => {
-                let (a, b) = (data[0], data[1]);
-                data[0] = a + b;
-                data[1] = a - b;
-                2
+                let (a, b) = (input(0), input(1));
+                let (s, d) = (a + b, a - b);
+                (re[0], im[0], re[1], im[1]) = (s.re, s.im, d.re, d.im);
+                return;
             }
             _ => {
-                for quad in data.chunks_exact_mut(4) {
-                    let (a0, a1) = (quad[0] + quad[1], quad[0] - quad[1]);
-                    let (b0, b1) = (quad[2] + quad[3], quad[2] - quad[3]);
+                let (quarter, half) = (n / 4, n / 2);
+                for ((&r, qr), qi) in self.quad_sources.iter().zip(re.chunks_exact_mut(4)).zip(im.chunks_exact_mut(4)) {
+                    let r = r as usize;
+                    let (q0, q1, q2, q3) = (input(r), input(r + half), input(r + quarter), input(r + half + quarter));
+                    let (a0, a1) = (q0 + q1, q0 - q1);
+                    let (b0, b1) = (q2 + q3, q2 - q3);
                     // b1 · (−i) forward, b1 · (+i) inverse.
                     let t1 = if INVERSE { Complex32::new(-b1.im, b1.re) } else { Complex32::new(b1.im, -b1.re) };
-                    quad[0] = a0 + b0;
-                    quad[2] = a0 - b0;
-                    quad[1] = a1 + t1;
-                    quad[3] = a1 - t1;
+                    let (o0, o2, o1, o3) = (a0 + b0, a0 - b0, a1 + t1, a1 - t1);
+                    qr.copy_from_slice(&[o0.re, o1.re, o2.re, o3.re]);
+                    qi.copy_from_slice(&[o0.im, o1.im, o2.im, o3.im]);
                 }
-                4
             }
-        };
+        }
+        let twiddle_im = if INVERSE { &self.twiddle_im_conj } else { &self.twiddle_im };
+        let mut half = 4;
         while half < n {
-            let tw = &self.twiddles[half - 1..2 * half - 1];
-            for block in data.chunks_exact_mut(2 * half) {
-                let (lo, hi) = block.split_at_mut(half);
-                for ((a, b), &w) in lo.iter_mut().zip(hi.iter_mut()).zip(tw) {
-                    let w = if INVERSE { w.conj() } else { w };
-                    let t = *b * w;
-                    *b = *a - t;
-                    *a = *a + t;
-                }
+            let tw_re = &self.twiddle_re[half - 1..2 * half - 1];
+            let tw_im = &twiddle_im[half - 1..2 * half - 1];
+            for (block_re, block_im) in re.chunks_exact_mut(2 * half).zip(im.chunks_exact_mut(2 * half)) {
+                let (a_re, b_re) = block_re.split_at_mut(half);
+                let (a_im, b_im) = block_im.split_at_mut(half);
+                butterflies(a_re, a_im, b_re, b_im, tw_re, tw_im);
             }
             half *= 2;
         }
+    }
+}
+
+/// One radix-2 stage's butterflies over a block: `t = b·w`, `b ← a − t`, `a ← a + t`, in the
+/// operand order of [`Complex32`]'s `Mul`, `Sub` and `Add`.
+#[inline(always)]
+fn butterflies(a_re: &mut [f32], a_im: &mut [f32], b_re: &mut [f32], b_im: &mut [f32], w_re: &[f32], w_im: &[f32]) {
+    let h = a_re.len();
+    let (a_im, b_re, b_im, w_re, w_im) = (&mut a_im[..h], &mut b_re[..h], &mut b_im[..h], &w_re[..h], &w_im[..h]);
+    for k in 0..h {
+        let (br, bi, wr, wi) = (b_re[k], b_im[k], w_re[k], w_im[k]);
+        let tr = br * wr - bi * wi;
+        let ti = br * wi + bi * wr;
+        let (ar, ai) = (a_re[k], a_im[k]);
+        b_re[k] = ar - tr;
+        b_im[k] = ai - ti;
+        a_re[k] = ar + tr;
+        a_im[k] = ai + ti;
+    }
+}
+
+fn store_interleaved(scratch: &FftScratch, data: &mut [Complex32]) {
+    for ((z, &r), &i) in data.iter_mut().zip(&scratch.re).zip(&scratch.im) {
+        *z = Complex32::new(r, i);
     }
 }
 
@@ -210,6 +265,7 @@ pub struct RealFftPlan {
     half: FftPlan,
     /// `e^{-2πik/N}` for `k` in `0..=N/4`: the untangling twiddles.
     twiddles: Vec<Complex32>,
+    scratch: FftScratch,
 }
 
 impl RealFftPlan {
@@ -221,7 +277,7 @@ impl RealFftPlan {
         let twiddles = (0..=len / 4)
             .map(|k| Complex32::from_angle_rad(-2.0 * core::f64::consts::PI * k as f64 / len as f64))
             .collect();
-        Ok(RealFftPlan { len, half, twiddles })
+        Ok(RealFftPlan { len, half, twiddles, scratch: FftScratch::default() })
     }
 
     /// The number of real samples `N`.
@@ -243,37 +299,89 @@ impl RealFftPlan {
     ///
     /// # Panics
     /// If the buffer lengths do not match the plan.
-    pub fn forward(&self, input: &[f32], spectrum: &mut [Complex32]) {
+    pub fn forward(&mut self, input: &[f32], spectrum: &mut [Complex32]) {
         assert_eq!(input.len(), self.len, "real FFT input length must equal the plan size");
         assert_eq!(spectrum.len(), self.spectrum_len(), "real FFT spectrum length must be N/2 + 1");
-        let m = self.len / 2;
-        for (z, pair) in spectrum[..m].iter_mut().zip(input.chunks_exact(2)) {
-            *z = Complex32::new(pair[0], pair[1]);
-        }
-        self.forward_packed(spectrum);
+        self.half.transform::<false>(|j| Complex32::new(input[2 * j], input[2 * j + 1]), &mut self.scratch);
+        self.untangle(spectrum);
+    }
+
+    /// [`RealFftPlan::forward`] of `input` followed by zeros up to `N` samples (`input.len() ≤ N`),
+    /// without copying it into a padded buffer first.
+    ///
+    /// # Panics
+    /// If `input` is longer than `N` or `spectrum` is not `N/2 + 1` long.
+    pub fn forward_zero_padded(&mut self, input: &[f32], spectrum: &mut [Complex32]) {
+        assert!(input.len() <= self.len, "real FFT input longer than the plan size");
+        assert_eq!(spectrum.len(), self.spectrum_len(), "real FFT spectrum length must be N/2 + 1");
+        let x = |i: usize| input.get(i).copied().unwrap_or(0.0);
+        self.half.transform::<false>(|j| Complex32::new(x(2 * j), x(2 * j + 1)), &mut self.scratch);
+        self.untangle(spectrum);
     }
 
     /// Like [`RealFftPlan::forward`] but the caller has already packed `x[2n] + i·x[2n+1]` into
     /// `spectrum[..N/2]` (saves a copy when the caller builds its input on the fly).
-    pub fn forward_packed(&self, spectrum: &mut [Complex32]) {
+    pub fn forward_packed(&mut self, spectrum: &mut [Complex32]) {
         assert_eq!(spectrum.len(), self.spectrum_len(), "real FFT spectrum length must be N/2 + 1");
+        self.half.transform::<false>(|j| spectrum[j], &mut self.scratch);
+        self.untangle(spectrum);
+    }
+
+    /// `|X[k]|` for the `N/2 + 1` bins of the real signal whose packed samples
+    /// `x[2j] + i·x[2j+1]` are `packed(j)`, `j < N/2`: the magnitudes of [`RealFftPlan::forward`]'s
+    /// spectrum, bit for bit, without storing the spectrum.
+    ///
+    /// # Panics
+    /// If `magnitudes` is not `N/2 + 1` long.
+    pub fn magnitudes_packed(&mut self, packed: impl Fn(usize) -> Complex32, magnitudes: &mut [f32]) {
+        assert_eq!(magnitudes.len(), self.spectrum_len(), "magnitudes length must be N/2 + 1");
+        self.half.transform::<false>(packed, &mut self.scratch);
         let m = self.len / 2;
-        self.half.forward(&mut spectrum[..m]);
-        // Z = FFT(even) + i·FFT(odd) =: Fe + i·Fo; X[k] = Fe[k] + W^k·Fo[k], and for the partner
-        // bin X[M−k] = conj(Fe[k] − W^k·Fo[k]).
-        let z0 = spectrum[0];
-        spectrum[0] = Complex32::new(z0.re + z0.im, 0.0);
-        spectrum[m] = Complex32::new(z0.re - z0.im, 0.0);
-        for k in 1..=m / 2 {
-            let zk = spectrum[k];
-            let zmk = spectrum[m - k];
-            let fe = (zk + zmk.conj()).scale(0.5);
-            let d = zk - zmk.conj();
-            let fo = Complex32::new(d.im * 0.5, -d.re * 0.5); // d · (−i/2)
-            let t = self.twiddles[k] * fo;
-            spectrum[k] = fe + t;
-            spectrum[m - k] = (fe - t).conj();
+        let (re, im) = (&self.scratch.re[..m], &self.scratch.im[..m]);
+        magnitudes[0] = Complex32::new(re[0] + im[0], 0.0).norm();
+        magnitudes[m] = Complex32::new(re[0] - im[0], 0.0).norm();
+        if m < 2 {
+            return;
         }
+        let half = m / 2;
+        let (re_lo, re_hi) = re.split_at(half);
+        let (im_lo, im_hi) = im.split_at(half);
+        let (lo, hi) = magnitudes[..m].split_at_mut(half);
+        let twiddles = &self.twiddles[..=half];
+        for k in 1..half {
+            // Bin k and its partner M − k (at `half − k` in the upper halves).
+            let j = half - k;
+            let (x, partner) =
+                untangle_pair(Complex32::new(re_lo[k], im_lo[k]), Complex32::new(re_hi[j], im_hi[j]), twiddles[k]);
+            lo[k] = x.norm();
+            hi[j] = partner.norm();
+        }
+        // Bin M/2 is its own partner; of its two values the partner's is the one kept.
+        let z = Complex32::new(re_hi[0], im_hi[0]);
+        hi[0] = untangle_pair(z, z, twiddles[half]).1.norm();
+    }
+
+    /// The real spectrum from `Z`, the half-size transform of the packed samples in the scratch.
+    fn untangle(&self, spectrum: &mut [Complex32]) {
+        let m = self.len / 2;
+        let (re, im) = (&self.scratch.re[..m], &self.scratch.im[..m]);
+        spectrum[0] = Complex32::new(re[0] + im[0], 0.0);
+        spectrum[m] = Complex32::new(re[0] - im[0], 0.0);
+        if m < 2 {
+            return;
+        }
+        let half = m / 2;
+        let (re_lo, re_hi) = re.split_at(half);
+        let (im_lo, im_hi) = im.split_at(half);
+        let (lo, hi) = spectrum[..m].split_at_mut(half);
+        let twiddles = &self.twiddles[..=half];
+        for k in 1..half {
+            let j = half - k;
+            (lo[k], hi[j]) =
+                untangle_pair(Complex32::new(re_lo[k], im_lo[k]), Complex32::new(re_hi[j], im_hi[j]), twiddles[k]);
+        }
+        let z = Complex32::new(re_hi[0], im_hi[0]);
+        hi[0] = untangle_pair(z, z, twiddles[half]).1;
     }
 
     /// Inverse transform, normalised by `1/N`: `spectrum` (length `N/2 + 1`, treated as the
@@ -281,34 +389,76 @@ impl RealFftPlan {
     ///
     /// # Panics
     /// If the buffer lengths do not match the plan.
-    pub fn inverse(&self, spectrum: &mut [Complex32], output: &mut [f32]) {
-        assert_eq!(spectrum.len(), self.spectrum_len(), "real FFT spectrum length must be N/2 + 1");
+    pub fn inverse(&mut self, spectrum: &mut [Complex32], output: &mut [f32]) {
         assert_eq!(output.len(), self.len, "real FFT output length must equal the plan size");
+        self.inverse_truncated(spectrum, output);
+    }
+
+    /// [`RealFftPlan::inverse`] keeping only the first `output.len()` (at most `N`) samples.
+    ///
+    /// # Panics
+    /// If the spectrum is not `N/2 + 1` long or `output` is longer than `N`.
+    pub fn inverse_truncated(&mut self, spectrum: &mut [Complex32], output: &mut [f32]) {
+        assert_eq!(spectrum.len(), self.spectrum_len(), "real FFT spectrum length must be N/2 + 1");
+        assert!(output.len() <= self.len, "real FFT output longer than the plan size");
         let m = self.len / 2;
         // Re-tangle: Fe[k] = (X[k] + conj X[M−k])/2, Fo[k] = (X[k] − conj X[M−k])·conj(W^k)/2,
         // Z[k] = Fe[k] + i·Fo[k], Z[M−k] = conj Fe[k] + i·conj Fo[k].
         let x0 = spectrum[0].re;
         let xm = spectrum[m].re;
         let z0 = Complex32::new(0.5 * (x0 + xm), 0.5 * (x0 - xm));
-        for k in 1..=m / 2 {
-            let xk = spectrum[k];
-            let xmk = spectrum[m - k];
-            let fe = (xk + xmk.conj()).scale(0.5);
-            let fo = ((xk - xmk.conj()) * self.twiddles[k].conj()).scale(0.5);
-            let ifo = Complex32::new(-fo.im, fo.re);
-            let ifo_conj = Complex32::new(fo.im, fo.re); // i · conj(fo)
-            spectrum[k] = fe + ifo;
-            spectrum[m - k] = fe.conj() + ifo_conj;
+        if m >= 2 {
+            let half = m / 2;
+            let (lo, hi) = spectrum[..m].split_at_mut(half);
+            let twiddles = &self.twiddles[..=half];
+            for k in 1..half {
+                // Bin k and its partner M − k (at `half − k` in the upper half).
+                let j = half - k;
+                (lo[k], hi[j]) = retangle_pair(lo[k], hi[j], twiddles[k]);
+            }
+            // Bin M/2 is its own partner; of its two values the partner's is the one kept.
+            let x = hi[0];
+            hi[0] = retangle_pair(x, x, twiddles[half]).1;
         }
         spectrum[0] = z0;
-        self.half.inverse_unscaled(&mut spectrum[..m]);
+        self.half.transform::<true>(|j| spectrum[j], &mut self.scratch);
         // The half-size inverse is unscaled (factor M) and the re-tangle halved already: 1/M left.
         let scale = 1.0 / m as f32;
-        for (pair, z) in output.chunks_exact_mut(2).zip(&spectrum[..m]) {
-            pair[0] = z.re * scale;
-            pair[1] = z.im * scale;
+        let (re, im) = (&self.scratch.re, &self.scratch.im);
+        let odd_last = output.len() / 2;
+        let mut pairs = output.chunks_exact_mut(2);
+        for ((pair, &r), &i) in pairs.by_ref().zip(re).zip(im) {
+            pair[0] = r * scale;
+            pair[1] = i * scale;
+        }
+        if let [last] = pairs.into_remainder() {
+            *last = re[odd_last] * scale;
         }
     }
+}
+
+/// Bins `k` and `M − k` of a real spectrum from bins `Z[k]`, `Z[M−k]` of the half-size transform
+/// of its packed samples: `Z = Fe + i·Fo`, `X[k] = Fe[k] + W^k·Fo[k]`,
+/// `X[M−k] = conj(Fe[k] − W^k·Fo[k])`.
+#[inline(always)]
+fn untangle_pair(zk: Complex32, zmk: Complex32, w: Complex32) -> (Complex32, Complex32) {
+    let fe = (zk + zmk.conj()).scale(0.5);
+    let d = zk - zmk.conj();
+    let fo = Complex32::new(d.im * 0.5, -d.re * 0.5); // d · (−i/2)
+    let t = w * fo;
+    (fe + t, (fe - t).conj())
+}
+
+/// The inverse of [`untangle_pair`] (halved): `Fe[k] = (X[k] + conj X[M−k])/2`,
+/// `Fo[k] = (X[k] − conj X[M−k])·conj(W^k)/2`, giving `Z[k] = Fe[k] + i·Fo[k]` and
+/// `Z[M−k] = conj Fe[k] + i·conj Fo[k]`.
+#[inline(always)]
+fn retangle_pair(xk: Complex32, xmk: Complex32, w: Complex32) -> (Complex32, Complex32) {
+    let fe = (xk + xmk.conj()).scale(0.5);
+    let fo = ((xk - xmk.conj()) * w.conj()).scale(0.5);
+    let ifo = Complex32::new(-fo.im, fo.re);
+    let ifo_conj = Complex32::new(fo.im, fo.re); // i · conj(fo)
+    (fe + ifo, fe.conj() + ifo_conj)
 }
 
 /// Real FFT plans by size, built on first use, so repeated convolutions don't recompute twiddles.
@@ -324,7 +474,7 @@ impl FftPlanCache {
     }
 
     /// The real FFT plan of size `len` (a power of two ≥ 2).
-    pub fn real(&mut self, len: usize) -> Result<&RealFftPlan, DspError> {
+    pub fn real(&mut self, len: usize) -> Result<&mut RealFftPlan, DspError> {
         if len < 2 || !len.is_power_of_two() {
             return Err(DspError::NotPowerOfTwo { len });
         }
@@ -336,7 +486,7 @@ impl FftPlanCache {
         if slot.is_none() {
             *slot = Some(RealFftPlan::new(len)?);
         }
-        Ok(slot.as_ref().expect("slot was just filled"))
+        Ok(slot.as_mut().expect("slot was just filled"))
     }
 }
 
@@ -344,8 +494,6 @@ impl FftPlanCache {
 #[derive(Clone, Debug, Default)]
 pub struct Convolver {
     plans: FftPlanCache,
-    time_a: Vec<f32>,
-    time_b: Vec<f32>,
     spec_a: Vec<Complex32>,
     spec_b: Vec<Complex32>,
     spec_c: Vec<Complex32>,
@@ -409,9 +557,9 @@ impl Convolver {
             direct_convolve_into(signal, kernel, out);
             return;
         };
-        spectrum_of(plan, &signal[..s], &mut self.time_a, &mut self.spec_a);
-        spectrum_of(plan, &kernel[..k], &mut self.time_a, &mut self.spec_b);
-        multiply_and_invert(plan, &self.spec_a, &self.spec_b, &mut self.spec_c, &mut self.time_b, out);
+        spectrum_of(plan, &signal[..s], &mut self.spec_a);
+        spectrum_of(plan, &kernel[..k], &mut self.spec_b);
+        multiply_and_invert(plan, &self.spec_a, &self.spec_b, &mut self.spec_c, out);
     }
 
     /// Convolves one source with a binaural kernel pair, transforming the source only once (five
@@ -438,7 +586,7 @@ impl Convolver {
         };
         let source = &mut self.source;
         if !source.holds(&signal[..s], n) {
-            spectrum_of(plan, &signal[..s], &mut self.time_a, &mut source.spectrum);
+            spectrum_of(plan, &signal[..s], &mut source.spectrum);
             source.samples.clear();
             source.samples.extend_from_slice(&signal[..s]);
             source.fft_len = n;
@@ -448,37 +596,31 @@ impl Convolver {
                 continue;
             }
             let k = kernel.len().min(out_len);
-            spectrum_of(plan, &kernel[..k], &mut self.time_a, &mut self.spec_b);
-            multiply_and_invert(plan, &source.spectrum, &self.spec_b, &mut self.spec_c, &mut self.time_b, out);
+            spectrum_of(plan, &kernel[..k], &mut self.spec_b);
+            multiply_and_invert(plan, &source.spectrum, &self.spec_b, &mut self.spec_c, out);
         }
         [left, right]
     }
 }
 
-fn spectrum_of(plan: &RealFftPlan, samples: &[f32], time: &mut Vec<f32>, spectrum: &mut Vec<Complex32>) {
-    time.clear();
-    time.extend_from_slice(samples);
-    time.resize(plan.len(), 0.0);
-    spectrum.clear();
+/// The spectrum of `samples` zero-padded to the plan's size. The forward transform writes every
+/// bin, so `spectrum` is only resized, never cleared.
+fn spectrum_of(plan: &mut RealFftPlan, samples: &[f32], spectrum: &mut Vec<Complex32>) {
     spectrum.resize(plan.spectrum_len(), Complex32::ZERO);
-    plan.forward(time, spectrum);
+    plan.forward_zero_padded(samples, spectrum);
 }
 
 fn multiply_and_invert(
-    plan: &RealFftPlan,
+    plan: &mut RealFftPlan,
     a: &[Complex32],
     b: &[Complex32],
     product: &mut Vec<Complex32>,
-    time: &mut Vec<f32>,
     out: &mut [f32],
 ) {
     product.clear();
     product.extend(a.iter().zip(b).map(|(&x, &y)| x * y));
-    time.clear();
-    time.resize(plan.len(), 0.0);
-    plan.inverse(product, time);
-    let n = out.len().min(time.len());
-    out[..n].copy_from_slice(&time[..n]);
+    let n = out.len().min(plan.len());
+    plan.inverse_truncated(product, &mut out[..n]);
 }
 
 /// One-shot [`Convolver::convolve_truncated`] (builds a plan; keep a [`Convolver`] for loops).
@@ -584,7 +726,7 @@ mod tests {
         let mut rng = Pcg32::new(9, 1);
         for log2 in 1..=10 {
             let n = 1usize << log2;
-            let plan = RealFftPlan::new(n).unwrap();
+            let mut plan = RealFftPlan::new(n).unwrap();
             let x = random_signal(&mut rng, n);
             let x64: Vec<(f64, f64)> = x.iter().map(|&v| (f64::from(v), 0.0)).collect();
             let want = naive_dft(&x64, false);
