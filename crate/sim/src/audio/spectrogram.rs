@@ -115,7 +115,6 @@ pub struct SpectrogramPlan {
     window: Vec<f32>,
     /// The channel with `N_FFT/2` padding on both sides.
     padded: Vec<f32>,
-    spectrum: Vec<Complex32>,
     /// `|STFT|` of the current frame.
     magnitudes: Vec<f32>,
     /// Pooled sums for one channel, `freq_bins × frames`.
@@ -143,7 +142,6 @@ impl SpectrogramPlan {
             fft: RealFftPlan::new(N_FFT).expect("N_FFT is a power of two"),
             window,
             padded: Vec::new(),
-            spectrum: vec![Complex32::ZERO; STFT_BINS],
             magnitudes: vec![0.0; STFT_BINS],
             pooled: Vec::new(),
         }
@@ -200,22 +198,16 @@ impl SpectrogramPlan {
         pad_centered(samples, self.pad_mode, &mut self.padded);
         self.pooled.clear();
         self.pooled.resize(shape.freq_bins * shape.frames, 0.0);
-        let m = N_FFT / 2;
         for t in 0..stft_frames(samples.len()) {
-            let frame = &self.padded[t * HOP_SAMPLES..t * HOP_SAMPLES + N_FFT];
-            // Pack the windowed frame as x[2n] + i·x[2n+1]; the zero-padded window ends stay 0.
-            let spectrum = &mut self.spectrum;
-            spectrum[..WINDOW_OFFSET / 2].fill(Complex32::ZERO);
-            spectrum[(WINDOW_OFFSET + WIN_SAMPLES) / 2..m].fill(Complex32::ZERO);
-            let windowed =
-                frame[WINDOW_OFFSET..WINDOW_OFFSET + WIN_SAMPLES].chunks_exact(2).zip(self.window.chunks_exact(2));
-            for (z, (x, w)) in spectrum[WINDOW_OFFSET / 2..(WINDOW_OFFSET + WIN_SAMPLES) / 2].iter_mut().zip(windowed) {
-                *z = Complex32::new(x[0] * w[0], x[1] * w[1]);
-            }
-            self.fft.forward_packed(spectrum);
-            for (mag, z) in self.magnitudes.iter_mut().zip(spectrum.iter()) {
-                *mag = z.norm();
-            }
+            let windowed = &self.padded[t * HOP_SAMPLES + WINDOW_OFFSET..t * HOP_SAMPLES + WINDOW_OFFSET + WIN_SAMPLES];
+            let window = &self.window[..WIN_SAMPLES];
+            // The windowed frame packed as x[2n] + i·x[2n+1], read straight from the padded signal;
+            // the zero-padded window ends are 0.
+            let packed = |j: usize| match (2 * j).checked_sub(WINDOW_OFFSET) {
+                Some(i) if i < WIN_SAMPLES => Complex32::new(windowed[i] * window[i], windowed[i + 1] * window[i + 1]),
+                _ => Complex32::ZERO,
+            };
+            self.fft.magnitudes_packed(packed, &mut self.magnitudes);
             // Frame t adds its 4-bin group sums to pooled column t / 4.
             let column = t / POOL_BLOCK;
             for (row, group) in self.magnitudes.chunks(POOL_BLOCK).enumerate() {
