@@ -9,7 +9,7 @@
 //! `info.geodesic_distance`. Success: STOP with the geodesic distance to the goal below
 //! `success_distance_m` (default 0.2 m, i.e. on the goal node, as in the SA² code).
 
-use crate::acoustics::{AcousticConfig, AcousticRenderer, BinauralRir};
+use crate::acoustics::{AcousticConfig, AcousticRenderer, ListeningPoint};
 use crate::agent::{Action, Pose, MAX_EPISODE_STEPS};
 use crate::audio::hearing::Hearing;
 use crate::audio::intensity::onset_intensity;
@@ -239,22 +239,25 @@ pub struct AudioGoalEnv {
     /// a per-source table of every node's slots was mostly empty (episodes last a few steps
     /// early in training) and cost a zeroed allocation per episode.
     spectrograms: BTreeMap<(SourceKey, u32), HeardPose>,
-    /// RIRs of the four headings at the last rendered node.
-    last_rirs: Option<(SourceKey, NodeId, Box<[BinauralRir; 4]>)>,
+    /// What the headings at the last rendered node share (paths, late tail): kept while the
+    /// agent turns on that node, so each heading costs only its own early part.
+    last_point: Option<(SourceKey, NodeId, ListeningPoint)>,
     /// What the audio caches saved so far (counts only; they never change an observation).
     cache_stats: AudioCacheStats,
 }
 
 /// How often an env's audio caches answered, since it was built: the spectrogram cache per
-/// (source, pose), and the four-heading RIRs kept while the agent turns on a node. A cold step
-/// pays for a spectrogram (a convolution and an STFT) and, on a new node, for four RIRs.
+/// (source, pose), and the node's shared acoustics kept while the agent turns on a node. A cold
+/// step pays for a spectrogram (a convolution and an STFT) and the RIR of the heading it faces,
+/// and on a new node for the node's paths and late tail.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct AudioCacheStats {
     pub spectrogram_hits: u64,
     pub spectrogram_misses: u64,
-    /// Misses whose node's RIRs were already rendered (the agent turned on the spot).
+    /// Misses whose node's paths and late tail were already computed (the agent turned on the
+    /// spot).
     pub rir_reuses: u64,
-    /// Misses that rendered the four RIRs of a node.
+    /// Misses that computed a node's paths and late tail.
     pub rir_renders: u64,
 }
 
@@ -354,7 +357,7 @@ impl AudioGoalEnv {
             renderers,
             hearing: Hearing::new(config.audio.pad_mode),
             spectrograms: BTreeMap::new(),
-            last_rirs: None,
+            last_point: None,
             cache_stats: AudioCacheStats::default(),
             silent_spectrogram: {
                 let shape = SpectrogramShape::binaural_one_second(config.audio.acoustics.sample_rate_hz);
@@ -524,23 +527,29 @@ impl AudioGoalEnv {
         };
         let noise = self.config.audio.noise;
         let noise_seed = self.config.audio.noise_seed;
-        // The four headings of a node share their acoustic paths: render their RIRs together and
-        // keep them while the agent turns on that node; convolve only the heading it faces.
-        let rirs_fresh = matches!(&self.last_rirs, Some((k, n, _)) if *k == key && *n == pose.node);
-        if rirs_fresh {
+        // The four headings of a node share their acoustic paths and late tail: compute those once
+        // and keep them while the agent turns on that node; render only the heading it faces
+        // (the same bits as rendering all four, without the headings never faced).
+        let point_fresh = matches!(&self.last_point, Some((k, n, _)) if *k == key && *n == pose.node);
+        if point_fresh {
             self.cache_stats.rir_reuses += 1;
         } else {
             self.cache_stats.rir_renders += 1;
-            let rirs = self.renderer(scene_index).render_all_headings(source, pose.node);
-            self.last_rirs = Some((key, pose.node, Box::new(rirs)));
+            let point = self.renderer(scene_index).listening_point(source, pose.node);
+            self.last_point = Some((key, pose.node, point));
         }
-        let Some((_, _, rirs)) = &self.last_rirs else { unreachable!("just filled") };
+        let Some((_, _, point)) = &self.last_point else { unreachable!("just filled") };
+        let renderer = match &self.renderers[scene_index as usize] {
+            Some(r) => r,
+            None => unreachable!("built by the listening point above or on an earlier miss"),
+        };
+        let rir = renderer.render_heading(point, pose.rotation);
         let mut h = Fnv1a::default();
         for v in [key.0, key.1, key.2, key.3[0], key.3[1], key.3[2], pose.node.0, pose.rotation.quarter_turns()] {
             h.u32(v);
         }
         let mut rng = Pcg32::new(noise_seed ^ h.finish(), 0xa0d1);
-        let ([left, right], spec) = self.hearing.hear(&clip, &rirs[pose.rotation.index()], noise, &mut rng);
+        let ([left, right], spec) = self.hearing.hear(&clip, &rir, noise, &mut rng);
         let intensity = onset_intensity(&left, &right);
         let data: Arc<[f32]> = spec.into();
         if self.spectrograms.len() >= self.config.audio.cache_limit as usize {

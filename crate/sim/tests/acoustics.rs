@@ -372,6 +372,7 @@ fn rirs_are_finite_bounded_and_deterministic() {
     for (i, node) in scene.nav.nodes().iter().enumerate().step_by(7) {
         let id = sasavan_sim::NodeId(i as u32);
         let rirs = r.render_all_headings(source, id);
+        let point = r.listening_point(source, id);
         for (h, rir) in rirs.iter().enumerate() {
             assert!(rir.left.iter().chain(&rir.right).all(|v| v.is_finite()));
             assert!(rir.len() > 1000 && rir.len() <= 16_000 && rir.left.len() == rir.right.len());
@@ -379,6 +380,8 @@ fn rirs_are_finite_bounded_and_deterministic() {
             assert!(e > 1e-6 && e < 200.0, "node {i} at {:?}: energy {e}", node.position);
             let single = r.render(source, id, Rotation::from_quarter_turns(h as u32));
             assert_eq!(&single, rir, "all-headings and single-heading renders agree bit for bit");
+            let from_point = r.render_heading(&point, Rotation::from_quarter_turns(h as u32));
+            assert_eq!(&from_point, rir, "a heading rendered from the node's listening point agrees bit for bit");
         }
         let again = r.render_all_headings(source, id);
         assert_eq!(rirs, again);

@@ -40,7 +40,7 @@ pub use glam::{Vec2, Vec3};
 pub use hrtf::{Ear, EarResponse, Hrtf};
 pub use hrtf_measured::{MeasuredHrtf, MeasuredHrtfData};
 pub use paths::{Arrival, ArrivalKind};
-pub use render::{head_from_world, AcousticRenderer};
+pub use render::{head_from_world, AcousticRenderer, ListeningPoint};
 pub use reverb::{ReverbFormula, RoomAcoustics};
 
 use crate::digest::Fnv1a;

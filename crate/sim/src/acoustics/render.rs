@@ -50,6 +50,17 @@ pub struct AcousticRenderer {
     shared: Arc<Shared>,
 }
 
+/// What every heading at one listening point shares: the sound paths, the RIR length and the
+/// late tail (diffuse, so the same for all headings). Made once per node by
+/// [`AcousticRenderer::listening_point`]; [`AcousticRenderer::render_heading`] then synthesises
+/// only the headings asked for.
+#[derive(Clone, Debug)]
+pub struct ListeningPoint {
+    prop: Propagation,
+    len: usize,
+    tails: Option<[Vec<f32>; 2]>,
+}
+
 /// Everything that depends on the configuration but not on the scene.
 #[derive(Debug)]
 struct Shared {
@@ -195,7 +206,25 @@ impl AcousticRenderer {
         self.geometry.propagate(source, receiver, &settings)
     }
 
-    fn render_headings(&self, source: Vec3, receiver: Vec3, headings: &[Rotation]) -> Vec<BinauralRir> {
+    /// What the four headings at `receiver_node` share (paths, length, late tail), for
+    /// [`AcousticRenderer::render_heading`]. Panics if the node is not in the scene's graph.
+    pub fn listening_point(&self, source: Vec3, receiver_node: NodeId) -> ListeningPoint {
+        let receiver = self.receiver_position(receiver_node).expect("receiver node outside the navigation graph");
+        self.listening_point_at(source, receiver)
+    }
+
+    /// The RIR facing `rotation` at a [`ListeningPoint`]: the same bits as that heading of
+    /// [`AcousticRenderer::render_all_headings`], for a quarter of its per-heading work.
+    pub fn render_heading(&self, point: &ListeningPoint, rotation: Rotation) -> BinauralRir {
+        let early = self.early(&point.prop, &[rotation], point.len).pop();
+        let tail = point.tails.clone();
+        match early {
+            Some(early) => self.with_tail(tail, early, point.len),
+            None => BinauralRir::silent(self.config.sample_rate_hz, 1),
+        }
+    }
+
+    fn listening_point_at(&self, source: Vec3, receiver: Vec3) -> ListeningPoint {
         let fs = self.config.sample_rate_hz;
         let prop = self.propagate(source, receiver);
         let late = self.late_envelope(&prop);
@@ -203,27 +232,42 @@ impl AcousticRenderer {
         let early_needed = libm::ceilf((max_delay_s + 0.001) * fs as f32) as u32;
         let len = late.as_ref().map_or(early_needed, |l| l.len_samples.max(early_needed));
         let len = len.clamp(1, self.shared.max_rir_samples) as usize;
+        let tails = late.as_ref().map(|l| self.late_tail(l, source, receiver, len));
+        ListeningPoint { prop, len, tails }
+    }
 
-        let mut tails = late.as_ref().map(|l| self.late_tail(l, source, receiver, len));
-        let early = self.early(&prop, headings, len);
+    fn render_headings(&self, source: Vec3, receiver: Vec3, headings: &[Rotation]) -> Vec<BinauralRir> {
+        let mut point = self.listening_point_at(source, receiver);
+        let early = self.early(&point.prop, headings, point.len);
         let count = early.len();
         let mut out = Vec::with_capacity(count);
-        for (h, [early_left, early_right]) in early.into_iter().enumerate() {
+        for (h, early) in early.into_iter().enumerate() {
             // The late tail is the same for every heading: copy it, and move it into the last.
-            let [mut left, mut right] = match tails.as_mut() {
-                Some(t) if h + 1 == count => [std::mem::take(&mut t[0]), std::mem::take(&mut t[1])],
-                Some(t) => [t[0].clone(), t[1].clone()],
-                None => [vec![0.0; len], vec![0.0; len]],
+            let tail = match point.tails.as_mut() {
+                Some(t) if h + 1 == count => Some([std::mem::take(&mut t[0]), std::mem::take(&mut t[1])]),
+                Some(t) => Some([t[0].clone(), t[1].clone()]),
+                None => None,
             };
-            for (o, e) in left.iter_mut().zip(&early_left) {
-                *o += e;
-            }
-            for (o, e) in right.iter_mut().zip(&early_right) {
-                *o += e;
-            }
-            out.push(BinauralRir { sample_rate_hz: fs, left, right });
+            out.push(self.with_tail(tail, early, point.len));
         }
         out
+    }
+
+    /// One heading's RIR: its early part added onto the late tail (zeros without one).
+    fn with_tail(
+        &self,
+        tail: Option<[Vec<f32>; 2]>,
+        [early_left, early_right]: [Vec<f32>; 2],
+        len: usize,
+    ) -> BinauralRir {
+        let [mut left, mut right] = tail.unwrap_or_else(|| [vec![0.0; len], vec![0.0; len]]);
+        for (o, e) in left.iter_mut().zip(&early_left) {
+            *o += e;
+        }
+        for (o, e) in right.iter_mut().zip(&early_right) {
+            *o += e;
+        }
+        BinauralRir { sample_rate_hz: self.config.sample_rate_hz, left, right }
     }
 
     /// Early part for each heading, `[left, right]`, at most `len` samples.
@@ -533,12 +577,15 @@ fn accumulate(
     }
     let (block_re, block_im) = (pr, pi);
     let (mut z_re, mut z_im) = (1.0f64, 0.0f64);
+    // Fixed-size blocks, so the block loop compiles to vector arithmetic (same ops per lane).
     let chunks = u_re
-        .chunks_exact_mut(BLOCK)
-        .zip(u_im.chunks_exact_mut(BLOCK))
-        .zip(v_re.chunks_exact_mut(BLOCK))
-        .zip(v_im.chunks_exact_mut(BLOCK))
-        .zip(gains.chunks_exact(BLOCK));
+        .as_chunks_mut::<BLOCK>()
+        .0
+        .iter_mut()
+        .zip(u_im.as_chunks_mut::<BLOCK>().0)
+        .zip(v_re.as_chunks_mut::<BLOCK>().0)
+        .zip(v_im.as_chunks_mut::<BLOCK>().0)
+        .zip(gains.as_chunks::<BLOCK>().0);
     for ((((ur, ui), vr), vi), g) in chunks {
         let (zr, zi) = (z_re as f32, z_im as f32);
         for r in 0..BLOCK {
