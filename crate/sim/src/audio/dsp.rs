@@ -39,7 +39,13 @@ impl Complex32 {
     /// `libm` call, lets the magnitude loop vectorise.
     #[inline(always)]
     pub fn norm(self) -> f32 {
-        (self.re * self.re + self.im * self.im).sqrt()
+        self.norm_sqr().sqrt()
+    }
+
+    /// `re² + im²`, the value [`Complex32::norm`] takes the root of.
+    #[inline(always)]
+    pub fn norm_sqr(self) -> f32 {
+        self.re * self.re + self.im * self.im
     }
 
     /// `e^{iθ}` rounded to `f32` from an `f64` evaluation, so twiddles are as exact as `f32` allows.
@@ -338,11 +344,22 @@ impl RealFftPlan {
         self.half.transform::<false>(packed, &mut self.scratch);
         let m = self.len / 2;
         let (re, im) = (&self.scratch.re[..m], &self.scratch.im[..m]);
-        magnitudes[0] = Complex32::new(re[0] + im[0], 0.0).norm();
-        magnitudes[m] = Complex32::new(re[0] - im[0], 0.0).norm();
-        if m < 2 {
-            return;
+        // The untangle stores |X[k]|² and one pass takes the square roots afterwards, so the
+        // roots vectorise instead of stalling the untangle (the same value `norm` rounds).
+        magnitudes[0] = Complex32::new(re[0] + im[0], 0.0).norm_sqr();
+        magnitudes[m] = Complex32::new(re[0] - im[0], 0.0).norm_sqr();
+        if m >= 2 {
+            self.untangle_norm_sqrs(magnitudes);
         }
+        for v in magnitudes.iter_mut() {
+            *v = v.sqrt();
+        }
+    }
+
+    /// Bins `1..N/2` of `magnitudes` as `|X[k]|²`, from `Z` in the scratch (`N ≥ 4`).
+    fn untangle_norm_sqrs(&self, magnitudes: &mut [f32]) {
+        let m = self.len / 2;
+        let (re, im) = (&self.scratch.re[..m], &self.scratch.im[..m]);
         let half = m / 2;
         let (re_lo, re_hi) = re.split_at(half);
         let (im_lo, im_hi) = im.split_at(half);
@@ -353,12 +370,12 @@ impl RealFftPlan {
             let j = half - k;
             let (x, partner) =
                 untangle_pair(Complex32::new(re_lo[k], im_lo[k]), Complex32::new(re_hi[j], im_hi[j]), twiddles[k]);
-            lo[k] = x.norm();
-            hi[j] = partner.norm();
+            lo[k] = x.norm_sqr();
+            hi[j] = partner.norm_sqr();
         }
         // Bin M/2 is its own partner; of its two values the partner's is the one kept.
         let z = Complex32::new(re_hi[0], im_hi[0]);
-        hi[0] = untangle_pair(z, z, twiddles[half]).1.norm();
+        hi[0] = untangle_pair(z, z, twiddles[half]).1.norm_sqr();
     }
 
     /// The real spectrum from `Z`, the half-size transform of the packed samples in the scratch.
