@@ -115,6 +115,9 @@ pub struct SpectrogramPlan {
     window: Vec<f32>,
     /// The channel with `N_FFT/2` padding on both sides.
     padded: Vec<f32>,
+    /// The current frame, windowed and packed as `x[2n] + i·x[2n+1]` (`N_FFT/2` values; the
+    /// window's zero-padded ends stay 0).
+    frame: Vec<Complex32>,
     /// `|STFT|` of the current frame.
     magnitudes: Vec<f32>,
     /// Pooled sums for one channel, `freq_bins × frames`.
@@ -142,6 +145,7 @@ impl SpectrogramPlan {
             fft: RealFftPlan::new(N_FFT).expect("N_FFT is a power of two"),
             window,
             padded: Vec::new(),
+            frame: vec![Complex32::ZERO; N_FFT / 2],
             magnitudes: vec![0.0; STFT_BINS],
             pooled: Vec::new(),
         }
@@ -200,14 +204,15 @@ impl SpectrogramPlan {
         self.pooled.resize(shape.freq_bins * shape.frames, 0.0);
         for t in 0..stft_frames(samples.len()) {
             let windowed = &self.padded[t * HOP_SAMPLES + WINDOW_OFFSET..t * HOP_SAMPLES + WINDOW_OFFSET + WIN_SAMPLES];
-            let window = &self.window[..WIN_SAMPLES];
-            // The windowed frame packed as x[2n] + i·x[2n+1], read straight from the padded signal;
-            // the zero-padded window ends are 0.
-            let packed = |j: usize| match (2 * j).checked_sub(WINDOW_OFFSET) {
-                Some(i) if i < WIN_SAMPLES => Complex32::new(windowed[i] * window[i], windowed[i + 1] * window[i + 1]),
-                _ => Complex32::ZERO,
-            };
-            self.fft.magnitudes_packed(packed, &mut self.magnitudes);
+            // Pack the windowed frame as x[2n] + i·x[2n+1]; the zero-padded window ends stay 0.
+            let frame = &mut self.frame[..N_FFT / 2];
+            let pairs = windowed.chunks_exact(2).zip(self.window.chunks_exact(2));
+            for (z, (x, w)) in frame[WINDOW_OFFSET / 2..(WINDOW_OFFSET + WIN_SAMPLES) / 2].iter_mut().zip(pairs) {
+                *z = Complex32::new(x[0] * w[0], x[1] * w[1]);
+            }
+            // The FFT reads the frame in bit-reversed order: from this buffer rather than through a
+            // window test per sample, whose branches that order makes unpredictable.
+            self.fft.magnitudes_packed(|j| frame[j], &mut self.magnitudes);
             // Frame t adds its 4-bin group sums to pooled column t / 4.
             let column = t / POOL_BLOCK;
             for (row, group) in self.magnitudes.chunks(POOL_BLOCK).enumerate() {
