@@ -605,6 +605,76 @@ $('copy-link').onclick = guarded(async () => {
   try { await navigator.clipboard.writeText(url); status('link copied'); } catch { status('link selected: copy it with Ctrl+C'); }
 });
 
+// ---------------------------------------------------------------- export
+/** Offers `blob` as a download named `name` (and keeps it for the tests). */
+function download(blob, name) {
+  state.lastExport = { name, blob };
+  const a = document.createElement('a');
+  a.href = URL.createObjectURL(blob);
+  a.download = name;
+  a.click();
+  setTimeout(() => URL.revokeObjectURL(a.href), 10000);
+}
+const exportStem = () => `sasavan-${$('family').value}-${state.map?.name ?? 'scene'}-${state.task?.index ?? 'placed'}`;
+
+$('export-json').onclick = guarded(async () => {
+  const done = state.runs.filter((r) => r.frame.done);
+  if (!done.length) throw new Error('no finished run to export: run the agents to their end first');
+  const split = $('split').value;
+  const sounds = split.endsWith('_unheard') ? 'unheard' : 'heard';
+  const source = state.task?.source === '(placed on the map)' ? 'placed on the map' : datasetPath($('family').value, split);
+  // One report per agent, each in the schema of `sasavan-train eval --out` (crate/web Run.report_json).
+  const reports = done.map((r) => JSON.parse(r.run.report_json(r.agent.label, source, sounds, $('greedy').checked)));
+  download(new Blob([JSON.stringify(reports, null, 2)], { type: 'application/json' }), `${exportStem()}-runs.json`);
+  status(`exported ${reports.length} runs`);
+});
+
+$('export-png').onclick = guarded(async () => {
+  const blob = await new Promise((res) => $('map').toBlob(res, 'image/png'));
+  if (!blob) throw new Error('the map could not be encoded as PNG');
+  download(blob, `${exportStem()}-map.png`);
+});
+
+/** The map and the four panels side by side on one canvas, redrawn every frame while recording. */
+function compositeFrame(out) {
+  const map = $('map');
+  const panels = ['depth', 'spec-left', 'spec-right', 'compass', 'probs'].map((id) => $(id)).filter(Boolean);
+  const ctx = out.getContext('2d');
+  ctx.fillStyle = '#fff';
+  ctx.fillRect(0, 0, out.width, out.height);
+  ctx.drawImage(map, 0, 0, map.width, map.height, 0, 0, out.height, out.height);
+  const w = (out.width - out.height) / 2, h = out.height / 3;
+  panels.forEach((c, i) => ctx.drawImage(c, out.height + (i % 2) * w, Math.floor(i / 2) * h, w, h));
+}
+
+$('record').onclick = guarded(async () => {
+  if (state.recorder) { state.recorder.stop(); return; }
+  if (typeof MediaRecorder === 'undefined') throw new Error('this browser has no MediaRecorder: recording is not possible here');
+  const type = ['video/webm;codecs=vp9', 'video/webm;codecs=vp8', 'video/webm'].find((t) => MediaRecorder.isTypeSupported(t));
+  if (!type) throw new Error('this browser cannot record WebM');
+  const out = document.createElement('canvas');
+  out.width = 1200; out.height = 600;
+  compositeFrame(out);
+  const stream = out.captureStream(30);
+  const recorder = new MediaRecorder(stream, { mimeType: type });
+  const chunks = [];
+  recorder.ondataavailable = (e) => { if (e.data.size) chunks.push(e.data); };
+  let frame = 0;
+  const tick = () => { if (state.recorder === recorder) { compositeFrame(out); frame = requestAnimationFrame(tick); } };
+  recorder.onstop = () => {
+    cancelAnimationFrame(frame);
+    state.recorder = null;
+    $('record').textContent = '⏺ Record';
+    download(new Blob(chunks, { type: 'video/webm' }), `${exportStem()}.webm`);
+    status('recording saved');
+  };
+  state.recorder = recorder;
+  recorder.start(250);
+  tick();
+  $('record').textContent = '⏹ Stop recording';
+  status('recording: play the agents, then press ⏹ to save');
+});
+
 /** Restores the view a link holds (after the default start): agents, sound, task, runs, step, tab. */
 async function applyLink(link) {
   if (link.agents) {

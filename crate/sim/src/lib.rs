@@ -22,6 +22,7 @@ pub mod maps;
 pub mod material;
 pub mod metrics;
 pub mod nav;
+pub mod report;
 pub mod rng;
 pub mod scene;
 pub mod scene_gen;

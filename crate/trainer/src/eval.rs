@@ -21,8 +21,6 @@ use sasavan_sim::agent::Action;
 use sasavan_sim::env::{AudioGoalEnv, EnvConfig, EpisodeOrder, Observation, StepInfo};
 use sasavan_sim::metrics::{EpisodeMetrics, MetricsSummary};
 use sasavan_sim::rng::Pcg32;
-use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// What a batched policy returns for one step.
@@ -104,60 +102,7 @@ impl BatchPolicy for OnnxPolicy {
     }
 }
 
-/// One step of an evaluated episode.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct EvalStep {
-    /// Floor position `[x, z]` before the action.
-    pub position: [f32; 2],
-    /// Heading before the action, degrees (counter-clockwise, 0 faces −Z).
-    pub rotation_deg: u32,
-    pub action: Action,
-    pub reward: f32,
-    /// The location predictor's `[sin yaw, cos yaw, sin pitch]` (zeros without a predictor).
-    pub location_predicted: [f32; 3],
-    /// The true `[sin yaw, cos yaw, sin pitch]` for comparison.
-    pub location_target: [f32; 3],
-}
-
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct EvalEpisode {
-    pub episode_index: u32,
-    pub episode_id: String,
-    pub scene_id: String,
-    pub sound: Option<String>,
-    pub metrics: EpisodeMetrics,
-    pub steps: Vec<EvalStep>,
-    pub final_position: [f32; 2],
-    /// The goal (sound source) on the floor, `[x, z]`.
-    #[serde(default)]
-    pub goal_position: [f32; 2],
-}
-
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct CategoryMetrics {
-    pub episodes: u32,
-    pub mean: EpisodeMetrics,
-}
-
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct EvalReport {
-    pub policy: String,
-    /// The episode file (or generated-data description) the episodes came from.
-    pub source: String,
-    /// Which sounds: `heard`, `unheard` or a folder (set by the caller; empty when not said).
-    #[serde(default)]
-    pub sounds: String,
-    pub deterministic: bool,
-    pub episodes: u32,
-    /// Means over all episodes (SR = `success`, SPL, SoftSPL, SNA, DTG = `distance_to_goal`).
-    pub mean: EpisodeMetrics,
-    /// Per sound category (`"(none)"` for episodes without a sound).
-    pub by_sound: BTreeMap<String, CategoryMetrics>,
-    /// Built-in agents on the same episodes, when asked for.
-    #[serde(default)]
-    pub baselines: BTreeMap<String, EpisodeMetrics>,
-    pub records: Vec<EvalEpisode>,
-}
+pub use sasavan_sim::report::{CategoryMetrics, EvalEpisode, EvalReport, EvalStep};
 
 /// The report as a table: overall, baselines, then one row per sound category.
 pub fn format_report(report: &EvalReport) -> String {
@@ -360,23 +305,7 @@ pub fn evaluate(
     }
     bar.finish_and_clear();
     finished.sort_by_key(|e| e.episode_index);
-    let mut summary = MetricsSummary::default();
-    let mut by: BTreeMap<String, MetricsSummary> = BTreeMap::new();
-    for e in &finished {
-        summary.add(&e.metrics);
-        by.entry(e.sound.clone().unwrap_or_else(|| "(none)".into())).or_default().add(&e.metrics);
-    }
-    Ok(EvalReport {
-        policy: policy.name(),
-        source: source.to_string(),
-        sounds: String::new(),
-        baselines: BTreeMap::new(),
-        deterministic: options.deterministic,
-        episodes: summary.episodes,
-        mean: summary.mean(),
-        by_sound: by.into_iter().map(|(k, s)| (k, CategoryMetrics { episodes: s.episodes, mean: s.mean() })).collect(),
-        records: finished,
-    })
+    Ok(EvalReport::from_records(policy.name(), source.to_string(), options.deterministic, finished))
 }
 
 /// A built-in baseline agent (`sasavan_sim::agents`) on the same episodes, for comparison.

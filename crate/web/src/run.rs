@@ -11,6 +11,7 @@ use sasavan_policy::PolicyRunner;
 use sasavan_sim::agents::{builtin_agent, Agent};
 use sasavan_sim::env::{AudioGoalEnv, EnvConfig, Observation, StepInfo};
 use sasavan_sim::metrics::EpisodeMetrics;
+use sasavan_sim::report::{EvalEpisode, EvalReport, EvalStep};
 use sasavan_sim::rng::Pcg32;
 use sasavan_sim::Action;
 use serde_json::json;
@@ -99,6 +100,11 @@ pub struct Run {
     history: Option<Vec<Snapshot>>,
     /// The step of `history[0]`.
     history_from: u32,
+    /// Every step as `sasavan-train eval --out` records it (about 50 bytes a step), for
+    /// [`Run::report_json`].
+    records: Vec<EvalStep>,
+    /// The episode: its index in the world's dataset, id, scene and goal on the floor.
+    episode: (u32, String, String, [f32; 2]),
 }
 
 fn softmax(logits: &[f32]) -> [f32; 4] {
@@ -136,6 +142,8 @@ impl Run {
         let t = timing::now_ms();
         let library = crate::world::shared_library();
         let sound = ep.info.sound.clone();
+        let goal = ep.goals.first().map_or([0.0; 2], |g| [g.position[0], g.position[2]]);
+        let identity = (episode, ep.episode_id.clone(), ep.scene_id.clone(), goal);
         let mut env = AudioGoalEnv::with_library(vec![world.scene.clone()], library, &[ep], config, &world.file)
             .map_err(js_error)?;
         let (observation, info) = env.reset_to(0);
@@ -159,6 +167,8 @@ impl Run {
             sound,
             history: None,
             history_from: 0,
+            records: Vec::new(),
+            episode: identity,
         };
         if let Driver::Builtin(agent) = &mut run.driver {
             agent.reset();
@@ -312,8 +322,18 @@ impl Run {
             return Ok(self.frame_json());
         }
         let action = self.decision.action.unwrap_or(Action::Stop);
+        let before = self.env.current_scene().nav.position(self.info.pose.node);
+        let (rotation_deg, location_target) = (self.info.pose.rotation.degrees(), self.info.location_target);
         let t = timing::now_ms();
         let r = self.env.step(action);
+        self.records.push(EvalStep {
+            position: [before.x, before.y],
+            rotation_deg,
+            action,
+            reward: r.reward,
+            location_predicted: self.decision.location.unwrap_or([0.0; 3]),
+            location_target,
+        });
         self.env_ms = timing::now_ms() - t;
         self.env_ms_total += self.env_ms;
         self.steps += 1;
@@ -406,6 +426,35 @@ impl Run {
         .to_string()
     }
 
+    /// The run as a `sasavan-train eval --out` report of one episode (the same schema,
+    /// `sasavan_sim::report`), under the name `policy`, taken from `source` (the episode file),
+    /// with `sounds` `heard` or `unheard`. Its metrics are the simulator's; an unfinished run is
+    /// an error.
+    pub fn report_json(
+        &self,
+        policy: &str,
+        source: &str,
+        sounds: &str,
+        deterministic: bool,
+    ) -> Result<String, JsError> {
+        let metrics = self.metrics.ok_or_else(|| JsError::new("the run has not finished: export it at its end"))?;
+        let p = self.env.current_scene().nav.position(self.info.pose.node);
+        let (episode_index, episode_id, scene_id, goal_position) = self.episode.clone();
+        let record = EvalEpisode {
+            episode_index,
+            episode_id,
+            scene_id,
+            sound: self.sound.clone(),
+            metrics,
+            steps: self.records.clone(),
+            final_position: [p.x, p.y],
+            goal_position,
+        };
+        let mut report = EvalReport::from_records(policy.to_string(), source.to_string(), deterministic, vec![record]);
+        report.sounds = sounds.to_string();
+        serde_json::to_string(&report).map_err(|e| JsError::new(&e.to_string()))
+    }
+
     /// The path so far as `[x0, z0, x1, z1, …]`, one point per step (turns repeat a point).
     pub fn trajectory(&self) -> Vec<f32> {
         self.trajectory.iter().flatten().copied().collect()
@@ -463,5 +512,30 @@ mod tests {
             run.frame_at(last).unwrap_or_default(),
             "past the end: the end"
         );
+    }
+
+    #[test]
+    fn a_finished_run_exports_as_an_eval_report_of_its_steps_and_the_simulators_metrics() {
+        let (world, episode) = crate::test_world::with_placed_episode();
+        let mut run = Run::with_agent(&world, episode, None, "shortest-path", 1).unwrap_or_else(|_| panic!("run"));
+        assert!(run.report_json("Oracle", "placed", "heard", true).is_err(), "not before its end");
+        while !run.done() {
+            run.step().unwrap_or_else(|_| panic!("steps"));
+        }
+        let text = run.report_json("Oracle", "placed", "heard", true).unwrap_or_else(|_| panic!("exports"));
+        let report: EvalReport = serde_json::from_str(&text).expect("the eval --out schema");
+        let metrics = run.metrics().expect("finished");
+        assert_eq!((report.episodes, report.policy.as_str(), report.sounds.as_str()), (1, "Oracle", "heard"));
+        assert_eq!(report.mean, metrics);
+        let record = &report.records[0];
+        assert_eq!(record.metrics, metrics);
+        assert_eq!(record.metrics.success, 1.0, "the oracle reaches the goal");
+        let path = run.trajectory();
+        assert_eq!(record.steps.len() * 2 + 2, path.len(), "one record per step, positions before each");
+        for (k, step) in record.steps.iter().enumerate() {
+            assert_eq!(step.position, [path[2 * k], path[2 * k + 1]], "step {k}");
+        }
+        assert_eq!(record.steps.last().map(|s| s.action), Some(Action::Stop));
+        assert_eq!(record.final_position, [path[path.len() - 2], path[path.len() - 1]]);
     }
 }

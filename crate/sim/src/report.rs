@@ -1,0 +1,90 @@
+//! The evaluation report: what `sasavan-train eval --out` writes and the viewer exports for the
+//! runs on screen, one schema for both. Every episode's metrics and trajectory, the per-sound
+//! breakdown and the means, all computed by [`crate::metrics`].
+
+use crate::agent::Action;
+use crate::metrics::{EpisodeMetrics, MetricsSummary};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// One step of an evaluated episode.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EvalStep {
+    /// Floor position `[x, z]` before the action.
+    pub position: [f32; 2],
+    /// Heading before the action, degrees (counter-clockwise, 0 faces −Z).
+    pub rotation_deg: u32,
+    pub action: Action,
+    pub reward: f32,
+    /// The location predictor's `[sin yaw, cos yaw, sin pitch]` (zeros without a predictor).
+    pub location_predicted: [f32; 3],
+    /// The true `[sin yaw, cos yaw, sin pitch]` for comparison.
+    pub location_target: [f32; 3],
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EvalEpisode {
+    pub episode_index: u32,
+    pub episode_id: String,
+    pub scene_id: String,
+    pub sound: Option<String>,
+    pub metrics: EpisodeMetrics,
+    pub steps: Vec<EvalStep>,
+    pub final_position: [f32; 2],
+    /// The goal (sound source) on the floor, `[x, z]`.
+    #[serde(default)]
+    pub goal_position: [f32; 2],
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CategoryMetrics {
+    pub episodes: u32,
+    pub mean: EpisodeMetrics,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EvalReport {
+    pub policy: String,
+    /// The episode file (or generated-data description) the episodes came from.
+    pub source: String,
+    /// Which sounds: `heard`, `unheard` or a folder (set by the caller; empty when not said).
+    #[serde(default)]
+    pub sounds: String,
+    pub deterministic: bool,
+    pub episodes: u32,
+    /// Means over all episodes (SR = `success`, SPL, SoftSPL, SNA, DTG = `distance_to_goal`).
+    pub mean: EpisodeMetrics,
+    /// Per sound category (`"(none)"` for episodes without a sound).
+    pub by_sound: BTreeMap<String, CategoryMetrics>,
+    /// Built-in agents on the same episodes, when asked for.
+    #[serde(default)]
+    pub baselines: BTreeMap<String, EpisodeMetrics>,
+    pub records: Vec<EvalEpisode>,
+}
+
+impl EvalReport {
+    /// A report over `records` (in their order): the mean of every metric and the means per
+    /// sound category (`"(none)"` for episodes without a sound); no baselines, `sounds` unsaid.
+    pub fn from_records(policy: String, source: String, deterministic: bool, records: Vec<EvalEpisode>) -> EvalReport {
+        let mut summary = MetricsSummary::default();
+        let mut by: BTreeMap<String, MetricsSummary> = BTreeMap::new();
+        for e in &records {
+            summary.add(&e.metrics);
+            by.entry(e.sound.clone().unwrap_or_else(|| "(none)".into())).or_default().add(&e.metrics);
+        }
+        EvalReport {
+            policy,
+            source,
+            sounds: String::new(),
+            baselines: BTreeMap::new(),
+            deterministic,
+            episodes: summary.episodes,
+            mean: summary.mean(),
+            by_sound: by
+                .into_iter()
+                .map(|(k, s)| (k, CategoryMetrics { episodes: s.episodes, mean: s.mean() }))
+                .collect(),
+            records,
+        }
+    }
+}
