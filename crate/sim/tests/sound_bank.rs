@@ -772,3 +772,18 @@ const TONE_OGG: &[u8] = b"\
     \x12\x00\xac\xbf\x0f\x00\x00\xde\xf7\x02\xb6\x9a\x99\xf7\xaa\x04\x00\xeb\x47\x79\x00\x80\xa3\x2b\xc7\xfb\xde\x12\
     \x9a\xd4\x93\x20\x2f\x5f\x09\x00\xd6\x8b\xcb\x0a\x34\x40\xc8\xb9\x55\x55\x16\x4a\x5a\xa5\x55\x5a\xa5\x95\xab\x9c\
     \x71";
+
+#[test]
+fn the_resampler_gives_the_same_bits_with_and_without_its_polyphase_table() {
+    // 65,535 Hz → 16 kHz has 3,200 phases: a long input builds the table, a short one (fewer
+    // outputs than phases) computes each output's weights instead. Outputs whose kernel lies
+    // inside the short input must agree to the bit.
+    let x: Vec<f32> = (0..20_000).map(|i| libm::sinf(i as f32 * 0.37) + 0.3 * libm::sinf(i as f32 * 0.051)).collect();
+    let long = resample(&x, 65_535, 16_000);
+    let short = resample(&x[..1_000], 65_535, 16_000);
+    assert!(long.len() > 3_200 && short.len() < 3_200);
+    assert_eq!(
+        short[..200].iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+        long[..200].iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+    );
+}

@@ -405,7 +405,7 @@ pub fn one_second(mono: &[f32], from_hz: u32, to_hz: u32) -> Vec<f32> {
         }
         let r = Ratio::new(from_hz, to_hz);
         let first_out = (best_start as u64 * r.to / r.from) as usize;
-        return Resampler::new(from_hz, to_hz).run(mono, first_out, out_len);
+        return Resampler::new(from_hz, to_hz, out_len).run(mono, first_out, out_len);
     }
     let piece = resample(mono, from_hz, to_hz);
     let mut out = vec![0.0f32; out_len];
@@ -450,7 +450,7 @@ pub fn resample(samples: &[f32], from_hz: u32, to_hz: u32) -> Vec<f32> {
     }
     let r = Ratio::new(from_hz, to_hz);
     let out_len = (samples.len() as u64 * r.to).div_ceil(r.from) as usize;
-    Resampler::new(from_hz, to_hz).run(samples, 0, out_len)
+    Resampler::new(from_hz, to_hz, out_len).run(samples, 0, out_len)
 }
 
 #[derive(Clone, Copy)]
@@ -493,14 +493,19 @@ fn bessel_i0(x: f64) -> f64 {
 }
 
 impl Resampler {
-    fn new(from_hz: u32, to_hz: u32) -> Self {
+    /// A resampler for `outputs` output samples. The polyphase table is built only when it
+    /// pays: it fits [`MAX_TABLE`] and there are at least as many outputs as phases. A short
+    /// file with an odd rate (a fuzzed 1.6 KB WAV at 65,535 Hz: 3,200 phases × 140 taps for a few
+    /// hundred outputs) otherwise spent 0.2 s building a table it barely read. The weights are
+    /// the same either way, so the output is too.
+    fn new(from_hz: u32, to_hz: u32, outputs: usize) -> Self {
         let ratio = Ratio::new(from_hz, to_hz);
         let fc = CUTOFF * (f64::from(to_hz) / f64::from(from_hz)).min(1.0);
         let half = ZERO_CROSSINGS / fc;
         let taps = 2 * libm::ceil(half) as usize;
         let phases = ratio.to as usize;
         let mut r = Resampler { ratio, fc, half, taps, table: None };
-        if phases.saturating_mul(taps) <= MAX_TABLE {
+        if phases.saturating_mul(taps) <= MAX_TABLE && phases <= outputs {
             let mut table = vec![0.0f32; phases * taps];
             let mut row = vec![0.0f64; taps];
             for (p, out) in table.chunks_exact_mut(taps).enumerate() {
