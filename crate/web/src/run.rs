@@ -208,6 +208,32 @@ impl Run {
         self.sound.as_deref()
     }
 
+    /// [`Run::report_json`]'s report (an error message when the run has not finished).
+    pub(crate) fn report(
+        &self,
+        policy: &str,
+        source: &str,
+        sounds: &str,
+        deterministic: bool,
+    ) -> Result<EvalReport, String> {
+        let metrics = self.metrics.ok_or("the run has not finished: export it at its end")?;
+        let p = self.env.current_scene().nav.position(self.info.pose.node);
+        let (episode_index, episode_id, scene_id, goal_position) = self.episode.clone();
+        let record = EvalEpisode {
+            episode_index,
+            episode_id,
+            scene_id,
+            sound: self.sound.clone(),
+            metrics,
+            steps: self.records.clone(),
+            final_position: [p.x, p.y],
+            goal_position,
+        };
+        let mut report = EvalReport::from_records(policy.to_string(), source.to_string(), deterministic, vec![record]);
+        report.sounds = sounds.to_string();
+        Ok(report)
+    }
+
     fn think(&mut self) -> Result<(), JsError> {
         let t = timing::now_ms();
         self.decision = match &mut self.driver {
@@ -437,21 +463,7 @@ impl Run {
         sounds: &str,
         deterministic: bool,
     ) -> Result<String, JsError> {
-        let metrics = self.metrics.ok_or_else(|| JsError::new("the run has not finished: export it at its end"))?;
-        let p = self.env.current_scene().nav.position(self.info.pose.node);
-        let (episode_index, episode_id, scene_id, goal_position) = self.episode.clone();
-        let record = EvalEpisode {
-            episode_index,
-            episode_id,
-            scene_id,
-            sound: self.sound.clone(),
-            metrics,
-            steps: self.records.clone(),
-            final_position: [p.x, p.y],
-            goal_position,
-        };
-        let mut report = EvalReport::from_records(policy.to_string(), source.to_string(), deterministic, vec![record]);
-        report.sounds = sounds.to_string();
+        let report = self.report(policy, source, sounds, deterministic).map_err(|e| JsError::new(&e))?;
         serde_json::to_string(&report).map_err(|e| JsError::new(&e.to_string()))
     }
 
@@ -518,11 +530,12 @@ mod tests {
     fn a_finished_run_exports_as_an_eval_report_of_its_steps_and_the_simulators_metrics() {
         let (world, episode) = crate::test_world::with_placed_episode();
         let mut run = Run::with_agent(&world, episode, None, "shortest-path", 1).unwrap_or_else(|_| panic!("run"));
-        assert!(run.report_json("Oracle", "placed", "heard", true).is_err(), "not before its end");
+        assert!(run.report("Oracle", "placed", "heard", true).is_err(), "not before its end");
         while !run.done() {
             run.step().unwrap_or_else(|_| panic!("steps"));
         }
-        let text = run.report_json("Oracle", "placed", "heard", true).unwrap_or_else(|_| panic!("exports"));
+        let text =
+            serde_json::to_string(&run.report("Oracle", "placed", "heard", true).expect("exports")).expect("JSON");
         let report: EvalReport = serde_json::from_str(&text).expect("the eval --out schema");
         let metrics = run.metrics().expect("finished");
         assert_eq!((report.episodes, report.policy.as_str(), report.sounds.as_str()), (1, "Oracle", "heard"));
