@@ -6,7 +6,7 @@
 // memory that still grows in the second (wasm memory never shrinks, so it can only plateau or
 // grow). Prints one JSON line at the end; exits 1 when wasm memory grew by more than
 // --max-growth-mb (default 1) during the second batch.
-import { launch } from './browser.mjs';
+import { FLAGS, launch } from './browser.mjs';
 
 const args = process.argv.slice(2);
 const base = args[0];
@@ -16,7 +16,7 @@ const episodes = Number(opt('--episodes', '1000'));
 const models = opt('--models', 'fixtures/index.json');
 const maxGrowthMb = Number(opt('--max-growth-mb', '1'));
 
-const b = await launch([...(await import('./browser.mjs')).FLAGS, '--enable-precise-memory-info']);
+const b = await launch([...FLAGS, '--enable-precise-memory-info']);
 const { page } = b;
 const t0 = Date.now();
 let failed = false;

@@ -10,7 +10,9 @@ use crate::env::EnvSetup;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 use sasavan_sim::scene_gen::Family;
-use sasavan_sim::waypoint::{WaypointEnv, WaypointEnvConfig, WaypointInfo, WaypointObservation, WAYPOINT_COUNT};
+use sasavan_sim::waypoint::{
+    WaypointEnv, WaypointEnvConfig, WaypointInfo, WaypointObservation, WAYPOINT_COUNT, WAYPOINT_SIDE,
+};
 use std::sync::Mutex;
 
 /// The waypoint env's config: the `env_config` argument (a `WaypointEnvConfig` as JSON, `{"env":
@@ -126,7 +128,7 @@ impl NativeWaypointEnv {
         let acoustic = config.maps.acoustic_egocentric_cells;
         spaces.set_item("gm_shape", (ego, ego, 2u32))?;
         spaces.set_item("am_shape", (acoustic, acoustic, 1u32))?;
-        spaces.set_item("action_map_shape", (9u32, 9u32, 1u32))?;
+        spaces.set_item("action_map_shape", (WAYPOINT_SIDE, WAYPOINT_SIDE, 1u32))?;
         spaces.set_item("waypoints", WAYPOINT_COUNT)?;
         Ok(NativeWaypointEnv {
             num_episodes,
