@@ -519,6 +519,20 @@ fn malformed_wav_headers_are_errors_not_panics() {
         ("absurd-chunk.wav", WavParts { before_data: absurd_chunk, ..WavParts::mono16() }.bytes(), "chunk.size"),
         ("data-past-end.wav", WavParts { data_size: Some(10_000_000), ..WavParts::mono16() }.bytes(), "data.size"),
         ("huge-length.wav", WavParts { data_size: Some(u32::MAX), ..WavParts::mono16() }.bytes(), "data.size"),
+        // symphonia's probe scans past leading bytes for the marker, so a header behind them must
+        // not slip past the checks (a fuzzed file: 4 zero bytes, then a sample rate of 0).
+        (
+            "leading-zeros.wav",
+            [&[0u8; 4][..], &WavParts { rate: 0, ..WavParts::mono16() }.bytes()].concat(),
+            "signature",
+        ),
+        ("leading-text.wav", [&b"hello"[..], &good.bytes()].concat(), "5 bytes come before the RIFF signature"),
+        (
+            "id3-then-zeros.wav",
+            [&b"ID3\x04\x00\x00\x00\x00\x00\x02xx"[..], &[0u8; 3][..], &good.bytes()].concat(),
+            "15 bytes",
+        ),
+        ("id3-too-long.wav", [&b"ID3\x04\x00\x00\x00\x00\x7f\x7f"[..], &good.bytes()].concat(), "ID3v2.size"),
     ];
     for (name, bytes, field) in cases {
         let err = decode_clip(&bytes, name, SR).expect_err(name);

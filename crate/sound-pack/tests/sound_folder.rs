@@ -28,13 +28,16 @@ fn malformed_files_in_a_sound_folder_are_reported_and_skipped() {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(dir.join("dog")).expect("temp dir");
     let good = wav(1, 16_000, 16, 8_000);
-    let files: [(&str, Vec<u8>); 6] = [
+    let files: [(&str, Vec<u8>); 7] = [
         ("dog/bark.wav", good.clone()),
         ("dog/rate-0.wav", wav(1, 0, 16, 8_000)),
         ("fan.wav", good.clone()),
         ("no-channels.wav", wav(0, 16_000, 16, 8_000)),
         ("truncated.wav", good[..30].to_vec()),
         ("bits-7.wav", wav(1, 16_000, 7, 8_000)),
+        // A fuzzed file: 4 zero bytes before RIFF hid a sample rate of 0 from the header check, and
+        // symphonia, which scans past them, panicked and took the whole folder down.
+        ("zeros-first.wav", [&[0u8; 4][..], &wav(1, 0, 16, 8_000)].concat()),
     ];
     for (name, bytes) in &files {
         std::fs::write(dir.join(name), bytes).expect("write");
@@ -44,12 +47,13 @@ fn malformed_files_in_a_sound_folder_are_reported_and_skipped() {
     let names: Vec<&str> = sounds.iter().map(|s| s.name.as_str()).collect();
     assert_eq!(names, ["dog", "fan"]);
     assert_eq!(sounds[0].variants.len(), 1);
-    assert_eq!(problems.len(), 4, "{problems:#?}");
+    assert_eq!(problems.len(), 5, "{problems:#?}");
     for (file, field) in [
         ("rate-0.wav", "fmt.sample_rate"),
         ("no-channels.wav", "fmt.channels"),
         ("truncated.wav", "fmt.size"),
         ("bits-7.wav", "fmt.bits_per_sample"),
+        ("zeros-first.wav", "signature"),
     ] {
         assert!(problems.iter().any(|p| p.contains(file) && p.contains(field)), "{file}: {problems:#?}");
     }

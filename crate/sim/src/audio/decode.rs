@@ -223,17 +223,65 @@ mod header {
         Ok(())
     }
 
-    /// Checks the header of a WAV, FLAC or Ogg Vorbis file; other bytes are left to the probe.
-    pub(super) fn check(b: &[u8]) -> Result<(), DecodeFailure> {
+    /// The start-of-stream markers symphonia's probe looks for with our features (WAV, FLAC,
+    /// Ogg, and ID3v2 tags, which it reads past), with the names the errors use.
+    const SIGNATURES: [(&[u8], &str); 4] = [(b"RIFF", "RIFF"), (b"fLaC", "fLaC"), (b"OggS", "OggS"), (b"ID3", "ID3v2")];
+
+    /// At most this many ID3v2 tags are skipped before the container (the probe chains them).
+    const MAX_ID3_TAGS: usize = 8;
+
+    /// Checks the header of a WAV, FLAC or Ogg Vorbis file; bytes with no known marker at all are
+    /// left to the probe, which reports them unsupported.
+    ///
+    /// The probe does not need the container to start the file: it scans up to 1 MiB for the first
+    /// marker. So a file that starts with anything else but holds a marker later is refused here,
+    /// or its header would reach symphonia unchecked (a fuzzed WAV with 4 zero bytes before
+    /// `RIFF` and a sample rate of 0 panicked in its time base).
+    pub(super) fn check(file: &[u8]) -> Result<(), DecodeFailure> {
+        let mut b = file;
+        for _ in 0..MAX_ID3_TAGS {
+            if !b.starts_with(b"ID3") {
+                break;
+            }
+            b = &b[id3v2_len(b)?..];
+        }
         if b.starts_with(b"RIFF") {
             wav(b)
         } else if b.starts_with(b"fLaC") {
             flac(b)
         } else if b.starts_with(b"OggS") {
             ogg(b)
+        } else if let Some((at, name)) = first_signature(b) {
+            let at = at + (file.len() - b.len());
+            Err(bad("signature", format!("{at} bytes come before the {name} signature; a sound file starts with it")))
         } else {
             Ok(())
         }
+    }
+
+    /// The earliest offset at which a probe marker starts, with its name.
+    fn first_signature(b: &[u8]) -> Option<(usize, &'static str)> {
+        (0..b.len())
+            .find_map(|at| SIGNATURES.iter().find(|(sig, _)| b[at..].starts_with(sig)).map(|&(_, name)| (at, name)))
+    }
+
+    /// The length of the ID3v2 tag that starts `b`: a 10-byte header, its synchsafe size and, when
+    /// flagged, a 10-byte footer.
+    fn id3v2_len(b: &[u8]) -> Result<usize, DecodeFailure> {
+        if b.len() < 10 {
+            return Err(bad("ID3v2", "the file ends inside an ID3v2 tag header"));
+        }
+        let size = &b[6..10];
+        if size.iter().any(|byte| byte & 0x80 != 0) {
+            return Err(bad("ID3v2.size", "not a synchsafe integer"));
+        }
+        let body = size.iter().fold(0usize, |acc, &byte| (acc << 7) | usize::from(byte));
+        let footer = if b[5] & 0x10 != 0 { 10 } else { 0 };
+        let len = 10 + body + footer;
+        if len > b.len() {
+            return Err(bad("ID3v2.size", format!("{len} bytes declared, {} follow", b.len())));
+        }
+        Ok(len)
     }
 
     /// RIFF/WAVE: every chunk inside the file, one valid `fmt ` before `data`.
