@@ -13,6 +13,10 @@ import { loadPack, ensureSounds, heardClass, heardText, heardTags, useMarks, PAC
 const $ = (id) => document.getElementById(id);
 const params = new URLSearchParams(location.search);
 const MODELS_INDEX = params.get('models') || 'models/index.json';
+// Embed mode (`?embed=1`, for an iframe in a demo page): no controls, the one comparison a
+// shared link holds, played to its end, and a link to the full viewer.
+const EMBED = params.get('embed') === '1';
+if (EMBED) document.body.classList.add('embed');
 const t0 = performance.now();
 
 // ---------------------------------------------------------------- state
@@ -596,6 +600,23 @@ function updateLink() {
 }
 // A link pasted into this tab's address bar (only the hash changes): show that view.
 window.addEventListener('hashchange', () => { if (location.hash !== state.lastHash) location.reload(); });
+/** The page's URL without the embed flag, with `hash`. */
+function pageUrl(hash, { embed = false } = {}) {
+  const u = new URL(location.href);
+  u.hash = '';
+  if (embed) u.searchParams.set('embed', '1'); else u.searchParams.delete('embed');
+  return u.href.replace(/#$/, '') + hash;
+}
+$('copy-embed').onclick = guarded(async () => {
+  if (state.sceneFromFile) throw new Error(`a scene loaded from a file (${state.sceneFromFile}) cannot be embedded: the link names scenes the page serves`);
+  const src = pageUrl(linkHash(), { embed: true });
+  const title = `sasavan: ${state.agents.filter((a) => a.checked).map((a) => a.label).join(' vs ')} on ${state.map?.name ?? 'a task'}`;
+  const code = `<iframe src="${src.replace(/&/g, '&amp;').replace(/"/g, '&quot;')}" width="960" height="600" style="border:0" title="${title.replace(/&/g, '&amp;').replace(/"/g, '&quot;')}" allow="autoplay"></iframe>`;
+  $('link-text').value = code;
+  $('link-text').hidden = false;
+  $('link-text').select();
+  try { await navigator.clipboard.writeText(code); status('embed code copied'); } catch { status('embed code selected: copy it with Ctrl+C'); }
+});
 $('copy-link').onclick = guarded(async () => {
   if (state.sceneFromFile) throw new Error(`a scene loaded from a file (${state.sceneFromFile}) cannot be put in a link: the link names scenes the page serves`);
   const url = location.href.split('#')[0] + linkHash();
@@ -1168,5 +1189,16 @@ async function main() {
   status(`ready: ${loaded} of ${policies.length} polic${policies.length === 1 ? 'y' : 'ies'} from ${MODELS_INDEX} loaded (the ${$('family').value} ones), ${state.sounds.length} sounds${state.pack.available ? ` (${state.pack.count} from the real pack)` : ''}`);
   document.body.dataset.ready = '1';
   updateLink();
+  if (EMBED) startEmbed(link);
+}
+
+/** Embed mode: the link's comparison, played to its end (or its across-sounds grid run). */
+function startEmbed(link) {
+  $('embed-open').href = pageUrl(location.hash);
+  $('speed').value = 24; // a visitor of a demo page watches the whole run, not 60 s of it
+  if (!link) status('embed mode shows a shared link: open the full viewer, set up a comparison and use "Copy embed code"');
+  if (state.tab === 'across') { $('across-run').click(); return; }
+  if (link?.step || link?.at != null) return; // the link shows a chosen step
+  play();
 }
 main().catch((e) => { showError(e?.message ?? e); status('failed to start'); });

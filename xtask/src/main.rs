@@ -8,6 +8,7 @@
 
 mod serve;
 mod sh;
+mod site;
 mod steps;
 mod tools;
 mod web;
@@ -76,6 +77,7 @@ USAGE:
 COMMANDS:
     test    Run every check CI runs, cheapest first; stop at the first failure
     demo    Build the browser viewer and serve it on http://127.0.0.1:8477/
+    site    Write the viewer as a static folder for any static host (demo pages)
     bench   Measure the viewer in headless Chromium; ends with one JSON line
     fuzz    Fuzz every loader (crate/fuzz) for a while; fails on any finding
     help    Print this help (also -h, --help)
@@ -109,6 +111,18 @@ cargo xtask demo --cli [ARGS...]
         cargo {demo}
     An ARG flag replaces its default (`cargo xtask demo --cli --split val --limit 100`);
     `cargo xtask demo --cli --help` lists the options of `sasavan eval`.
+
+cargo xtask site [--out <DIR>] [--no-build] [--no-sounds]
+    Builds the bundle (as demo does) and writes the viewer as a static folder (default
+    target/site/, replaced): the page and its bundle, scenes/, models/, and the real sound
+    pack's categories that CC0, CC-BY-3.0 or MIT let anyone redistribute, with their
+    CREDITS.md (`sasavan sounds site`; share-alike and copyleft ones stay out). Every path is
+    relative and nothing needs server logic, so it works from any static host at any URL path.
+    Embed mode: add ?embed=1 to a link from \"Copy link\" (or use \"Copy embed code\") for an
+    iframe that shows that one comparison without the controls.
+    --out <DIR>       Where to write (outside the checkout, or under target/)
+    --no-build        Use the existing web/pkg/ bundle
+    --no-sounds       Leave the real sound pack out
 
 cargo xtask fuzz [--target <NAME>] [--seconds <N> | --execs <N>] [--seed <S>]
     Builds the tested packages' release test build (the `build` step, which makes
@@ -169,6 +183,19 @@ fn main() {
             };
             match result {
                 Ok(()) => 0,
+                Err(e) => {
+                    eprintln!("{} {e:#}", red("error:"));
+                    1
+                }
+            }
+        }
+        Some("site") => {
+            if args[1..].iter().any(|a| a == "-h" || a == "--help") {
+                print!("{}", help());
+                std::process::exit(0);
+            }
+            match site::parse_site_args(&args[1..]).and_then(|o| site::run_site(&o)) {
+                Ok(_) => 0,
                 Err(e) => {
                     eprintln!("{} {e:#}", red("error:"));
                     1

@@ -402,6 +402,17 @@ fn e2e(ctx: &mut Ctx) -> Result<()> {
     } else {
         crate::sh::note("models/index.json lists no model: the shipped-models e2e is skipped");
     }
+    // The static site (`cargo xtask site`) served under a sub-path, as a static host would, and
+    // its embed mode.
+    let sasavan = crate::web::target_dir(ctx).join("release").join(tools::exe("sasavan"));
+    let cli = if sasavan.is_file() { crate::site::Cli::Binary(sasavan) } else { crate::site::Cli::CargoRun };
+    let site = crate::site::write_site(ctx, &crate::web::target_dir(ctx).join("e2e-site"), Some(cli))?;
+    let site_url = crate::serve::Server::bind(0, vec![crate::serve::Mount::new("demo/site", site)])?.spawn();
+    crate::sh::Cmd::new("node")
+        .arg(dir.join("site.test.mjs"))
+        .arg(format!("{site_url}demo/site/"))
+        .env("E2E_ARTIFACTS", ctx.root.join("target/e2e-artifacts"))
+        .run()?;
     if crate::web::VIEW3D {
         crate::sh::Cmd::new("node")
             .arg(dir.join("view3d.test.mjs"))

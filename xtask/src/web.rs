@@ -118,6 +118,14 @@ fn precompress_models(ctx: &Ctx) {
     }
 }
 
+/// The real sound pack's cache: `$SASAVAN_SOUND_CACHE`, else `.cache/sound-pack/`.
+pub fn sound_cache(ctx: &Ctx) -> PathBuf {
+    std::env::var_os("SASAVAN_SOUND_CACHE")
+        .filter(|p| !p.is_empty())
+        .map(PathBuf::from)
+        .unwrap_or_else(|| ctx.root.join(".cache/sound-pack"))
+}
+
 /// What `cargo xtask demo` serves. The real sound pack (`$SASAVAN_SOUND_CACHE`, else
 /// `.cache/sound-pack/` where the `sound-pack` step fetches it) is mounted at `/sounds/` when it
 /// exists; the page lists it from `/sounds/pack.json` and fetches a sound's clips when it is
@@ -129,8 +137,7 @@ pub fn mounts(ctx: &Ctx) -> Vec<Mount> {
         Mount::new("scenes", root.join("scenes")),
         Mount::new("models", root.join("models")).with_gzip_copies(models_gzip_dir(ctx)),
     ];
-    let sounds =
-        std::env::var_os("SASAVAN_SOUND_CACHE").map(PathBuf::from).unwrap_or_else(|| root.join(".cache/sound-pack"));
+    let sounds = sound_cache(ctx);
     if sounds.is_dir() {
         m.push(Mount::new("sounds", sounds));
     }

@@ -72,6 +72,20 @@ enum SoundsCommand {
         #[arg(long, default_value_t = 16_000)]
         sample_rate: u32,
     },
+    /// Copy the redistributable part of the fetched pack into a folder, for a public site.
+    ///
+    /// Writes `pack.json`, `CREDITS.md` and `clips/<rate>/<category>/` (the cache's layout,
+    /// which the viewer reads) for the categories whose every recording is CC0, CC-BY-3.0 or
+    /// MIT/Expat; share-alike and copyleft ones (CC-BY-SA, GPL, Free Art) and the HRTF stay
+    /// out, and `pack.json` lists them as left out. `cargo xtask site` runs this.
+    Site {
+        /// The folder to write (created; files in it are replaced).
+        #[arg(long)]
+        to: PathBuf,
+        /// Cache folder of the fetched pack.
+        #[arg(long)]
+        cache: Option<PathBuf>,
+    },
 }
 
 pub fn run(args: SoundsArgs) -> Result<()> {
@@ -144,6 +158,22 @@ pub fn run(args: SoundsArgs) -> Result<()> {
                     );
                 }
             }
+            Ok(())
+        }
+        SoundsCommand::Site { to, cache } => {
+            let cache = sasavan_sound_pack::cache_dir(cache.as_deref());
+            let manifest = Manifest::builtin()?;
+            let export = sasavan_sound_pack::site::export_for_site(&cache, &manifest, &to)?;
+            say!(
+                "site sounds: {} of {} categories ({} clips, {:.1} MB) into {}; {} left out for their licences \
+                 (share-alike or copyleft), listed in its pack.json",
+                export.included.len(),
+                export.included.len() + export.excluded.len(),
+                export.clips,
+                export.bytes as f64 / 1e6,
+                to.display(),
+                export.excluded.len()
+            );
             Ok(())
         }
         SoundsCommand::List { sounds, cache, dir, sample_rate } => {

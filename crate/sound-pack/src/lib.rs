@@ -22,6 +22,7 @@ pub mod fetch;
 mod folder;
 pub mod manifest;
 pub mod mhr;
+pub mod site;
 
 pub use folder::load_sound_folder;
 
