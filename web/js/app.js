@@ -22,6 +22,7 @@ const t0 = performance.now();
 // ---------------------------------------------------------------- state
 const state = {
   sounds: [],            // [{name, family, split, origin, source, licence, variants, loaded}]
+  bank: null,            // wasm Sounds: the library those come from (crate/web/src/sounds.rs)
   pack: null,            // {available, count, note}: the real sound pack (sounds.js)
   agents: [],            // [{key, label, kind: 'policy'|'builtin', policy?, info?, checked, slot}]
   world: null,           // wasm World of the current scene
@@ -90,8 +91,8 @@ function envRateHz() {
 }
 /** Loads the real-pack sounds among `names` (if any) and refreshes the lists. */
 async function prepareSounds(names) {
-  if (await ensureSounds(wasm, state.sounds, names, envRateHz())) {
-    state.sounds = JSON.parse(wasm.sounds_json());
+  if (await ensureSounds(state.bank, state.sounds, names, envRateHz())) {
+    state.sounds = JSON.parse(state.bank.sounds_json());
     fillSounds();
   }
 }
@@ -315,7 +316,7 @@ async function loadDataset(scene) {
 async function loadScene() {
   const family = $('family').value, split = $('split').value, scene = $('scene').value;
   const path = scenePath(family, split, scene);
-  const world = new wasm.World(await fetchBytes(path), path);
+  const world = new wasm.World(await fetchBytes(path), path, state.bank);
   world.load_episodes(await fetchBytes(datasetPath(family, split)), datasetPath(family, split));
   await setWorld(world);
 }
@@ -364,7 +365,7 @@ $('scene-file').onchange = guarded(async (e) => {
   if (!f) return;
   e.target.value = '';
   // Errors (malformed JSON, a bad field) are thrown here and shown; the current scene stays.
-  const world = new wasm.World(new Uint8Array(await f.arrayBuffer()), f.name);
+  const world = new wasm.World(new Uint8Array(await f.arrayBuffer()), f.name, state.bank);
   await setWorld(world);
   state.sceneFromFile = f.name;
   status(`loaded scene ${f.name}: place start and goal on the map`);
@@ -959,7 +960,7 @@ async function worldFor(family, split, sceneId) {
   const key = `${family}/${split}/${sceneId}`;
   if (!state.worlds.has(key)) {
     const path = scenePath(family, split, sceneId);
-    const w = new wasm.World(await fetchBytes(path), path);
+    const w = new wasm.World(await fetchBytes(path), path, state.bank);
     w.load_episodes(await fetchBytes(datasetPath(family, split)), datasetPath(family, split));
     state.worlds.set(key, w);
   }
@@ -1147,10 +1148,11 @@ async function main() {
   state.timings.wasmInitMs = performance.now() - t0;
   $('version').textContent = wasm.version();
   useMarks(wasm, () => state.sounds);
-  state.sounds = JSON.parse(wasm.sounds_json());
+  state.bank = new wasm.Sounds(); // the page's sound library and real pack, handed to every World
+  state.sounds = JSON.parse(state.bank.sounds_json());
   fillSounds();
   // The real pack's index (small); its clips come when a sound is first used.
-  const packLoading = loadPack(wasm).catch((e) => ({ available: false, note: `the real sound pack is unusable: ${e?.message ?? e}`, error: true }));
+  const packLoading = loadPack(state.bank).catch((e) => ({ available: false, note: `the real sound pack is unusable: ${e?.message ?? e}`, error: true }));
   // Policies and the default task load side by side: the map (scene, start, goal, shortest
   // path) is the first frame; the agents join it when their files have arrived.
   status('loading scenes and policies…');
@@ -1172,7 +1174,7 @@ async function main() {
   state.pack = await packLoading;
   if (state.pack.error) showError(state.pack.note);
   $('pack-note').textContent = state.pack.note;
-  if (state.pack.available) { state.sounds = JSON.parse(wasm.sounds_json()); fillSounds(); }
+  if (state.pack.available) { state.sounds = JSON.parse(state.bank.sounds_json()); fillSounds(); }
   await loadDataset(link?.scene); // draws the first frame
   const policies = await policiesLoading;
   state.timings.policiesLoadedMs = performance.now();

@@ -8,8 +8,9 @@
 
 export const PACK_BASE = 'sounds/';
 
-/** Reads sounds/pack.json into the wasm module. Returns {available, count, note, incomplete}. */
-export async function loadPack(wasm) {
+/** Reads sounds/pack.json into `bank` (the page's wasm Sounds). Returns {available, count,
+ * note, incomplete}. */
+export async function loadPack(bank) {
   let res;
   try {
     res = await fetch(`${PACK_BASE}pack.json`);
@@ -24,7 +25,7 @@ export async function loadPack(wasm) {
   }
   if (!res.ok) return { available: false, note: `sounds/pack.json: HTTP ${res.status}; the embedded bank is used` };
   // A malformed index throws here with the file and field; the caller shows it.
-  const index = JSON.parse(wasm.load_pack_index(new Uint8Array(await res.arrayBuffer()), `${PACK_BASE}pack.json`));
+  const index = JSON.parse(bank.load_pack_index(new Uint8Array(await res.arrayBuffer()), `${PACK_BASE}pack.json`));
   return {
     available: true,
     count: index.categories.length,
@@ -35,16 +36,16 @@ export async function loadPack(wasm) {
 
 const loading = new Map(); // name -> promise
 
-/** Makes sure every `real/…` name in `names` is in the wasm library, fetching its clips at
+/** Makes sure every `real/…` name in `names` is in `bank`'s library, fetching its clips at
  * the stored rate closest to `envRateHz`. Resolves to true when something new was loaded. */
-export async function ensureSounds(wasm, sounds, names, envRateHz) {
+export async function ensureSounds(bank, sounds, names, envRateHz) {
   const wanted = [...new Set(names.filter(Boolean))]
     .map((n) => sounds.find((s) => s.name === n))
     .filter((s) => s && s.origin === 'real' && !s.loaded);
   if (!wanted.length) return false;
   await Promise.all(wanted.map((s) => {
     if (!loading.has(s.name)) {
-      const p = loadOne(wasm, s, envRateHz);
+      const p = loadOne(bank, s, envRateHz);
       p.catch(() => loading.delete(s.name));
       loading.set(s.name, p);
     }
@@ -53,9 +54,9 @@ export async function ensureSounds(wasm, sounds, names, envRateHz) {
   return true;
 }
 
-async function loadOne(wasm, sound, envRateHz) {
+async function loadOne(bank, sound, envRateHz) {
   const bare = sound.name.replace(/^real\//, '');
-  const rate = wasm.pack_clip_rate(envRateHz);
+  const rate = bank.pack_clip_rate(envRateHz);
   const folder = `${PACK_BASE}clips/${rate}/${encodeURIComponent(bare)}`;
   const files = await Promise.all(Array.from({ length: sound.variants }, async (_, v) => {
     const url = `${folder}/${String(v).padStart(2, '0')}.wav`;
@@ -66,7 +67,7 @@ async function loadOne(wasm, sound, envRateHz) {
   const all = new Uint8Array(files.reduce((n, f) => n + f.length, 0));
   let at = 0;
   for (const f of files) { all.set(f, at); at += f.length; }
-  wasm.add_pack_sound(sound.name, all, new Uint32Array(files.map((f) => f.length)), rate, folder);
+  bank.add_pack_sound(sound.name, all, new Uint32Array(files.map((f) => f.length)), rate, folder);
 }
 
 // The verdicts and classes come from crate/web (SoundMarks: the same rule as

@@ -2,6 +2,7 @@
 //! pose through the same [`Hearing`] pipeline the env uses (without noise), so what the user
 //! hears is what the agent's spectrogram is computed from.
 
+use crate::sounds::Sounds;
 use sasavan_sim::acoustics::AcousticRenderer;
 use sasavan_sim::audio::hearing::Hearing;
 use sasavan_sim::audio::library::{SoundLibrary, SoundOrigin, REAL_PREFIX};
@@ -15,7 +16,7 @@ use serde_json::json;
 /// pack's categories not loaded yet (`loaded: false`). `origin` is `embedded`, `real` or
 /// `user`; `split` the category's split in its own bank or pack. Whether a sound is heard or
 /// unheard depends on the model (its card's training sounds), so the page decides that.
-pub fn sounds_json(library: &SoundLibrary) -> String {
+pub fn sounds_json(library: &SoundLibrary, unloaded: &[crate::pack::PackCategory]) -> String {
     let mut list: Vec<_> = library
         .entries()
         .iter()
@@ -38,7 +39,7 @@ pub fn sounds_json(library: &SoundLibrary) -> String {
             })
         })
         .collect();
-    for c in crate::pack::unloaded() {
+    for c in unloaded {
         list.push(json!({
             "name": format!("{REAL_PREFIX}{}", c.name),
             "family": c.group,
@@ -53,10 +54,10 @@ pub fn sounds_json(library: &SoundLibrary) -> String {
     serde_json::Value::Array(list).to_string()
 }
 
-fn find(library: &SoundLibrary, name: &str) -> Result<u32, String> {
+fn find(sounds: &Sounds, library: &SoundLibrary, name: &str) -> Result<u32, String> {
     match library.find(name) {
         Some(id) => Ok(id),
-        None => crate::world::check_sound(name).and(Err(format!("unknown sound \"{name}\""))),
+        None => sounds.check(name).and(Err(format!("unknown sound \"{name}\""))),
     }
 }
 
@@ -68,15 +69,17 @@ fn check_rate(sample_rate_hz: u32) -> Result<(), String> {
     }
 }
 
-pub fn dry(library: &SoundLibrary, name: &str, variant: u32, sample_rate_hz: u32) -> Result<Vec<f32>, String> {
+/// The dry clip of `name` from the library of `sounds`.
+pub fn dry(sounds: &Sounds, name: &str, variant: u32, sample_rate_hz: u32) -> Result<Vec<f32>, String> {
     check_rate(sample_rate_hz)?;
-    let id = find(library, name)?;
+    let library = sounds.library();
+    let id = find(sounds, &library, name)?;
     library.clip(id, variant, sample_rate_hz).map(|c| c.to_vec()).ok_or_else(|| format!("sound \"{name}\" has no clip"))
 }
 
 /// `[left…, right…]` heard at `pose` from a source at `source`.
 pub fn binaural(
-    library: &SoundLibrary,
+    sounds: &Sounds,
     renderer: &AcousticRenderer,
     source: glam::Vec3,
     pose: Pose,
@@ -84,7 +87,7 @@ pub fn binaural(
     variant: u32,
     sample_rate_hz: u32,
 ) -> Result<Vec<f32>, String> {
-    let clip = dry(library, name, variant, sample_rate_hz)?;
+    let clip = dry(sounds, name, variant, sample_rate_hz)?;
     let rir = renderer.render(source, pose.node, pose.rotation);
     let mut hearing = Hearing::new(PadMode::default());
     let mut rng = Pcg32::new(0, 0);

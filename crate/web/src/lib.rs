@@ -19,12 +19,14 @@ pub mod models;
 pub mod pack;
 pub mod policy;
 pub mod run;
+pub mod sounds;
 pub mod timing;
 pub mod world;
 
 pub use evaluation::Evaluation;
 pub use policy::WebPolicy;
 pub use run::Run;
+pub use sounds::Sounds;
 pub use world::World;
 
 use wasm_bindgen::prelude::*;
@@ -33,13 +35,6 @@ use wasm_bindgen::prelude::*;
 #[wasm_bindgen(start)]
 pub fn start() {
     panic_hook::install();
-}
-
-/// The sounds as JSON: `[{name, family, split, origin, source, licence, variants, loaded}]`
-/// (see [`audio::sounds_json`]).
-#[wasm_bindgen]
-pub fn sounds_json() -> String {
-    audio::sounds_json(&world::shared_library())
 }
 
 /// The crate version, shown in the page footer.
@@ -86,12 +81,13 @@ pub(crate) fn js_error(e: impl std::fmt::Display) -> JsError {
 /// A generated apartment with one episode placed across it, for the native unit tests.
 #[cfg(test)]
 pub(crate) mod test_world {
-    use crate::World;
+    use crate::{Sounds, World};
     use sasavan_sim::scene_gen::{generate_scene, Family, Split};
 
     pub fn with_placed_episode() -> (World, u32) {
         let json = sasavan_sim::scene::scene_file_to_json(&generate_scene(Family::Apartment, Split::Test, 1));
-        let mut world = World::new(json.as_bytes(), "generated apartment-test-01").unwrap_or_else(|_| panic!("loads"));
+        let mut world = World::new(json.as_bytes(), "generated apartment-test-01", &Sounds::new())
+            .unwrap_or_else(|_| panic!("loads"));
         let n =
             serde_json::from_str::<serde_json::Value>(&world.map_json()).unwrap()["nodes"].as_array().unwrap().len();
         let episode = world.place_episode(0, 0, (n - 1) as u32, 1.2).unwrap_or_else(|_| panic!("placed"));

@@ -137,10 +137,10 @@ impl Run {
             ep.info.sound = Some(name);
         }
         if let Some(name) = &ep.info.sound {
-            crate::world::check_sound(name).map_err(|e| JsError::new(&e))?;
+            world.sounds.check(name).map_err(|e| JsError::new(&e))?;
         }
         let t = timing::now_ms();
-        let library = crate::world::shared_library();
+        let library = world.sounds.library();
         let sound = ep.info.sound.clone();
         let goal = ep.goals.first().map_or([0.0; 2], |g| [g.position[0], g.position[2]]);
         let identity = (episode, ep.episode_id.clone(), ep.scene_id.clone(), goal);

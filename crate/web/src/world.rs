@@ -3,8 +3,8 @@
 
 use crate::audio;
 use crate::js_error;
+use crate::sounds::Sounds;
 use sasavan_sim::acoustics::{AcousticConfig, AcousticRenderer};
-use sasavan_sim::audio::library::SoundLibrary;
 use sasavan_sim::episode::{min_actions, resolve_episode, Episode, EpisodeDataset, EpisodeInfo, Goal, ResolvedEpisode};
 use sasavan_sim::nav::UNREACHABLE;
 use sasavan_sim::scene::SolidSource;
@@ -14,34 +14,6 @@ use std::cell::RefCell;
 use std::sync::Arc;
 use wasm_bindgen::prelude::*;
 
-thread_local! {
-    /// The page's sound library: the embedded bank (clips synthesised lazily) plus the real
-    /// pack's categories loaded so far (`crate::pack`). wasm32 has one thread.
-    static LIBRARY: RefCell<Arc<SoundLibrary>> = RefCell::new(Arc::new(SoundLibrary::embedded()));
-}
-
-/// The current sound library. Envs keep the one they were built with.
-pub fn shared_library() -> Arc<SoundLibrary> {
-    LIBRARY.with(|l| l.borrow().clone())
-}
-
-/// Replaces the library (when a real-pack sound has been loaded).
-pub(crate) fn replace_library(library: SoundLibrary) {
-    LIBRARY.with(|l| *l.borrow_mut() = Arc::new(library));
-}
-
-/// Checks that `name` can be used now: in the library, or say why not (a pack sound whose
-/// clips the page has not fetched yet, or an unknown name).
-pub(crate) fn check_sound(name: &str) -> Result<(), String> {
-    if shared_library().find(name).is_some() {
-        Ok(())
-    } else if crate::pack::registered(name).is_some() {
-        Err(format!("sound \"{name}\" is listed by the real pack but its clips are not loaded yet"))
-    } else {
-        Err(format!("unknown sound \"{name}\" (not in the sound library)"))
-    }
-}
-
 #[wasm_bindgen]
 pub struct World {
     pub(crate) scene: Arc<Scene>,
@@ -50,21 +22,25 @@ pub struct World {
     /// Which file each episode came from (for error messages and the episode list).
     pub(crate) sources: Vec<String>,
     pub(crate) file: String,
+    /// The page's sound library, shared with every world it made.
+    pub(crate) sounds: Sounds,
     /// The renderer for [`World::binaural`], kept per sample rate.
     renderer: RefCell<Option<(u32, AcousticRenderer)>>,
 }
 
 #[wasm_bindgen]
 impl World {
-    /// Parses and validates a scene file; the error names `file` and the failing field.
+    /// Parses and validates a scene file; the error names `file` and the failing field. Its
+    /// episodes, runs and sounds use the library of `sounds`.
     #[wasm_bindgen(constructor)]
-    pub fn new(bytes: &[u8], file: &str) -> Result<World, JsError> {
+    pub fn new(bytes: &[u8], file: &str, sounds: &Sounds) -> Result<World, JsError> {
         let scene = Scene::from_json(bytes, file).map_err(js_error)?;
         Ok(World {
             scene: Arc::new(scene),
             episodes: Vec::new(),
             sources: Vec::new(),
             file: file.to_string(),
+            sounds: sounds.clone(),
             renderer: RefCell::new(None),
         })
     }
@@ -135,7 +111,7 @@ impl World {
             let resolved = resolve_episode(&self.scene, 0, e, file, &format!("episodes[{i}]")).map_err(js_error)?;
             if let Some(sound) = &e.info.sound {
                 // A real-pack sound counts when the pack lists it; its clips load on first use.
-                if shared_library().find(sound).is_none() && crate::pack::registered(sound).is_none() {
+                if self.sounds.library().find(sound).is_none() && self.sounds.registered(sound).is_none() {
                     return Err(JsError::new(&format!(
                         "{file}: episodes[{i}].info.sound: unknown sound \"{sound}\" (not in the sound library)"
                     )));
@@ -263,7 +239,7 @@ impl World {
 
     /// The dry (anechoic) clip of sound `name`, mono, at `sample_rate_hz`.
     pub fn dry_sound(&self, name: &str, variant: u32, sample_rate_hz: u32) -> Result<Vec<f32>, JsError> {
-        audio::dry(&shared_library(), name, variant, sample_rate_hz).map_err(|e| JsError::new(&e))
+        audio::dry(&self.sounds, name, variant, sample_rate_hz).map_err(|e| JsError::new(&e))
     }
 
     /// The sound `name` as heard at (`node`, `quarter_turns`) with the source of episode
@@ -289,7 +265,7 @@ impl World {
         }
         let Some((_, renderer)) = cache.as_ref() else { unreachable!("just filled") };
         let pose = Pose { node: NodeId(node), rotation: Rotation::from_quarter_turns(quarter_turns) };
-        audio::binaural(&shared_library(), renderer, e.source_position, pose, name, variant, sample_rate_hz)
+        audio::binaural(&self.sounds, renderer, e.source_position, pose, name, variant, sample_rate_hz)
             .map_err(|e| JsError::new(&e))
     }
 }

@@ -9,7 +9,7 @@
 
 #![cfg(target_arch = "wasm32")]
 
-use sasavan_web::{Run, WebPolicy, World};
+use sasavan_web::{Run, Sounds, WebPolicy, World};
 use wasm_bindgen::JsCast;
 use wasm_bindgen_test::{wasm_bindgen_test, wasm_bindgen_test_configure};
 
@@ -47,7 +47,7 @@ fn tract_policy_in_wasm_matches_native_outputs() {
 fn test_world() -> World {
     use sasavan_sim::scene_gen::{generate_scene, Family, Split};
     let json = sasavan_sim::scene::scene_file_to_json(&generate_scene(Family::Apartment, Split::Test, 1));
-    World::new(json.as_bytes(), "generated apartment-test-01").unwrap_or_else(|_| panic!("scene loads"))
+    World::new(json.as_bytes(), "generated apartment-test-01", &Sounds::new()).unwrap_or_else(|_| panic!("scene loads"))
 }
 
 #[wasm_bindgen_test]
@@ -71,7 +71,8 @@ fn a_policy_run_steps_to_the_end_of_an_episode() {
 async fn binaural_buffer_renders_through_an_offline_audio_context() {
     use web_sys::{AudioBuffer, OfflineAudioContext, OfflineAudioContextOptions};
     let mut world = test_world();
-    let sounds: serde_json::Value = serde_json::from_str(&sasavan_web::sounds_json()).unwrap();
+    // A fresh library lists what the world's does: the embedded bank, no pack.
+    let sounds: serde_json::Value = serde_json::from_str(&Sounds::new().sounds_json()).unwrap();
     let name = sounds[0]["name"].as_str().unwrap().to_string();
     let n = serde_json::from_str::<serde_json::Value>(&world.map_json()).unwrap()["nodes"].as_array().unwrap().len();
     let episode = world.place_episode(0, 0, (n - 1) as u32, 1.0).unwrap_or_else(|_| panic!("placed"));
