@@ -511,7 +511,7 @@ fn frame(canvas: &mut Canvas, p: Panel, duration_ms: f32) {
 fn draw_spectrogram(canvas: &mut Canvas, p: Panel, samples: &[f32], fs: f32) {
     let window = ((0.016 * fs) as usize).next_power_of_two().max(64);
     let hop = window / 8;
-    let fft = sasavan_sim::acoustics::fft::Fft::new(window as u32);
+    let fft = sasavan_sim::fft::Fft::new(window as u32);
     let hann: Vec<f32> =
         (0..window).map(|i| 0.5 - 0.5 * (2.0 * std::f32::consts::PI * i as f32 / window as f32).cos()).collect();
     let frames = samples.len().div_ceil(hop).max(1);

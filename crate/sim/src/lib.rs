@@ -16,6 +16,7 @@ pub mod depth;
 pub mod digest;
 pub mod env;
 pub mod episode;
+pub mod fft;
 pub mod geom;
 pub mod location_target;
 pub mod maps;

@@ -456,12 +456,12 @@ fn measure(category: &str, m: &Member, mono: &[f32], rate: u32) -> MemberQuality
 
 fn tonality(x: &[f32]) -> f32 {
     const N: usize = 1024;
-    let Ok(mut plan) = sasavan_sim::audio::dsp::RealFftPlan::new(N) else { return 0.0 };
+    let Ok(mut plan) = sasavan_sim::fft::RealFftPlan::new(N) else { return 0.0 };
     let window: Vec<f32> =
         (0..N).map(|n| 0.5 - 0.5 * (2.0 * std::f32::consts::PI * n as f32 / N as f32).cos()).collect();
     let mut power = vec![0.0f64; N / 2 + 1];
     let mut frame = vec![0.0f32; N];
-    let mut spectrum = vec![sasavan_sim::audio::dsp::Complex32::new(0.0, 0.0); N / 2 + 1];
+    let mut spectrum = vec![sasavan_sim::fft::Complex32::new(0.0, 0.0); N / 2 + 1];
     let mut start = 0;
     while start + N <= x.len().max(N) {
         for (i, f) in frame.iter_mut().enumerate() {

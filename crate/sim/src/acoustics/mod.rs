@@ -26,7 +26,6 @@
 pub mod analysis;
 pub mod bands;
 mod cache;
-pub mod fft;
 mod geometry;
 pub mod hrtf;
 pub mod hrtf_measured;

@@ -19,7 +19,6 @@
 //! listening point; only the per-ear accumulation and the inverse FFT are repeated per heading.
 
 use super::bands::{self, BinWeight};
-use super::fft::Fft;
 use super::geometry::AcousticGeometry;
 use super::hrtf::{shadow_parts, Ear, Hrtf};
 use super::paths::{Arrival, PathSettings, Propagation};
@@ -27,6 +26,7 @@ use super::reverb::{diffuse_coherence, LateModel, NoiseBank, RoomAcoustics, ENVE
 use super::{AcousticConfig, AcousticError, BinauralRir};
 use crate::agent::{Rotation, EAR_HEIGHT_M};
 use crate::digest::Fnv1a;
+use crate::fft::Fft;
 use crate::material::NUM_BANDS;
 use crate::nav::NodeId;
 use crate::scene::Scene;

@@ -41,8 +41,8 @@
 //! `sinc(k·d)` between two points `d = 2.2·a` apart (1 for the omni head).
 
 use super::bands::{self, Bands};
-use super::fft::Fft;
 use super::geometry::{AcousticGeometry, OUTSIDE};
+use crate::fft::Fft;
 use crate::material::{NUM_BANDS, OCTAVE_BANDS_HZ};
 use crate::rng::Pcg32;
 use serde::{Deserialize, Serialize};

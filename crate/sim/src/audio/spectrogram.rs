@@ -20,7 +20,7 @@
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use super::dsp::{Complex32, RealFftPlan};
+use crate::fft::{Complex32, RealFftPlan};
 
 /// FFT size of each STFT frame.
 pub const N_FFT: usize = 512;
