@@ -15,6 +15,7 @@ pub mod mutate;
 pub mod targets;
 
 use mutate::{mutate, Rng};
+use sasavan_sim::digest::Fnv1a;
 use std::cell::RefCell;
 use std::collections::BTreeSet;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -148,13 +149,9 @@ pub fn run_one(f: fn(&[u8]), input: &[u8]) -> Result<Duration, String> {
 /// How many more times a slow input is timed before it counts as a finding.
 pub const SLOW_RETRIES: u32 = 2;
 
-/// FNV-1a of the input, for finding file names.
-fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3))
-}
-
+/// Saves a finding as `<FNV-1a of the input>.bin` and its message beside it.
 fn save_finding(dir: &Path, input: &[u8], message: &str) -> PathBuf {
-    let path = dir.join(format!("{:016x}.bin", fnv1a(input)));
+    let path = dir.join(format!("{:016x}.bin", Fnv1a::of(input)));
     let _ = std::fs::create_dir_all(dir);
     let _ = std::fs::write(&path, input);
     let _ = std::fs::write(path.with_extension("txt"), format!("{message}\n"));
@@ -188,7 +185,7 @@ pub fn run_target(
     let start = Instant::now();
     let mut last_progress = Instant::now();
     let empty: Vec<u8> = Vec::new();
-    let mut rng = Rng::new(seed ^ fnv1a(target.name.as_bytes()));
+    let mut rng = Rng::new(seed ^ Fnv1a::of(target.name.as_bytes()));
     let mut i = 0u64;
     loop {
         let input = if (i as usize) < seeds.len() {

@@ -164,7 +164,7 @@ pub fn scene_name(family: Family, split: Split, index: u32) -> String {
 /// Generates one scene. Always returns a scene that [`Scene::from_file`] accepts.
 pub fn generate_scene(family: Family, split: Split, index: u32) -> SceneFile {
     let name = scene_name(family, split, index);
-    let mut root = Pcg32::new(fnv1a64(name.as_bytes()), RNG_STREAM);
+    let mut root = Pcg32::new(Fnv1a::of(name.as_bytes()), RNG_STREAM);
     for attempt in 0..MAX_ATTEMPTS {
         let mut rng = root.fork(u64::from(attempt));
         if let Some(file) = try_generate(family, &name, &mut rng) {
@@ -210,13 +210,6 @@ const MIN_NODE_SHARE: f32 = 0.4;
 
 // ---------------------------------------------------------------------------------------------
 // Small helpers
-
-/// The seed a scene's name gives its generator: the crate's one FNV-1a ([`Fnv1a`]).
-fn fnv1a64(bytes: &[u8]) -> u64 {
-    let mut h = Fnv1a::default();
-    h.bytes(bytes);
-    h.finish()
-}
 
 /// Rounds to the centimetre so that serde prints short decimals (`2.45`, not `2.4500002`).
 fn cm(v: f32) -> f32 {
@@ -952,7 +945,7 @@ fn fallback_scene(family: Family, name: &str) -> SceneFile {
         kitchenette_in_living: false,
         bed_in_living: false,
     };
-    let mut rng = Pcg32::new(fnv1a64(name.as_bytes()), RNG_STREAM + 1);
+    let mut rng = Pcg32::new(Fnv1a::of(name.as_bytes()), RNG_STREAM + 1);
     let runs = wall_runs(&layout.rects);
     let grid = family.grid_m();
     SceneFile {
