@@ -1,6 +1,7 @@
 //! `sasavan rir` (plot a binaural RIR) and `sasavan listen` (what the agent hears, as a WAV).
 
 use anyhow::{bail, Context, Result};
+use sasavan_results::pixel_font::{draw_text_on, text_width_px, Rgba};
 use sasavan_sim::acoustics::{
     analysis, golden_scene, AcousticConfig, AcousticRenderer, ArrivalKind, BinauralRir, Vec3,
 };
@@ -296,31 +297,28 @@ const TOP: f32 = 16.0;
 const GAP: f32 = 34.0;
 const FLOOR_DB: f32 = -80.0;
 
-#[derive(Clone, Copy)]
-struct Rgb(u8, u8, u8);
-
-const INK: Rgb = Rgb(25, 25, 30);
-const GRID: Rgb = Rgb(225, 225, 230);
-const LEFT_COLOUR: Rgb = Rgb(30, 90, 200);
-const RIGHT_COLOUR: Rgb = Rgb(200, 50, 40);
-const EDC_COLOUR: Rgb = Rgb(20, 20, 20);
-const FIT_COLOUR: Rgb = Rgb(20, 160, 60);
+const INK: Rgba = Rgba::rgb(25, 25, 30);
+const GRID: Rgba = Rgba::rgb(225, 225, 230);
+const LEFT_COLOUR: Rgba = Rgba::rgb(30, 90, 200);
+const RIGHT_COLOUR: Rgba = Rgba::rgb(200, 50, 40);
+const EDC_COLOUR: Rgba = Rgba::rgb(20, 20, 20);
+const FIT_COLOUR: Rgba = Rgba::rgb(20, 160, 60);
 
 struct Canvas {
     pixmap: Pixmap,
 }
 
 impl Canvas {
-    fn rect(&mut self, x: f32, y: f32, w: f32, h: f32, c: Rgb) {
+    fn rect(&mut self, x: f32, y: f32, w: f32, h: f32, c: Rgba) {
         if let Some(r) = Rect::from_xywh(x, y, w.max(0.5), h.max(0.5)) {
             let mut paint = Paint::default();
-            paint.set_color_rgba8(c.0, c.1, c.2, 255);
+            paint.set_color_rgba8(c.0, c.1, c.2, c.3);
             self.pixmap.fill_rect(r, &paint, Transform::identity(), None);
         }
     }
 
     /// A polyline through `points` (pixels).
-    fn line(&mut self, points: &[(f32, f32)], c: Rgb, width: f32) {
+    fn line(&mut self, points: &[(f32, f32)], c: Rgba, width: f32) {
         let mut pb = tiny_skia::PathBuilder::new();
         for (i, &(x, y)) in points.iter().enumerate() {
             if i == 0 {
@@ -331,26 +329,17 @@ impl Canvas {
         }
         if let Some(path) = pb.finish() {
             let mut paint = Paint::default();
-            paint.set_color_rgba8(c.0, c.1, c.2, 255);
+            paint.set_color_rgba8(c.0, c.1, c.2, c.3);
             paint.anti_alias = true;
             let stroke = tiny_skia::Stroke { width, ..Default::default() };
             self.pixmap.stroke_path(&path, &paint, &stroke, Transform::identity(), None);
         }
     }
 
-    /// Text in a 5 × 7 pixel font, each font pixel `scale` pixels, top-left at (x, y).
-    fn text(&mut self, x: f32, y: f32, text: &str, scale: f32, c: Rgb) {
-        let mut cx = x.round();
-        for ch in text.chars() {
-            for (r, bits) in glyph(ch.to_ascii_uppercase()).iter().enumerate() {
-                for col in 0..5 {
-                    if bits & (0b10000 >> col) != 0 {
-                        self.rect(cx + col as f32 * scale, y.round() + r as f32 * scale, scale, scale, c);
-                    }
-                }
-            }
-            cx += 6.0 * scale;
-        }
+    /// Text in the results' pixel font ([`draw_text_on`]), each font pixel `scale` pixels,
+    /// top-left at (x, y).
+    fn text(&mut self, x: f32, y: f32, text: &str, scale: f32, c: Rgba) {
+        draw_text_on(&mut self.pixmap, x, y, text, scale, c);
     }
 }
 
@@ -402,7 +391,7 @@ fn draw_rir_png(rir: &BinauralRir, edc_db: &[f32], t30_s: Option<f32>, path: &Pa
             let y_lo = p.y + p.h / 2.0 - lo / peak * (p.h / 2.0 - 2.0);
             canvas.rect(p.x + col as f32, y_hi, 1.0, (y_lo - y_hi).max(1.0), colour);
         }
-        canvas.text(p.x + 8.0, p.y + 8.0, &format!("{name}  PEAK {peak:.3}"), 2.0, colour);
+        canvas.text(p.x + 8.0, p.y + 8.0, &format!("{name}  PEAK {peak:.3}"), 3.0, colour);
     }
 
     // The first 80 ms, both ears as lines.
@@ -422,9 +411,9 @@ fn draw_rir_png(rir: &BinauralRir, edc_db: &[f32], t30_s: Option<f32>, path: &Pa
             .collect();
         canvas.line(&points, colour, 1.0);
     }
-    canvas.text(p.x + 8.0, p.y + 8.0, "FIRST 80 MS:", 2.0, INK);
-    canvas.text(p.x + 170.0, p.y + 8.0, "LEFT", 2.0, LEFT_COLOUR);
-    canvas.text(p.x + 230.0, p.y + 8.0, "RIGHT", 2.0, RIGHT_COLOUR);
+    canvas.text(p.x + 8.0, p.y + 8.0, "FIRST 80 MS:", 3.0, INK);
+    canvas.text(p.x + 170.0, p.y + 8.0, "LEFT", 3.0, LEFT_COLOUR);
+    canvas.text(p.x + 230.0, p.y + 8.0, "RIGHT", 3.0, RIGHT_COLOUR);
 
     // Energy envelope (1 ms windows, both ears) and the Schroeder decay with the T30 fit.
     let p = Panel::nth(3);
@@ -432,9 +421,10 @@ fn draw_rir_png(rir: &BinauralRir, edc_db: &[f32], t30_s: Option<f32>, path: &Pa
     for db in [-20.0, -40.0, -60.0] {
         let y = p.y + db / FLOOR_DB * p.h;
         canvas.rect(p.x, y, p.w, 1.0, GRID);
-        canvas.text(p.x - 40.0, y - 3.0, &format!("{db:.0}"), 1.0, INK);
+        let label = format!("{db:.0}");
+        canvas.text(p.x - 6.0 - text_width_px(&label, 2.0), y - 5.0, &label, 2.0, INK);
     }
-    canvas.text(p.x - 40.0, p.y, "0 DB", 1.0, INK);
+    canvas.text(p.x - 6.0 - text_width_px("0 DB", 2.0), p.y, "0 DB", 2.0, INK);
     let x_of = |i: usize| p.x + i as f32 / n.max(1) as f32 * p.w;
     let y_of = |db: f32| p.y + (db.clamp(FLOOR_DB, 0.0) / FLOOR_DB) * p.h;
     let window = ((fs / 1000.0) as usize).max(1);
@@ -450,7 +440,7 @@ fn draw_rir_png(rir: &BinauralRir, edc_db: &[f32], t30_s: Option<f32>, path: &Pa
         .enumerate()
         .map(|(k, &e)| (x_of(k * window), y_of(10.0 * (e / max_energy).max(1e-12).log10())))
         .collect();
-    canvas.line(&envelope, Rgb(150, 150, 200), 1.0);
+    canvas.line(&envelope, Rgba::rgb(150, 150, 200), 1.0);
     let step = (n / 2000).max(1);
     let decay: Vec<(f32, f32)> = (0..n).step_by(step).map(|i| (x_of(i), y_of(edc_db[i]))).collect();
     canvas.line(&decay, EDC_COLOUR, 2.0);
@@ -469,15 +459,16 @@ fn draw_rir_png(rir: &BinauralRir, edc_db: &[f32], t30_s: Option<f32>, path: &Pa
         }
         None => "ENERGY (1 MS) AND SCHROEDER DECAY".to_string(),
     };
-    canvas.text(p.x + 8.0, p.y + p.h - 22.0, &label, 2.0, INK);
+    canvas.text(p.x + 8.0, p.y + p.h - 22.0, &label, 3.0, INK);
 
     // Spectrogram of the left ear.
     let p = Panel::nth(4);
     draw_spectrogram(&mut canvas, p, &rir.left, fs);
     frame(&mut canvas, p, duration_ms);
-    canvas.text(p.x - 62.0, p.y, &format!("{:.0} HZ", fs / 2.0), 1.0, INK);
-    canvas.text(p.x - 30.0, p.y + p.h - 7.0, "0 HZ", 1.0, INK);
-    canvas.text(p.x + 8.0, p.y + 8.0, "SPECTROGRAM (LEFT)", 2.0, Rgb(255, 255, 255));
+    let nyquist = format!("{:.0} HZ", fs / 2.0);
+    canvas.text(p.x - 6.0 - text_width_px(&nyquist, 2.0), p.y, &nyquist, 2.0, INK);
+    canvas.text(p.x - 6.0 - text_width_px("0 HZ", 2.0), p.y + p.h - 10.0, "0 HZ", 2.0, INK);
+    canvas.text(p.x + 8.0, p.y + 8.0, "SPECTROGRAM (LEFT)", 3.0, Rgba::rgb(255, 255, 255));
 
     let bytes = canvas.pixmap.encode_png().context("encoding the PNG")?;
     crate::output::write_atomic(path, &bytes)
@@ -497,10 +488,10 @@ fn frame(canvas: &mut Canvas, p: Panel, duration_ms: f32) {
         let x = p.x + t / duration_ms * p.w;
         canvas.rect(x, p.y + p.h, 1.0, 5.0, INK);
         let label = format!("{t:.0}");
-        canvas.text(x - 3.0 * label.len() as f32, p.y + p.h + 8.0, &label, 1.0, INK);
+        canvas.text(x - text_width_px(&label, 2.0) / 2.0, p.y + p.h + 8.0, &label, 2.0, INK);
         t += tick_ms;
     }
-    canvas.text(p.x + p.w - 12.0, p.y + p.h + 18.0, "MS", 1.0, INK);
+    canvas.text(p.x + p.w - text_width_px("MS", 2.0), p.y + p.h + 20.0, "MS", 2.0, INK);
     canvas.rect(p.x, p.y, p.w, 1.0, INK);
     canvas.rect(p.x, p.y + p.h, p.w, 1.0, INK);
     canvas.rect(p.x, p.y, 1.0, p.h, INK);
@@ -545,7 +536,7 @@ fn draw_spectrogram(canvas: &mut Canvas, p: Panel, samples: &[f32], fs: f32) {
 }
 
 /// Dark blue → purple → orange → yellow.
-fn colour_map(level: f32) -> Rgb {
+fn colour_map(level: f32) -> Rgba {
     const STOPS: [(f32, [f32; 3]); 5] = [
         (0.0, [0.0, 0.0, 4.0]),
         (0.3, [60.0, 15.0, 110.0]),
@@ -558,61 +549,8 @@ fn colour_map(level: f32) -> Rgb {
         if level <= b {
             let t = ((level - a) / (b - a)).clamp(0.0, 1.0);
             let mix = |i: usize| (ca[i] + (cb[i] - ca[i]) * t) as u8;
-            return Rgb(mix(0), mix(1), mix(2));
+            return Rgba::rgb(mix(0), mix(1), mix(2));
         }
     }
-    Rgb(252, 253, 190)
-}
-
-/// Rows (top to bottom) of a 5 × 7 glyph; bit 4 is the left column. Unknown characters draw
-/// as a box.
-fn glyph(ch: char) -> [u8; 7] {
-    match ch {
-        '0' => [0x0e, 0x11, 0x13, 0x15, 0x19, 0x11, 0x0e],
-        '1' => [0x04, 0x0c, 0x04, 0x04, 0x04, 0x04, 0x0e],
-        '2' => [0x0e, 0x11, 0x01, 0x02, 0x04, 0x08, 0x1f],
-        '3' => [0x1f, 0x02, 0x04, 0x02, 0x01, 0x11, 0x0e],
-        '4' => [0x02, 0x06, 0x0a, 0x12, 0x1f, 0x02, 0x02],
-        '5' => [0x1f, 0x10, 0x1e, 0x01, 0x01, 0x11, 0x0e],
-        '6' => [0x06, 0x08, 0x10, 0x1e, 0x11, 0x11, 0x0e],
-        '7' => [0x1f, 0x01, 0x02, 0x04, 0x08, 0x08, 0x08],
-        '8' => [0x0e, 0x11, 0x11, 0x0e, 0x11, 0x11, 0x0e],
-        '9' => [0x0e, 0x11, 0x11, 0x0f, 0x01, 0x02, 0x0c],
-        'A' => [0x0e, 0x11, 0x11, 0x1f, 0x11, 0x11, 0x11],
-        'B' => [0x1e, 0x11, 0x11, 0x1e, 0x11, 0x11, 0x1e],
-        'C' => [0x0e, 0x11, 0x10, 0x10, 0x10, 0x11, 0x0e],
-        'D' => [0x1c, 0x12, 0x11, 0x11, 0x11, 0x12, 0x1c],
-        'E' => [0x1f, 0x10, 0x10, 0x1e, 0x10, 0x10, 0x1f],
-        'F' => [0x1f, 0x10, 0x10, 0x1e, 0x10, 0x10, 0x10],
-        'G' => [0x0e, 0x11, 0x10, 0x17, 0x11, 0x11, 0x0f],
-        'H' => [0x11, 0x11, 0x11, 0x1f, 0x11, 0x11, 0x11],
-        'I' => [0x0e, 0x04, 0x04, 0x04, 0x04, 0x04, 0x0e],
-        'J' => [0x07, 0x02, 0x02, 0x02, 0x02, 0x12, 0x0c],
-        'K' => [0x11, 0x12, 0x14, 0x18, 0x14, 0x12, 0x11],
-        'L' => [0x10, 0x10, 0x10, 0x10, 0x10, 0x10, 0x1f],
-        'M' => [0x11, 0x1b, 0x15, 0x15, 0x11, 0x11, 0x11],
-        'N' => [0x11, 0x11, 0x19, 0x15, 0x13, 0x11, 0x11],
-        'O' => [0x0e, 0x11, 0x11, 0x11, 0x11, 0x11, 0x0e],
-        'P' => [0x1e, 0x11, 0x11, 0x1e, 0x10, 0x10, 0x10],
-        'Q' => [0x0e, 0x11, 0x11, 0x11, 0x15, 0x12, 0x0d],
-        'R' => [0x1e, 0x11, 0x11, 0x1e, 0x14, 0x12, 0x11],
-        'S' => [0x0f, 0x10, 0x10, 0x0e, 0x01, 0x01, 0x1e],
-        'T' => [0x1f, 0x04, 0x04, 0x04, 0x04, 0x04, 0x04],
-        'U' => [0x11, 0x11, 0x11, 0x11, 0x11, 0x11, 0x0e],
-        'V' => [0x11, 0x11, 0x11, 0x11, 0x11, 0x0a, 0x04],
-        'W' => [0x11, 0x11, 0x11, 0x15, 0x15, 0x15, 0x0a],
-        'X' => [0x11, 0x11, 0x0a, 0x04, 0x0a, 0x11, 0x11],
-        'Y' => [0x11, 0x11, 0x11, 0x0a, 0x04, 0x04, 0x04],
-        'Z' => [0x1f, 0x01, 0x02, 0x04, 0x08, 0x10, 0x1f],
-        '.' => [0x00, 0x00, 0x00, 0x00, 0x00, 0x0c, 0x0c],
-        '=' => [0x00, 0x00, 0x1f, 0x00, 0x1f, 0x00, 0x00],
-        '-' => [0x00, 0x00, 0x00, 0x1f, 0x00, 0x00, 0x00],
-        '+' => [0x00, 0x04, 0x04, 0x1f, 0x04, 0x04, 0x00],
-        '/' => [0x00, 0x01, 0x02, 0x04, 0x08, 0x10, 0x00],
-        ':' => [0x00, 0x0c, 0x0c, 0x00, 0x0c, 0x0c, 0x00],
-        '(' => [0x02, 0x04, 0x08, 0x08, 0x08, 0x04, 0x02],
-        ')' => [0x08, 0x04, 0x02, 0x02, 0x02, 0x04, 0x08],
-        ' ' => [0x00; 7],
-        _ => [0x1f, 0x11, 0x11, 0x11, 0x11, 0x11, 0x1f],
-    }
+    Rgba::rgb(252, 253, 190)
 }
