@@ -3,7 +3,7 @@
 //! over seeds), and the figures' file names. Pure functions; the doc ([`crate::doc`]) and the
 //! figures ([`crate::figures`]) depend on this module, never on each other.
 
-use crate::{Consistency, CurvePoint, Evaluations, LearningCurves, RunCurve, Trajectories};
+use crate::{Consistency, CurvePoint, Evaluations, Family, LearningCurves, Method, RunCurve, Trajectories};
 
 /// Everything `render` reads; only the evaluations are required.
 pub struct ResultsData {
@@ -22,12 +22,13 @@ pub struct ResultsData {
 }
 
 /// The methods, in the paper's order, with the paper's name of the analogous benchmark.
-pub const MAIN_METHODS: [&str; 2] = ["av_nav", "sa2_av_nav"];
-pub const ABLATION_METHODS: [&str; 4] = ["av_nav", "av_nav_location_only", "av_nav_classifier_only", "sa2_av_nav"];
+pub const MAIN_METHODS: [Method; 2] = [Method::AvNav, Method::Sa2AvNav];
+pub const ABLATION_METHODS: [Method; 4] =
+    [Method::AvNav, Method::AvNavLocationOnly, Method::AvNavClassifierOnly, Method::Sa2AvNav];
 /// The two ablations of Table II (one SA² head each).
-pub const ABLATIONS: [&str; 2] = ["av_nav_location_only", "av_nav_classifier_only"];
+pub const ABLATIONS: [Method; 2] = [Method::AvNavLocationOnly, Method::AvNavClassifierOnly];
 /// Our scene families and the paper's dataset each stands in for.
-pub const FAMILIES: [(&str, &str); 2] = [("apartment", "Replica"), ("house", "MP3D")];
+pub const FAMILIES: [(Family, &str); 2] = [(Family::Apartment, "Replica"), (Family::House, "MP3D")];
 /// Seeds the issue asks for per apartment method (one for the house family's main methods).
 pub const WANTED_SEEDS: usize = 3;
 /// A main method's learning curve in one family: with one seed the run's own; with several, the
@@ -45,7 +46,7 @@ impl MethodCurve<'_> {
     }
 }
 
-pub fn method_curve<'a>(c: &'a LearningCurves, family: &str, method: &str) -> Option<MethodCurve<'a>> {
+pub fn method_curve<'a>(c: &'a LearningCurves, family: Family, method: Method) -> Option<MethodCurve<'a>> {
     let mut seeds: Vec<&RunCurve> = c.runs.iter().filter(|r| r.family == family && r.method == method).collect();
     seeds.sort_by_key(|r| r.seed);
     let first = *seeds.first()?;
@@ -71,8 +72,8 @@ pub fn method_curve<'a>(c: &'a LearningCurves, family: &str, method: &str) -> Op
     };
     let curve = RunCurve {
         run: format!("mean of {} seeds", seeds.len()),
-        method: method.to_string(),
-        family: family.to_string(),
+        method,
+        family,
         seed: first.seed,
         test_unheard: mean(|r| &r.test_unheard),
         validation: mean(|r| &r.validation),
@@ -82,8 +83,8 @@ pub fn method_curve<'a>(c: &'a LearningCurves, family: &str, method: &str) -> Op
 }
 
 /// Each main method's curve in `family` ([`method_curve`]), AV-Nav first.
-pub fn curve_runs<'a>(c: &'a LearningCurves, family: &str) -> (Option<MethodCurve<'a>>, Option<MethodCurve<'a>>) {
-    (method_curve(c, family, "av_nav"), method_curve(c, family, "sa2_av_nav"))
+pub fn curve_runs<'a>(c: &'a LearningCurves, family: Family) -> (Option<MethodCurve<'a>>, Option<MethodCurve<'a>>) {
+    (method_curve(c, family, Method::AvNav), method_curve(c, family, Method::Sa2AvNav))
 }
 
 /// The best test-unheard SPL of a run and the env steps where it is first reached.
@@ -101,7 +102,7 @@ pub fn first_reaching(r: &RunCurve, level: f64) -> Option<u64> {
 
 /// The figures' file names (under `docs/figures/`), shared with the drawing code.
 pub mod figure_names {
-    pub fn learning_curves(family: &str) -> String {
+    pub fn learning_curves(family: crate::Family) -> String {
         format!("results-{family}-learning-curves.png")
     }
     pub const SAME_TASK_FOUR_SOUNDS: &str = "results-fig4-one-task-four-sounds.png";
@@ -118,10 +119,10 @@ mod tests {
     fn a_method_curve_is_the_run_itself_or_the_mean_over_seeds_at_shared_checkpoints() {
         let point =
             |update: u64, spl: f32| CurvePoint { update, env_steps: update * 1200, episodes: 100, success: spl, spl };
-        let run = |seed: u64, method: &str, test: Vec<CurvePoint>| RunCurve {
+        let run = |seed: u64, method: Method, test: Vec<CurvePoint>| RunCurve {
             run: format!("{method}_seed{seed}"),
-            method: method.into(),
-            family: "apartment".into(),
+            method,
+            family: Family::Apartment,
             seed,
             test_unheard: test,
             validation: Vec::new(),
@@ -133,18 +134,18 @@ mod tests {
             seed: 0,
             runs: vec![
                 // Listed out of seed order; seed 1 lacks update 50, so the mean skips it.
-                run(1, "av_nav", vec![point(25, 0.3), point(75, 0.6)]),
-                run(0, "av_nav", vec![point(25, 0.1), point(50, 0.2), point(75, 0.4)]),
-                run(0, "sa2_av_nav", vec![point(25, 0.5)]),
+                run(1, Method::AvNav, vec![point(25, 0.3), point(75, 0.6)]),
+                run(0, Method::AvNav, vec![point(25, 0.1), point(50, 0.2), point(75, 0.4)]),
+                run(0, Method::Sa2AvNav, vec![point(25, 0.5)]),
             ],
         };
-        let (av, sa2) = curve_runs(&curves, "apartment");
+        let (av, sa2) = curve_runs(&curves, Family::Apartment);
         let (av, sa2) = (av.unwrap(), sa2.unwrap());
         assert!(av.is_mean() && !sa2.is_mean());
         assert_eq!(av.seeds.iter().map(|r| r.seed).collect::<Vec<_>>(), [0, 1]);
         let mean: Vec<(u64, f32, u32)> = av.curve.test_unheard.iter().map(|p| (p.update, p.spl, p.episodes)).collect();
         assert_eq!(mean, [(25, (0.1 + 0.3) / 2.0, 200), (75, (0.4 + 0.6) / 2.0, 200)]);
         assert_eq!(sa2.curve, curves.runs[2]);
-        assert!(method_curve(&curves, "house", "av_nav").is_none());
+        assert!(method_curve(&curves, Family::House, Method::AvNav).is_none());
     }
 }

@@ -10,7 +10,7 @@ use crate::analysis::{
 use crate::chart::CATEGORICAL_NAMES;
 use crate::paper::{paper, reference_env_steps};
 use crate::{
-    method_label, stratified_bootstrap_ci, Bank, BaselineResults, Evaluations, Hearing, RunResults, Spread, TaskRuns,
+    stratified_bootstrap_ci, Bank, BaselineResults, Evaluations, Family, Hearing, Method, RunResults, Spread, TaskRuns,
 };
 use sasavan_sim::metrics::EpisodeMetrics;
 use std::fmt::Write;
@@ -41,12 +41,12 @@ fn triple(m: &EpisodeMetrics) -> [f64; 3] {
 }
 
 /// Every evaluated run of a family.
-fn runs_of_family<'a>(e: &'a Evaluations, family: &'a str) -> impl Iterator<Item = &'a RunResults> {
+fn runs_of_family<'a>(e: &'a Evaluations, family: Family) -> impl Iterator<Item = &'a RunResults> {
     e.runs.iter().filter(move |r| r.family == family)
 }
 
 /// The evaluated runs of (family, method), by seed.
-fn runs_of<'a>(e: &'a Evaluations, family: &str, method: &str) -> Vec<&'a RunResults> {
+fn runs_of<'a>(e: &'a Evaluations, family: Family, method: Method) -> Vec<&'a RunResults> {
     let mut v: Vec<&RunResults> = e.runs.iter().filter(|r| r.family == family && r.method == method).collect();
     v.sort_by_key(|r| r.seed);
     v
@@ -95,7 +95,7 @@ fn cell_text(c: &Option<Cell>) -> [String; 3] {
     }
 }
 
-fn baseline<'a>(e: &'a Evaluations, family: &str, agent: &str, hearing: Hearing) -> Option<&'a BaselineResults> {
+fn baseline<'a>(e: &'a Evaluations, family: Family, agent: &str, hearing: Hearing) -> Option<&'a BaselineResults> {
     e.baselines.iter().find(|b| b.family == family && b.agent == agent && b.hearing == hearing)
 }
 
@@ -178,8 +178,8 @@ fn cost_point(e: &Evaluations) -> &'static str {
 }
 
 /// Table I analogue for one family.
-fn table_one(out: &mut String, e: &Evaluations, family: &str, dataset: &str) {
-    let any = MAIN_METHODS.iter().any(|m| !runs_of(e, family, m).is_empty());
+fn table_one(out: &mut String, e: &Evaluations, family: Family, dataset: &str) {
+    let any = MAIN_METHODS.iter().any(|m| !runs_of(e, family, *m).is_empty());
     let _ = writeln!(out, "### {family} family ({dataset} analogue)\n");
     if !any {
         let _ = writeln!(
@@ -187,8 +187,8 @@ fn table_one(out: &mut String, e: &Evaluations, family: &str, dataset: &str) {
             "**Not run**: no AV-Nav or SA²+AV-Nav run of the {family} family was evaluated{}. The paper's {dataset} \
              figures for reference (unheard SR / SPL / SNA): AV-Nav {}, SA²+AV-Nav {}.\n",
             pending_note(e, family),
-            paper("av_nav", dataset, Hearing::Unheard).map_or("—".into(), |p| p.map(f3).join(" / ")),
-            paper("sa2_av_nav", dataset, Hearing::Unheard).map_or("—".into(), |p| p.map(f3).join(" / ")),
+            paper(Method::AvNav, dataset, Hearing::Unheard).map_or("—".into(), |p| p.map(f3).join(" / ")),
+            paper(Method::Sa2AvNav, dataset, Hearing::Unheard).map_or("—".into(), |p| p.map(f3).join(" / ")),
         );
     }
     for bank in Bank::ALL {
@@ -216,9 +216,9 @@ fn table_one(out: &mut String, e: &Evaluations, family: &str, dataset: &str) {
                 ""
             };
             let seeds = if runs.is_empty() { String::new() } else { format!(", {}", seeds_label(runs.len())) };
-            row(out, &format!("{} (ours{seeds}){mark}", method_label(method)), &cells);
+            row(out, &format!("{} (ours{seeds}){mark}", method.label()), &cells);
         }
-        let (av, sa2) = (runs_of(e, family, "av_nav"), runs_of(e, family, "sa2_av_nav"));
+        let (av, sa2) = (runs_of(e, family, Method::AvNav), runs_of(e, family, Method::Sa2AvNav));
         if !av.is_empty() && !sa2.is_empty() {
             let cells: Vec<String> = Hearing::ALL
                 .iter()
@@ -244,7 +244,7 @@ fn table_one(out: &mut String, e: &Evaluations, family: &str, dataset: &str) {
                     paper(method, dataset, *h).map_or(["—".into(), "—".into(), "—".into()], |p| p.map(f3))
                 })
                 .collect();
-            row(out, &format!("*{}, paper ({dataset})*", method_label(method)), &cells);
+            row(out, &format!("*{}, paper ({dataset})*", method.label()), &cells);
         }
         let _ = writeln!(out);
         if footnote {
@@ -268,9 +268,9 @@ const BOOTSTRAP_RESAMPLES: u32 = 2000;
 /// for every method of `family` with several seeds, SR and SPL as the mean over the sound banks
 /// of each bank's seed mean, with a 95 % confidence interval from resampling the seeds within
 /// each bank. Nothing when no method has two seeds.
-fn interval_table(out: &mut String, e: &Evaluations, family: &str) {
-    let methods: Vec<(&str, Vec<&RunResults>)> =
-        ABLATION_METHODS.iter().map(|m| (*m, runs_of(e, family, m))).filter(|(_, runs)| runs.len() >= 2).collect();
+fn interval_table(out: &mut String, e: &Evaluations, family: Family) {
+    let methods: Vec<(Method, Vec<&RunResults>)> =
+        ABLATION_METHODS.iter().map(|m| (*m, runs_of(e, family, *m))).filter(|(_, runs)| runs.len() >= 2).collect();
     if methods.is_empty() {
         return;
     }
@@ -307,7 +307,7 @@ fn interval_table(out: &mut String, e: &Evaluations, family: &str) {
         }
         let mut row_cells = vec![runs.len().to_string()];
         row_cells.extend(cells);
-        row(out, method_label(method), &row_cells);
+        row(out, method.label(), &row_cells);
     }
     let _ = writeln!(out);
 }
@@ -315,7 +315,7 @@ fn interval_table(out: &mut String, e: &Evaluations, family: &str) {
 /// The harder unheard test, for the runs of `family` that hold whole sound families out of
 /// training: their unheard SR / SPL next to the same tasks with sounds of the held-out
 /// families. Nothing when no run has that cell.
-fn family_table(out: &mut String, e: &Evaluations, family: &str) {
+fn family_table(out: &mut String, e: &Evaluations, family: Family) {
     let has = |r: &&RunResults| r.results.iter().any(|c| c.hearing == Hearing::UnheardFamily);
     let runs: Vec<&RunResults> = runs_of_family(e, family).filter(has).collect();
     if runs.is_empty() {
@@ -336,7 +336,7 @@ fn family_table(out: &mut String, e: &Evaluations, family: &str) {
         "| Method | Bank | Unheard SR | Unheard SPL | Unheard-family SR | Unheard-family SPL | Family − unheard SR |"
     );
     let _ = writeln!(out, "|---|---|---|---|---|---|---|");
-    let mut methods: Vec<&str> = runs.iter().map(|r| r.method.as_str()).collect();
+    let mut methods: Vec<Method> = runs.iter().map(|r| r.method).collect();
     methods.dedup();
     for method in ABLATION_METHODS.iter().filter(|m| methods.contains(m)) {
         let of: Vec<&RunResults> = runs.iter().copied().filter(|r| r.method == *method).collect();
@@ -345,7 +345,7 @@ fn family_table(out: &mut String, e: &Evaluations, family: &str) {
             let (Some(u), Some(f)) = (&unheard, &fam) else { continue };
             let gap = signed(f.mean(0) - u.mean(0));
             let ([u_sr, u_spl, _], [f_sr, f_spl, _]) = (cell_text(&unheard), cell_text(&fam));
-            let label = format!("{} (ours, {})", method_label(method), seeds_label(of.len()));
+            let label = format!("{} (ours, {})", method.label(), seeds_label(of.len()));
             row(out, &label, &[bank.name().to_string(), u_sr, u_spl, f_sr, f_spl, gap]);
         }
     }
@@ -354,8 +354,8 @@ fn family_table(out: &mut String, e: &Evaluations, family: &str) {
 
 /// Every evaluated run of `family`, one row per run and bank: the seeds behind Table I's spread
 /// and the ablations of Table II.
-fn per_seed_table(out: &mut String, e: &Evaluations, family: &str) {
-    let runs: Vec<&RunResults> = ABLATION_METHODS.iter().flat_map(|m| runs_of(e, family, m)).collect();
+fn per_seed_table(out: &mut String, e: &Evaluations, family: Family) {
+    let runs: Vec<&RunResults> = ABLATION_METHODS.iter().flat_map(|m| runs_of(e, family, *m)).collect();
     if runs.is_empty() {
         return;
     }
@@ -367,7 +367,7 @@ fn per_seed_table(out: &mut String, e: &Evaluations, family: &str) {
     let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|");
     for r in runs {
         for bank in Bank::ALL {
-            let mut cells = vec![method_label(&r.method).to_string(), r.seed.to_string(), bank.name().to_string()];
+            let mut cells = vec![r.method.label().to_string(), r.seed.to_string(), bank.name().to_string()];
             for hearing in Hearing::ALL {
                 match r.results.iter().find(|x| x.bank == bank && x.hearing == hearing) {
                     Some(x) => cells.extend(triple(&x.mean).map(f3)),
@@ -381,7 +381,7 @@ fn per_seed_table(out: &mut String, e: &Evaluations, family: &str) {
 }
 
 /// ", and `x` (update 120 of 250) is still training" for the family's pending runs.
-fn pending_note(e: &Evaluations, family: &str) -> String {
+fn pending_note(e: &Evaluations, family: Family) -> String {
     let p: Vec<String> = e
         .pending
         .iter()
@@ -403,13 +403,13 @@ fn pending_note(e: &Evaluations, family: &str) -> String {
 }
 
 /// The runs of `method` in `family` with `seed`.
-fn seed_runs<'a>(e: &'a Evaluations, family: &str, method: &str, seed: u64) -> Vec<&'a RunResults> {
+fn seed_runs<'a>(e: &'a Evaluations, family: Family, method: Method, seed: u64) -> Vec<&'a RunResults> {
     runs_of(e, family, method).into_iter().filter(|r| r.seed == seed).collect()
 }
 
 /// The seeds the ablations of `family` ran with, ascending, or the main runs' lowest when no
 /// ablation ran (so the table can say "not run" next to it); empty when nothing of the family ran.
-fn ablation_seeds(e: &Evaluations, family: &str) -> Vec<u64> {
+fn ablation_seeds(e: &Evaluations, family: Family) -> Vec<u64> {
     let ablations = seeds_of(e, family, &ABLATIONS);
     if ablations.is_empty() {
         seeds_of(e, family, &MAIN_METHODS).into_iter().take(1).collect()
@@ -419,8 +419,8 @@ fn ablation_seeds(e: &Evaluations, family: &str) -> Vec<u64> {
 }
 
 /// The seeds any of `methods` ran with in `family`, ascending, each once.
-fn seeds_of(e: &Evaluations, family: &str, methods: &[&str]) -> Vec<u64> {
-    let mut seeds: Vec<u64> = methods.iter().flat_map(|m| runs_of(e, family, m)).map(|r| r.seed).collect();
+fn seeds_of(e: &Evaluations, family: Family, methods: &[Method]) -> Vec<u64> {
+    let mut seeds: Vec<u64> = methods.iter().flat_map(|m| runs_of(e, family, *m)).map(|r| r.seed).collect();
     seeds.sort_unstable();
     seeds.dedup();
     seeds
@@ -450,7 +450,7 @@ fn table_two(out: &mut String, e: &Evaluations) {
                 let mut cells = vec![seed.to_string()];
                 cells.extend(Bank::ALL.iter().flat_map(|b| cell_text(&cell(&runs, *b, Hearing::Unheard))));
                 cells.push(paper(method, dataset, Hearing::Unheard).map_or("—".into(), |p| p.map(f3).join(" / ")));
-                row(out, method_label(method), &cells);
+                row(out, method.label(), &cells);
             }
         }
         for method in ABLATION_METHODS {
@@ -461,7 +461,7 @@ fn table_two(out: &mut String, e: &Evaluations) {
             let mut cells = vec![format!("{} seeds", runs.len())];
             cells.extend(Bank::ALL.iter().flat_map(|b| cell_text(&cell(&runs, *b, Hearing::Unheard))));
             cells.push("—".into());
-            row(out, &format!("{}, all seeds (for scale)", method_label(method)), &cells);
+            row(out, &format!("{}, all seeds (for scale)", method.label()), &cells);
         }
         let _ = writeln!(out);
     }
@@ -482,8 +482,8 @@ fn runs_table(out: &mut String, e: &Evaluations) {
             out,
             &format!("`{}`", r.run),
             &[
-                r.family.clone(),
-                method_label(&r.method).to_string(),
+                r.family.to_string(),
+                r.method.label().to_string(),
                 r.seed.to_string(),
                 format!("{} bank{}", r.trained_sounds, if r.trained_sounds == "both" { "s" } else { "" }),
                 format!("{} ({})", r.selected.update, thousands(r.selected.env_steps)),
@@ -504,8 +504,8 @@ fn runs_table(out: &mut String, e: &Evaluations) {
             out,
             &format!("`{}`", p.run),
             &[
-                p.family.clone(),
-                method_label(&p.method).to_string(),
+                p.family.to_string(),
+                p.method.label().to_string(),
                 p.seed.to_string(),
                 "—".into(),
                 format!("not evaluated: at update {} when collected", p.updates),
@@ -545,7 +545,7 @@ fn runs_table(out: &mut String, e: &Evaluations) {
                 out,
                 "- `{}`: {}, seed {}, update {} ({} env steps): {what}.",
                 m.id,
-                method_label(&m.method),
+                m.method.label(),
                 m.seed,
                 m.updates,
                 thousands(m.env_steps)
@@ -595,7 +595,7 @@ fn curves_section(out: &mut String, data: &ResultsData, figures: &[String]) {
                     .flatten()
                     .map(|m| format!(
                         "{}: {}",
-                        method_label(&m.curve.method),
+                        m.curve.method.label(),
                         m.seeds.iter().map(|r| r.seed.to_string()).collect::<Vec<_>>().join(", ")
                     ))
                     .collect::<Vec<_>>()
@@ -674,7 +674,7 @@ fn curves_section(out: &mut String, data: &ResultsData, figures: &[String]) {
                 out,
                 &label,
                 &[
-                    method_label(&r.method).to_string(),
+                    r.method.label().to_string(),
                     r.test_unheard.len().to_string(),
                     best,
                     at,
@@ -707,7 +707,7 @@ fn trajectories_section(out: &mut String, data: &ResultsData, figures: &[String]
         (&t.same_task_four_sounds, figures.iter().any(|f| f == figure_names::SAME_TASK_FOUR_SOUNDS))
     {
         let sounds: Vec<String> = distinct(four.runs.iter().map(|r| r.sound.clone()));
-        let methods: Vec<String> = distinct(four.runs.iter().map(|r| r.method.clone()));
+        let methods: Vec<Method> = distinct(four.runs.iter().map(|r| r.method));
         let _ = writeln!(out, "![one task, four sounds](figures/{})\n", figure_names::SAME_TASK_FOUR_SOUNDS);
         let _ = writeln!(
             out,
@@ -715,7 +715,7 @@ fn trajectories_section(out: &mut String, data: &ResultsData, figures: &[String]
              same seed in every panel, so only the sound differs within a row.*\n",
             task_text(four),
             sounds.iter().map(|s| format!("`{s}`")).collect::<Vec<_>>().join(", "),
-            methods.iter().map(|m| method_label(m)).collect::<Vec<_>>().join(", then ")
+            methods.iter().map(|m| m.label()).collect::<Vec<_>>().join(", then ")
         );
         let _ =
             writeln!(out, "| Method | {} |", sounds.iter().map(|s| format!("`{s}`")).collect::<Vec<_>>().join(" | "));
@@ -725,24 +725,20 @@ fn trajectories_section(out: &mut String, data: &ResultsData, figures: &[String]
                 .iter()
                 .map(|s| four.runs.iter().find(|r| &r.method == m && &r.sound == s).map_or("—".into(), run_cell))
                 .collect();
-            row(out, method_label(m), &cells);
+            row(out, m.label(), &cells);
         }
         let _ = writeln!(out);
     }
     if !t.one_per_test_scene.is_empty() && figures.iter().any(|f| f == figure_names::ONE_PER_TEST_SCENE) {
-        let methods: Vec<String> =
-            distinct(t.one_per_test_scene.iter().flat_map(|x| x.runs.iter().map(|r| r.method.clone())));
+        let methods: Vec<Method> = distinct(t.one_per_test_scene.iter().flat_map(|x| x.runs.iter().map(|r| r.method)));
         let _ = writeln!(out, "![one task per test scene](figures/{})\n", figure_names::ONE_PER_TEST_SCENE);
         let _ = writeln!(
             out,
             "*The first `test_unheard` task of every test scene (columns), each with its own sound; rows: {}. {STYLE}.*\n",
-            methods.iter().map(|m| method_label(m)).collect::<Vec<_>>().join(", then ")
+            methods.iter().map(|m| m.label()).collect::<Vec<_>>().join(", then ")
         );
-        let _ = writeln!(
-            out,
-            "| Task | Sound | {} |",
-            methods.iter().map(|m| method_label(m)).collect::<Vec<_>>().join(" | ")
-        );
+        let _ =
+            writeln!(out, "| Task | Sound | {} |", methods.iter().map(|m| m.label()).collect::<Vec<_>>().join(" | "));
         let _ = writeln!(out, "|---|---|{}", "---|".repeat(methods.len()));
         for task in &t.one_per_test_scene {
             let mut cells = vec![task.runs.first().map_or("—".into(), |r| format!("`{}`", r.sound))];
@@ -754,8 +750,8 @@ fn trajectories_section(out: &mut String, data: &ResultsData, figures: &[String]
     }
 }
 
-fn distinct(items: impl Iterator<Item = String>) -> Vec<String> {
-    let mut v: Vec<String> = Vec::new();
+fn distinct<T: PartialEq>(items: impl Iterator<Item = T>) -> Vec<T> {
+    let mut v: Vec<T> = Vec::new();
     for i in items {
         if !v.contains(&i) {
             v.push(i);
@@ -810,7 +806,7 @@ fn consistency_section(out: &mut String, data: &ResultsData, figures: &[String])
         let (f, f_sd, _) = defined_mean_sd(&m.across_seeds_m);
         row(
             out,
-            method_label(&m.method),
+            m.method.label(),
             &[
                 format!("{} ± {} ({n} tasks)", f3(s), f3(s_sd)),
                 format!("{} ± {}", f3(f), f3(f_sd)),
@@ -867,14 +863,14 @@ struct Side<'a> {
 }
 
 impl<'a> Side<'a> {
-    fn of(method: &'a str, cell: &'a Cell) -> Self {
-        Side { short: short_label(method), full: method_label(method), cell }
+    fn of(method: Method, cell: &'a Cell) -> Self {
+        Side { short: method.short_label(), full: method.label(), cell }
     }
 }
 
 /// The verdict on SA² vs AV-Nav for one cell.
 fn main_verdict(a: &Cell, s: &Cell, se: f64) -> String {
-    seed_verdict(Side::of("av_nav", a), Side::of("sa2_av_nav", s), se)
+    seed_verdict(Side::of(Method::AvNav, a), Side::of(Method::Sa2AvNav, s), se)
 }
 
 /// Whether `other` beats `base` in one cell: beyond two standard errors of the episode noise,
@@ -1001,8 +997,8 @@ fn analysis(out: &mut String, data: &ResultsData) {
         let budgets: Vec<(String, String)> = FAMILIES
             .iter()
             .filter_map(|(family, dataset)| {
-                let most = runs_of_family(e, family).map(|r| r.at_budget.env_steps).max()?;
-                let reference = reference_env_steps(family);
+                let most = runs_of_family(e, *family).map(|r| r.at_budget.env_steps).max()?;
+                let reference = reference_env_steps(*family);
                 Some((
                     format!("{:.0} M env steps on {dataset}", reference / 1e6),
                     format!("{:.1} % ({family})", 100.0 * most as f64 / reference),
@@ -1030,7 +1026,7 @@ fn analysis(out: &mut String, data: &ResultsData) {
     // The (family, bank) verdicts given, and those where both policies are still early in training.
     let (mut verdicts, mut early_training) = (0, Vec::new());
     for (family, dataset) in FAMILIES {
-        let (av, sa2) = (runs_of(e, family, "av_nav"), runs_of(e, family, "sa2_av_nav"));
+        let (av, sa2) = (runs_of(e, family, Method::AvNav), runs_of(e, family, Method::Sa2AvNav));
         if av.is_empty() || sa2.is_empty() {
             continue;
         }
@@ -1042,7 +1038,10 @@ fn analysis(out: &mut String, data: &ResultsData) {
             let d_spl = s.mean(1) - a.mean(1);
             let se = pooled_difference_se(&a, &s);
             let verdict = main_verdict(&a, &s, se);
-            let p = match (paper("av_nav", dataset, Hearing::Unheard), paper("sa2_av_nav", dataset, Hearing::Unheard)) {
+            let p = match (
+                paper(Method::AvNav, dataset, Hearing::Unheard),
+                paper(Method::Sa2AvNav, dataset, Hearing::Unheard),
+            ) {
                 (Some(pa), Some(ps)) => format!(
                     " The paper reports {} → {} SR and {} → {} SPL on {dataset} ({} / {}).",
                     f3(pa[0]),
@@ -1138,8 +1137,8 @@ fn analysis(out: &mut String, data: &ResultsData) {
     }
     stopping_analysis(out, e);
     if let Some(c) = &data.consistency {
-        let find = |m: &str| c.methods.iter().find(|x| x.method == m);
-        if let (Some(a), Some(s)) = (find("av_nav"), find("sa2_av_nav")) {
+        let find = |m: Method| c.methods.iter().find(|x| x.method == m);
+        if let (Some(a), Some(s)) = (find(Method::AvNav), find(Method::Sa2AvNav)) {
             let (da, _, _) = defined_mean_sd(&a.across_sounds_m);
             let (ds, _, _) = defined_mean_sd(&s.across_sounds_m);
             let (fa, _, _) = defined_mean_sd(&a.across_seeds_m);
@@ -1224,9 +1223,9 @@ fn analysis(out: &mut String, data: &ResultsData) {
             if n < wanted {
                 let asked = format!("{wanted} seed{} asked for", if wanted == 1 { "" } else { "s" });
                 missing.push(if n == 0 {
-                    format!("{} on {family} ({dataset} analogue): not run ({asked})", method_label(method))
+                    format!("{} on {family} ({dataset} analogue): not run ({asked})", method.label())
                 } else {
-                    format!("{} on {family} ({dataset} analogue): n = {n} of the {asked}", method_label(method))
+                    format!("{} on {family} ({dataset} analogue): n = {n} of the {asked}", method.label())
                 });
             }
         }
@@ -1267,9 +1266,9 @@ fn analysis(out: &mut String, data: &ResultsData) {
 /// Seeds the issue asks for: three for every method on the apartment family ("three seeds for
 /// the two main rows", "same budget and seeds for all"), one for the house family's main
 /// methods, none for the house ablations.
-fn wanted_seeds(family: &str, method: &str) -> usize {
+fn wanted_seeds(family: Family, method: Method) -> usize {
     match (family, MAIN_METHODS.contains(&method)) {
-        ("apartment", _) => WANTED_SEEDS,
+        (Family::Apartment, _) => WANTED_SEEDS,
         (_, true) => 1,
         _ => 0,
     }
@@ -1280,7 +1279,7 @@ fn wanted_seeds(family: &str, method: &str) -> usize {
 fn ablation_analysis(out: &mut String, e: &Evaluations) {
     for (family, dataset) in FAMILIES {
         for seed in ablation_seeds(e, family) {
-            let of_seed = |m: &str| seed_runs(e, family, m, seed);
+            let of_seed = |m: Method| seed_runs(e, family, m, seed);
             for ablation in ABLATIONS {
                 let ab = of_seed(ablation);
                 if ab.is_empty() {
@@ -1290,8 +1289,8 @@ fn ablation_analysis(out: &mut String, e: &Evaluations) {
                 for bank in Bank::ALL {
                     let Some(x) = cell(&ab, bank, Hearing::Unheard) else { continue };
                     let mut text = format!("{} bank SR {} / SPL {}", bank.name(), f3(x.mean(0)), f3(x.mean(1)));
-                    let same = |m: &str| cell(&of_seed(m), bank, Hearing::Unheard);
-                    if let (Some(a), Some(s)) = (same("av_nav"), same("sa2_av_nav")) {
+                    let same = |m: Method| cell(&of_seed(m), bank, Hearing::Unheard);
+                    if let (Some(a), Some(s)) = (same(Method::AvNav), same(Method::Sa2AvNav)) {
                         let se = difference_se(x.mean(0), x.episodes, a.mean(0), a.episodes);
                         let _ = write!(
                             text,
@@ -1301,8 +1300,8 @@ fn ablation_analysis(out: &mut String, e: &Evaluations) {
                             f3(se)
                         );
                     }
-                    let all = |m: &str| cell(&runs_of(e, family, m), bank, Hearing::Unheard);
-                    let ranges: Vec<String> = [("AV-Nav", all("av_nav")), ("SA²+AV-Nav", all("sa2_av_nav"))]
+                    let all = |m: Method| cell(&runs_of(e, family, m), bank, Hearing::Unheard);
+                    let ranges: Vec<String> = [("AV-Nav", all(Method::AvNav)), ("SA²+AV-Nav", all(Method::Sa2AvNav))]
                         .iter()
                         .filter_map(|(n, c)| {
                             c.as_ref().filter(|c| c.seeds() >= 2).map(|c| against_seeds(x.mean(0), n, c, 0))
@@ -1318,8 +1317,8 @@ fn ablation_analysis(out: &mut String, e: &Evaluations) {
                 }
                 let claim = match (
                     paper(ablation, dataset, Hearing::Unheard),
-                    paper("av_nav", dataset, Hearing::Unheard),
-                    paper("sa2_av_nav", dataset, Hearing::Unheard),
+                    paper(Method::AvNav, dataset, Hearing::Unheard),
+                    paper(Method::Sa2AvNav, dataset, Hearing::Unheard),
                 ) {
                     (Some(x), Some(a), Some(s)) => {
                         format!(
@@ -1335,7 +1334,7 @@ fn ablation_analysis(out: &mut String, e: &Evaluations) {
                 out,
                 "- **{family}, {} (seed {seed}), unheard.** {}. One seed: a difference from the seed-{seed} main runs \
                  counts only beyond the episode noise, and only where it also leaves the main rows' seed ranges.{claim}",
-                method_label(ablation),
+                ablation.label(),
                 parts.join("; "),
             );
             }
@@ -1378,19 +1377,19 @@ fn stopping_analysis(out: &mut String, e: &Evaluations) {
         let needed = f64::from(shortest.mean.na);
         let mut rows = Vec::new();
         let (mut early, mut short) = (Vec::new(), Vec::new());
-        for method in MAIN_METHODS.iter().chain(ABLATIONS.iter()) {
+        for method in MAIN_METHODS.into_iter().chain(ABLATIONS) {
             let runs = runs_of(e, family, method);
             let Some((actions, left)) = episode_ending(&runs) else { continue };
             let ratio = actions / needed;
             rows.push(format!(
                 "{} {actions:.1} actions ({ratio:.2}× the shortest path's), ending at {} of the start distance",
-                method_label(method),
+                method.label(),
                 f3(left)
             ));
             if ratio < 1.0 {
-                early.push(method_label(method));
+                early.push(method.label());
             } else if ratio < 2.0 {
-                short.push((method_label(method), actions));
+                short.push((method.label(), actions));
             }
         }
         if rows.is_empty() {
@@ -1440,35 +1439,25 @@ fn stopping_analysis(out: &mut String, e: &Evaluations) {
     }
 }
 
-/// The short name a method goes by in a verdict's sentences ("SA² beats AV-Nav", "w/o AC beats
-/// AV-Nav"; the ablations as in the paper's Table II).
-fn short_label(method: &str) -> &str {
-    match method {
-        "sa2_av_nav" => "SA²",
-        "av_nav_location_only" => "w/o AC",
-        "av_nav_classifier_only" => "w/o LP",
-        other => method_label(other),
-    }
-}
-
 /// An ablation over all its seeds against each main method over all theirs, by the same seed
 /// rule as SA² vs AV-Nav: does it beat AV-Nav, and does SA² beat it? Written only once the
 /// ablation has several seeds; the per-seed bullets cover one.
-fn ablation_seed_verdicts(out: &mut String, e: &Evaluations, family: &str, ablation: &str) {
+fn ablation_seed_verdicts(out: &mut String, e: &Evaluations, family: Family, ablation: Method) {
     let ab = runs_of(e, family, ablation);
-    let (av, sa2) = (runs_of(e, family, "av_nav"), runs_of(e, family, "sa2_av_nav"));
+    let (av, sa2) = (runs_of(e, family, Method::AvNav), runs_of(e, family, Method::Sa2AvNav));
     let mut parts = Vec::new();
     for bank in Bank::ALL {
         let Some(x) = cell(&ab, bank, Hearing::Unheard).filter(|x| x.seeds() >= 2) else { continue };
         let mut text = format!("{} bank, SR {}: ", bank.name(), spread_text(&x.spread[0]));
         let mut against = Vec::new();
         if let Some(a) = cell(&av, bank, Hearing::Unheard) {
-            let verdict = seed_verdict(Side::of("av_nav", &a), Side::of(ablation, &x), pooled_difference_se(&a, &x));
+            let verdict =
+                seed_verdict(Side::of(Method::AvNav, &a), Side::of(ablation, &x), pooled_difference_se(&a, &x));
             against.push(format!("against AV-Nav, {verdict}"));
         }
         if let Some(s) = cell(&sa2, bank, Hearing::Unheard) {
             let verdict =
-                seed_verdict(Side::of(ablation, &x), Side::of("sa2_av_nav", &s), pooled_difference_se(&x, &s));
+                seed_verdict(Side::of(ablation, &x), Side::of(Method::Sa2AvNav, &s), pooled_difference_se(&x, &s));
             against.push(format!("against SA²+AV-Nav, {verdict}"));
         }
         if against.is_empty() {
@@ -1484,7 +1473,7 @@ fn ablation_seed_verdicts(out: &mut String, e: &Evaluations, family: &str, ablat
     let _ = writeln!(
         out,
         "- **{family}, {} over seeds {}, unheard.** {}.",
-        method_label(ablation),
+        ablation.label(),
         seeds.join(", "),
         parts.join(". ")
     );
@@ -1654,11 +1643,11 @@ mod tests {
     use crate::{CollectSettings, SplitResult, TrainingPoint};
 
     /// A run with only an embedded-bank unheard cell of success rate `sr` (SPL = SR / 2).
-    fn run(method: &str, seed: u64, sr: f32) -> RunResults {
+    fn run(method: Method, seed: u64, sr: f32) -> RunResults {
         let point = TrainingPoint { update: 250, env_steps: 300_000, wall_clock_s: 1.0 };
         RunResults {
             run: format!("{method}_seed{seed}"),
-            family: "apartment".into(),
+            family: Family::Apartment,
             method: method.into(),
             seed,
             trained_sounds: "both".into(),
@@ -1678,13 +1667,13 @@ mod tests {
         }
     }
 
-    fn group(method: &str, srs: &[f32]) -> Vec<RunResults> {
+    fn group(method: Method, srs: &[f32]) -> Vec<RunResults> {
         srs.iter().enumerate().map(|(k, &sr)| run(method, k as u64, sr)).collect()
     }
 
     #[test]
     fn a_cell_aggregates_the_seeds_with_mean_sample_sd_and_range() {
-        let runs = group("av_nav", &[0.25, 0.5, 0.75]);
+        let runs = group(Method::AvNav, &[0.25, 0.5, 0.75]);
         let refs: Vec<&RunResults> = runs.iter().collect();
         let c = cell(&refs, Bank::Embedded, Hearing::Unheard).unwrap();
         assert_eq!((c.seeds(), c.episodes), (3, 1000));
@@ -1718,7 +1707,7 @@ mod tests {
     /// Runs compared to convergence are described so: no budget, each run's cost where it ended.
     #[test]
     fn runs_to_convergence_say_so_instead_of_a_budget() {
-        let mut e = evaluations(group("av_nav", &[0.4]));
+        let mut e = evaluations(group(Method::AvNav, &[0.4]));
         e.settings.budget_updates = None;
         e.settings.to_convergence = true;
         assert!(budget_text(&e).starts_with("to convergence ("), "{}", budget_text(&e));
@@ -1736,14 +1725,14 @@ mod tests {
     /// stratified-bootstrap interval inside the seeds' range; one seed gets none.
     #[test]
     fn several_seeds_get_stratified_bootstrap_intervals() {
-        let mut runs = group("av_nav", &[0.2, 0.4, 0.6]);
+        let mut runs = group(Method::AvNav, &[0.2, 0.4, 0.6]);
         for r in &mut runs {
             let mut real = r.results[0].clone();
             real.bank = Bank::Real;
             r.results.push(real);
         }
         let mut out = String::new();
-        interval_table(&mut out, &evaluations(runs), "apartment");
+        interval_table(&mut out, &evaluations(runs), Family::Apartment);
         let line = out.lines().find(|l| l.starts_with("| AV-Nav | 3 |")).unwrap_or_else(|| panic!("{out}"));
         let cells: Vec<&str> = line.split(" | ").collect();
         assert_eq!(cells[2], "—", "no heard cells: {line}");
@@ -1753,7 +1742,7 @@ mod tests {
         let (lo, hi): (f64, f64) = (lo.parse().unwrap(), hi.parse().unwrap());
         assert!((0.2..0.4).contains(&lo) && hi > 0.4 && hi <= 0.6, "{line}");
         let mut out = String::new();
-        interval_table(&mut out, &evaluations(group("av_nav", &[0.2])), "apartment");
+        interval_table(&mut out, &evaluations(group(Method::AvNav, &[0.2])), Family::Apartment);
         assert!(out.is_empty(), "{out}");
     }
 
@@ -1762,9 +1751,9 @@ mod tests {
     #[test]
     fn the_held_out_family_table_shows_only_for_runs_with_that_cell() {
         let mut out = String::new();
-        table_one(&mut out, &evaluations(group("av_nav", &[0.4])), "apartment", "Replica");
+        table_one(&mut out, &evaluations(group(Method::AvNav, &[0.4])), Family::Apartment, "Replica");
         assert!(!out.contains("test_unheard_family"), "{out}");
-        let mut runs = group("av_nav", &[0.4, 0.5]);
+        let mut runs = group(Method::AvNav, &[0.4, 0.5]);
         for r in &mut runs {
             r.held_out_families = vec!["voice".into(), "water".into()];
             r.results.push(SplitResult {
@@ -1775,7 +1764,7 @@ mod tests {
             });
         }
         let mut out = String::new();
-        table_one(&mut out, &evaluations(runs), "apartment", "Replica");
+        table_one(&mut out, &evaluations(runs), Family::Apartment, "Replica");
         assert!(out.contains("families `voice`, `water`"), "{out}");
         let row =
             "| AV-Nav (ours, n = 2 seeds) | embedded | 0.450 ± 0.071 [0.400–0.500] | 0.225 ± 0.035 [0.200–0.250] | \
@@ -1787,8 +1776,8 @@ mod tests {
     /// several seeds gets a spread row.
     #[test]
     fn table_two_has_a_block_per_ablation_seed_and_spreads_over_seeds() {
-        let mut runs = group("av_nav", &[0.1, 0.2]);
-        runs.extend(group("av_nav_location_only", &[0.3, 0.4]));
+        let mut runs = group(Method::AvNav, &[0.1, 0.2]);
+        runs.extend(group(Method::AvNavLocationOnly, &[0.3, 0.4]));
         let mut out = String::new();
         table_two(&mut out, &evaluations(runs));
         for seed in ["0", "1"] {
@@ -1804,10 +1793,10 @@ mod tests {
     /// one with a single seed gets none.
     #[test]
     fn an_ablation_over_its_seeds_meets_the_main_rows_by_the_same_seed_rule() {
-        let mut runs = group("av_nav", &[0.1, 0.2, 0.3]);
-        runs.extend(group("sa2_av_nav", &[0.4, 0.5, 0.6]));
-        runs.extend(group("av_nav_location_only", &[0.4, 0.45, 0.5]));
-        runs.extend(group("av_nav_classifier_only", &[0.05]));
+        let mut runs = group(Method::AvNav, &[0.1, 0.2, 0.3]);
+        runs.extend(group(Method::Sa2AvNav, &[0.4, 0.5, 0.6]));
+        runs.extend(group(Method::AvNavLocationOnly, &[0.4, 0.45, 0.5]));
+        runs.extend(group(Method::AvNavClassifierOnly, &[0.05]));
         let mut out = String::new();
         ablation_analysis(&mut out, &evaluations(runs));
         let over: Vec<&str> = out.lines().filter(|l| l.contains("over seeds")).collect();
@@ -1826,9 +1815,9 @@ mod tests {
             line.contains("against SA²+AV-Nav, **Within the seed spread**: the seeds' SR ranges overlap (w/o AC"),
             "{line}"
         );
-        let mut runs = group("av_nav", &[0.1, 0.2, 0.3]);
-        runs.extend(group("sa2_av_nav", &[0.7, 0.8, 0.9]));
-        runs.extend(group("av_nav_location_only", &[0.4, 0.45, 0.5]));
+        let mut runs = group(Method::AvNav, &[0.1, 0.2, 0.3]);
+        runs.extend(group(Method::Sa2AvNav, &[0.7, 0.8, 0.9]));
+        runs.extend(group(Method::AvNavLocationOnly, &[0.4, 0.45, 0.5]));
         let mut out = String::new();
         ablation_analysis(&mut out, &evaluations(runs));
         assert!(out.contains("against SA²+AV-Nav, **SA² beats w/o AC**"), "{out}");
@@ -1838,19 +1827,19 @@ mod tests {
     /// early; one within twice its length as failing by wrong stops, with the cap bound.
     #[test]
     fn the_stopping_analysis_compares_episode_lengths_with_the_shortest_path() {
-        let with_actions = |method: &str, na: f32| {
+        let with_actions = |method: Method, na: f32| {
             let mut r = run(method, 0, 0.1);
             r.results[0].mean.na = na;
             r
         };
         let mut e = evaluations(vec![
-            with_actions("av_nav", 10.0),
-            with_actions("sa2_av_nav", 30.0),
-            with_actions("av_nav_location_only", 100.0),
+            with_actions(Method::AvNav, 10.0),
+            with_actions(Method::Sa2AvNav, 30.0),
+            with_actions(Method::AvNavLocationOnly, 100.0),
         ]);
         e.baselines.push(BaselineResults {
             agent: "shortest-path".into(),
-            family: "apartment".into(),
+            family: Family::Apartment,
             hearing: Hearing::Unheard,
             episodes: 1000,
             mean: EpisodeMetrics { success: 1.0, na: 20.0, ..EpisodeMetrics::default() },
@@ -1882,8 +1871,8 @@ mod tests {
     fn the_early_training_caveat_names_the_verdicts_it_covers() {
         let analysed = |apartment_sr: f32, house_sr: f32| {
             let mut runs = Vec::new();
-            for (family, sr) in [("apartment", apartment_sr), ("house", house_sr)] {
-                for method in ["av_nav", "sa2_av_nav"] {
+            for (family, sr) in [(Family::Apartment, apartment_sr), (Family::House, house_sr)] {
+                for method in [Method::AvNav, Method::Sa2AvNav] {
                     let mut r = run(method, 0, sr);
                     r.family = family.into();
                     let mut heard = r.results[0].clone();
@@ -1916,7 +1905,7 @@ mod tests {
     #[test]
     fn the_verdict_needs_separate_seed_ranges_and_says_when_there_is_one_seed() {
         let verdict = |a: &[f32], s: &[f32]| {
-            let (a, s) = (group("av_nav", a), group("sa2_av_nav", s));
+            let (a, s) = (group(Method::AvNav, a), group(Method::Sa2AvNav, s));
             let (a, s): (Vec<&RunResults>, Vec<&RunResults>) = (a.iter().collect(), s.iter().collect());
             let (a, s) = (
                 cell(&a, Bank::Embedded, Hearing::Unheard).unwrap(),

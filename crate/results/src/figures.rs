@@ -6,7 +6,7 @@
 use crate::analysis::{curve_runs, figure_names, first_reaching, ResultsData, FAMILIES};
 use crate::chart::{fraction_label, integer_label, steps_label, ticks, with_legend, Chart, Mark, RefLine, Series};
 use crate::floorplan::{PlanCanvas, PlanStyle, Rgba, TEXT_COLOUR};
-use crate::{FigureError, LearningCurves, PathRun, TaskGeometry, TaskRuns};
+use crate::{Family, FigureError, LearningCurves, Method, PathRun, TaskGeometry, TaskRuns};
 use sasavan_sim::Scene;
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -36,7 +36,7 @@ pub type SceneLoader<'a> = dyn FnMut(&str, &str, &str) -> Result<Scene, String> 
 /// The scenes the tasks name, each loaded once through a [`SceneLoader`].
 pub struct SceneCache<'a> {
     load: Box<SceneLoader<'a>>,
-    scenes: BTreeMap<(String, String), Arc<Scene>>,
+    scenes: BTreeMap<(Family, String), Arc<Scene>>,
 }
 
 impl<'a> SceneCache<'a> {
@@ -45,12 +45,12 @@ impl<'a> SceneCache<'a> {
     }
 
     fn get(&mut self, task: &TaskGeometry) -> Result<Arc<Scene>> {
-        let key = (task.family.clone(), task.scene_id.clone());
+        let key = (task.family, task.scene_id.clone());
         if let Some(s) = self.scenes.get(&key) {
             return Ok(s.clone());
         }
         let split = task.dataset.split('_').next().unwrap_or("test");
-        let scene = (self.load)(&task.family, split, &task.scene_id).map_err(|reason| FigureError::Scene {
+        let scene = (self.load)(task.family.name(), split, &task.scene_id).map_err(|reason| FigureError::Scene {
             episode_id: task.episode_id.clone(),
             scene_id: task.scene_id.clone(),
             reason,
@@ -63,19 +63,11 @@ impl<'a> SceneCache<'a> {
 
 type Result<T, E = FigureError> = std::result::Result<T, E>;
 
-fn method_colours(method: &str) -> (Rgba, Rgba) {
-    if method == "sa2_av_nav" {
+fn method_colours(method: Method) -> (Rgba, Rgba) {
+    if method == Method::Sa2AvNav {
         (SA2, SA2_LIGHT)
     } else {
         (AV_NAV, AV_NAV_LIGHT)
-    }
-}
-
-fn short_method(method: &str) -> &str {
-    match method {
-        "av_nav" => "AV-NAV",
-        "sa2_av_nav" => "SA2+AV-NAV",
-        other => other,
     }
 }
 
@@ -147,11 +139,11 @@ fn sound_name(sound: &str) -> &str {
     sound.rsplit('/').next().unwrap_or(sound)
 }
 
-fn methods_of(runs: &[&PathRun]) -> Vec<String> {
-    let mut v: Vec<String> = Vec::new();
+fn methods_of(runs: &[&PathRun]) -> Vec<Method> {
+    let mut v: Vec<Method> = Vec::new();
     for r in runs {
         if !v.contains(&r.method) {
-            v.push(r.method.clone());
+            v.push(r.method);
         }
     }
     v
@@ -165,7 +157,7 @@ fn same_task_four_sounds(t: &TaskRuns, scenes: &mut SceneCache<'_>) -> Result<Pi
     for m in methods_of(&runs) {
         let mut row = Vec::new();
         for r in t.runs.iter().filter(|r| r.method == m) {
-            let title = format!("{} {} {}", short_method(&m), sound_name(&r.sound), outcome(r));
+            let title = format!("{} {} {}", m.figure_label(), sound_name(&r.sound), outcome(r));
             row.push(task_panel(&scene, &t.task, &[Stroke::Fading(&r.path)], &title)?);
         }
         rows.push(row);
@@ -184,7 +176,7 @@ fn one_per_scene(tasks: &[TaskRuns], scenes: &mut SceneCache<'_>) -> Result<Pixm
             let strokes: Vec<Stroke> =
                 t.runs.iter().filter(|r| r.method == m).map(|r| Stroke::Fading(&r.path)).collect();
             let result = t.runs.iter().find(|r| r.method == m).map(outcome).unwrap_or_default();
-            let title = format!("{} {} {}", short_method(&m), short_scene(&t.task.scene_id), result);
+            let title = format!("{} {} {}", m.figure_label(), short_scene(&t.task.scene_id), result);
             row.push(task_panel(&scene, &t.task, &strokes, &title)?);
         }
         rows.push(row);
@@ -212,7 +204,7 @@ fn consistency_overlays(examples: &[TaskRuns], scenes: &mut SceneCache<'_>) -> R
             let scene = scenes.get(&t.task)?;
             let strokes: Vec<Stroke> =
                 t.runs.iter().filter(|r| r.method == m).map(|r| Stroke::Solid(&r.path, colour(&r.sound))).collect();
-            let title = format!("{} {} EP {}", short_method(&m), short_scene(&t.task.scene_id), t.task.episode_id);
+            let title = format!("{} {} EP {}", m.figure_label(), short_scene(&t.task.scene_id), t.task.episode_id);
             row.push(task_panel(&scene, &t.task, &strokes, &title)?);
         }
         rows.push(row);
@@ -229,7 +221,7 @@ fn y_top(values: impl Iterator<Item = f64>) -> f64 {
 }
 
 /// The Fig. 3 chart of `family` and whether it shows means over seeds (its legend differs).
-fn learning_curves(c: &LearningCurves, family: &str) -> Result<Option<(Pixmap, bool)>> {
+fn learning_curves(c: &LearningCurves, family: Family) -> Result<Option<(Pixmap, bool)>> {
     let (av_curve, sa2_curve) = curve_runs(c, family);
     let (av, sa2) = (av_curve.as_ref().map(|m| &m.curve), sa2_curve.as_ref().map(|m| &m.curve));
     if av.is_none() && sa2.is_none() {
@@ -244,7 +236,7 @@ fn learning_curves(c: &LearningCurves, family: &str) -> Result<Option<(Pixmap, b
     let pts = |v: &[crate::CurvePoint]| v.iter().map(|p| (p.env_steps as f64, f64::from(p.spl))).collect();
     let mut series = Vec::new();
     for m in &curves {
-        let (strong, light) = method_colours(&m.curve.method);
+        let (strong, light) = method_colours(m.curve.method);
         if seeded {
             // Each seed thin and light, then the mean over them thick on top.
             for r in &m.seeds {
@@ -264,7 +256,7 @@ fn learning_curves(c: &LearningCurves, family: &str) -> Result<Option<(Pixmap, b
             hlines.push(RefLine { at: best, colour: REFERENCE, dashed: true });
             for r in &runs {
                 if let Some(at) = first_reaching(r, best) {
-                    vlines.push(RefLine { at: at as f64, colour: method_colours(&r.method).0, dashed: true });
+                    vlines.push(RefLine { at: at as f64, colour: method_colours(r.method).0, dashed: true });
                 }
             }
         }
@@ -292,7 +284,7 @@ fn consistency_per_task(c: &crate::Consistency) -> Result<Pixmap> {
     let mut series = Vec::new();
     let mut all = Vec::new();
     for (k, m) in c.methods.iter().enumerate() {
-        let (strong, _) = method_colours(&m.method);
+        let (strong, _) = method_colours(m.method);
         let dx = offsets[k % 2];
         let pts = |v: &[Option<f64>]| -> Vec<(f64, f64)> {
             v.iter().enumerate().filter_map(|(i, d)| d.map(|d| (i as f64 + 1.0 + dx, d))).collect()

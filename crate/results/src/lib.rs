@@ -70,6 +70,84 @@ pub enum FigureError {
     Scene { episode_id: String, scene_id: String, reason: String },
 }
 
+/// The scene family a run trained and was tested in (`apartment`, `house`): the simulator's own.
+pub use sasavan_sim::scene_gen::Family;
+
+/// A trained method: AV-Nav, and which of the SA² heads it adds (from the run's config). In the
+/// files as its [`Method::name`]. Declared in the names' alphabetical order, so sorting by
+/// method sorts as the names did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum Method {
+    /// No SA² head.
+    #[serde(rename = "av_nav")]
+    AvNav,
+    /// The sound classifier head only (Table II's "w/o LP").
+    #[serde(rename = "av_nav_classifier_only")]
+    AvNavClassifierOnly,
+    /// The location predictor head only (Table II's "w/o AC").
+    #[serde(rename = "av_nav_location_only")]
+    AvNavLocationOnly,
+    /// Both heads.
+    #[serde(rename = "sa2_av_nav")]
+    Sa2AvNav,
+}
+
+impl Method {
+    pub const ALL: [Method; 4] =
+        [Method::AvNav, Method::AvNavClassifierOnly, Method::AvNavLocationOnly, Method::Sa2AvNav];
+
+    /// The name in the results files, run folders and model ids, e.g. `sa2_av_nav`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::AvNav => "av_nav",
+            Method::AvNavClassifierOnly => "av_nav_classifier_only",
+            Method::AvNavLocationOnly => "av_nav_location_only",
+            Method::Sa2AvNav => "sa2_av_nav",
+        }
+    }
+
+    /// The method called `name` ([`Method::name`]), `None` for anything else.
+    pub fn from_name(name: &str) -> Option<Method> {
+        Method::ALL.into_iter().find(|m| m.name() == name)
+    }
+
+    /// A human-readable name, as the paper writes it.
+    pub fn label(self) -> &'static str {
+        match self {
+            Method::AvNav => "AV-Nav",
+            Method::Sa2AvNav => "SA²+AV-Nav",
+            Method::AvNavLocationOnly => "AV-Nav w/o AC (location predictor only)",
+            Method::AvNavClassifierOnly => "AV-Nav w/o LP (classifier only)",
+        }
+    }
+
+    /// The short name a method goes by in the doc's verdicts ("SA² beats AV-Nav", "w/o AC beats
+    /// AV-Nav"; the ablations as in the paper's Table II).
+    pub fn short_label(self) -> &'static str {
+        match self {
+            Method::AvNav => "AV-Nav",
+            Method::Sa2AvNav => "SA²",
+            Method::AvNavLocationOnly => "w/o AC",
+            Method::AvNavClassifierOnly => "w/o LP",
+        }
+    }
+
+    /// The name on a figure, in the pixel font's characters (no `²`).
+    pub fn figure_label(self) -> &'static str {
+        match self {
+            Method::AvNav => "AV-NAV",
+            Method::Sa2AvNav => "SA2+AV-NAV",
+            other => other.name(),
+        }
+    }
+}
+
+impl std::fmt::Display for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// The sound bank an evaluation's episode sounds come from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -170,10 +248,9 @@ pub struct TrainingPoint {
 pub struct RunResults {
     /// The run folder's name, e.g. `sa2_av_nav_cpu_union_seed1`.
     pub run: String,
-    pub family: String,
-    /// `av_nav`, `sa2_av_nav`, `av_nav_classifier_only` or `av_nav_location_only` (from the
-    /// run's config: which SA² heads it trains).
-    pub method: String,
+    pub family: Family,
+    /// Which SA² heads it trains (from the run's config).
+    pub method: Method,
     pub seed: u64,
     /// The banks it trained on (`data.sounds` of its config: `embedded`, `real` or `both`).
     pub trained_sounds: String,
@@ -200,8 +277,8 @@ pub struct RunResults {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PendingRun {
     pub run: String,
-    pub family: String,
-    pub method: String,
+    pub family: Family,
+    pub method: Method,
     pub seed: u64,
     /// The last update in its `metrics.jsonl` (0 when none yet).
     pub updates: u64,
@@ -213,8 +290,8 @@ pub struct PendingRun {
 pub struct ShippedModel {
     /// The index id, e.g. `apartment/av_nav`.
     pub id: String,
-    pub family: String,
-    pub method: String,
+    pub family: Family,
+    pub method: Method,
     pub seed: u64,
     pub updates: u64,
     pub env_steps: u64,
@@ -226,7 +303,7 @@ pub struct ShippedModel {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BaselineResults {
     pub agent: String,
-    pub family: String,
+    pub family: Family,
     pub hearing: Hearing,
     pub episodes: u32,
     pub mean: EpisodeMetrics,
@@ -260,8 +337,8 @@ pub struct CurvePoint {
 pub struct RunCurve {
     /// The run folder's name, e.g. `sa2_av_nav_cpu_union`.
     pub run: String,
-    pub method: String,
-    pub family: String,
+    pub method: Method,
+    pub family: Family,
     pub seed: u64,
     /// Test-unheard metrics of every retained checkpoint, by update.
     pub test_unheard: Vec<CurvePoint>,
@@ -285,7 +362,7 @@ pub struct LearningCurves {
 /// A task drawn on a floor plan: where it starts, where the sound is, the oracle's path.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TaskGeometry {
-    pub family: String,
+    pub family: Family,
     pub scene_id: String,
     pub episode_id: String,
     /// The committed dataset it comes from, e.g. `test_unheard`.
@@ -299,7 +376,7 @@ pub struct TaskGeometry {
 /// One agent walk on a task.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PathRun {
-    pub method: String,
+    pub method: Method,
     /// What walked it: the training run's name (or a `models/index.json` id).
     pub model_id: String,
     pub sound: String,
@@ -333,7 +410,7 @@ pub struct Trajectories {
 /// Cross-sound divergence of one method.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MethodConsistency {
-    pub method: String,
+    pub method: Method,
     pub model_id: String,
     /// Per task: mean path divergence (m) over all pairs of its sound runs; `None` where a
     /// path was empty.
@@ -349,7 +426,7 @@ pub struct MethodConsistency {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Consistency {
     pub format: u32,
-    pub family: String,
+    pub family: Family,
     /// The tasks (scene, episode id) of `test_unheard`, in order.
     pub tasks: Vec<[String; 2]>,
     /// The sound categories every task is run with.
@@ -518,20 +595,31 @@ pub fn stratified_bootstrap_ci(strata: &[Vec<f64>], resamples: u32, seed: u64) -
     Some((at(0.025), at(0.975)))
 }
 
-/// A human-readable name of a method, as the paper writes it.
-pub fn method_label(method: &str) -> &str {
-    match method {
-        "av_nav" => "AV-Nav",
-        "sa2_av_nav" => "SA²+AV-Nav",
-        "av_nav_location_only" => "AV-Nav w/o AC (location predictor only)",
-        "av_nav_classifier_only" => "AV-Nav w/o LP (classifier only)",
-        other => other,
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn methods_and_families_read_and_write_the_names_the_files_have() {
+        let names = ["av_nav", "av_nav_classifier_only", "av_nav_location_only", "sa2_av_nav"];
+        for (m, name) in Method::ALL.into_iter().zip(names) {
+            assert_eq!(m.name(), name);
+            assert_eq!(serde_json::to_string(&m).unwrap(), format!("\"{name}\""));
+            assert_eq!(serde_json::from_str::<Method>(&format!("\"{name}\"")).unwrap(), m);
+            assert_eq!(Method::from_name(name), Some(m));
+            assert_eq!(m.to_string(), name);
+        }
+        // Declared in the names' order, so sorting by method sorts as the strings did.
+        let mut sorted = Method::ALL;
+        sorted.sort();
+        assert_eq!(sorted.map(Method::name), names);
+        for (f, name) in [(Family::Apartment, "apartment"), (Family::House, "house")] {
+            assert_eq!(serde_json::to_string(&f).unwrap(), format!("\"{name}\""));
+            assert_eq!(serde_json::from_str::<Family>(&format!("\"{name}\"")).unwrap(), f);
+        }
+        assert!(serde_json::from_str::<Method>("\"av_wan\"").is_err());
+        assert!(serde_json::from_str::<Family>("\"Apartment\"").is_err());
+    }
 
     #[test]
     fn the_stratified_bootstrap_interval_holds_the_mean_and_shrinks_to_a_point_for_equal_runs() {
@@ -559,8 +647,8 @@ mod tests {
             },
             runs: vec![RunResults {
                 run: "av_nav_cpu_union".into(),
-                family: "apartment".into(),
-                method: "av_nav".into(),
+                family: Family::Apartment,
+                method: Method::AvNav,
                 seed: 0,
                 trained_sounds: "both".into(),
                 held_out_families: Vec::new(),

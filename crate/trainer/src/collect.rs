@@ -30,7 +30,7 @@ use sasavan_policy::ModelIndex;
 use sasavan_policy::{ModelCard, ModelCardError, ModelIndexError, PolicyError, PolicyRunner};
 use sasavan_results::{
     compact_path, Bank, BaselineResults, CollectSettings, Consistency, CurvePoint, Evaluations, Hearing, Layout,
-    LearningCurves, MethodConsistency, PathRun, PendingRun, RunCurve, RunResults, ShippedModel, SplitResult,
+    LearningCurves, Method, MethodConsistency, PathRun, PendingRun, RunCurve, RunResults, ShippedModel, SplitResult,
     TaskGeometry, TaskRuns, TrainingPoint, Trajectories, CONSISTENCY_FILE, EVALUATIONS_FILE, FORMAT,
     LEARNING_CURVES_FILE, TRAJECTORIES_FILE,
 };
@@ -53,8 +53,8 @@ const RESOUND_SEED: u64 = 1;
 /// The cache folder under the results folder.
 pub const CACHE_DIR: &str = "cache";
 /// The main methods: the learning curves and the figures compare these two.
-const AV_NAV: &str = "av_nav";
-const SA2_AV_NAV: &str = "sa2_av_nav";
+const AV_NAV: Method = Method::AvNav;
+const SA2_AV_NAV: Method = Method::Sa2AvNav;
 
 /// What collecting can fail on; each names the file, run or part it was about.
 #[derive(Debug, thiserror::Error)]
@@ -79,6 +79,9 @@ pub enum CollectError {
     ModelIndex(#[from] ModelIndexError),
     #[error(transparent)]
     Results(#[from] sasavan_results::ResultsError),
+    /// A family or method name that is not one (in `models/index.json` or a run's config).
+    #[error("{what}: {reason}")]
+    Name { what: String, reason: String },
     /// A model card whose `config` is not a training config.
     #[error("{card}: config: not a training config: {reason}")]
     CardConfig { card: String, reason: String },
@@ -92,10 +95,10 @@ pub enum CollectError {
     )]
     NotTheRunsCheckpoint {
         file: String,
-        method: &'static str,
+        method: Method,
         family: String,
         seed: u64,
-        run_method: &'static str,
+        run_method: Method,
         run_family: String,
         run_seed: u64,
     },
@@ -178,8 +181,8 @@ enum Source {
 struct Agent {
     /// The run name or the index id.
     id: String,
-    method: String,
-    family: String,
+    method: Method,
+    family: Family,
     config: TrainConfig,
     source: Source,
 }
@@ -231,17 +234,13 @@ fn load_models(index_path: &Path, log: &dyn Log) -> Result<Vec<(Agent, ShippedMo
         let card = ModelCard::from_json(&card_text, &card_name)?;
         let config: TrainConfig = serde_json::from_value(card.config.clone())
             .map_err(|e| CollectError::CardConfig { card: card_name.clone(), reason: e.to_string() })?;
-        let agent = Agent {
-            id: entry.id.clone(),
-            method: entry.method.clone(),
-            family: entry.family.clone(),
-            config,
-            source: Source::Onnx(base.join(&entry.onnx)),
-        };
+        let (method, family) = (method_named(&entry.method, &file, k)?, family_named(&entry.family, &file, k)?);
+        let agent =
+            Agent { id: entry.id.clone(), method, family, config, source: Source::Onnx(base.join(&entry.onnx)) };
         let listing = ShippedModel {
             id: entry.id.clone(),
-            family: entry.family.clone(),
-            method: entry.method.clone(),
+            family,
+            method,
             seed: card.seed,
             updates: card.updates,
             env_steps: card.env_steps,
@@ -251,12 +250,30 @@ fn load_models(index_path: &Path, log: &dyn Log) -> Result<Vec<(Agent, ShippedMo
     Ok(models)
 }
 
+/// The method `models[k].method` of the index `file` names.
+fn method_named(name: &str, file: &str, k: usize) -> Result<Method> {
+    Method::from_name(name).ok_or_else(|| CollectError::Name {
+        what: format!("{file}: models[{k}].method"),
+        reason: format!("unknown method \"{name}\" (expected one of: {})", Method::ALL.map(Method::name).join(", ")),
+    })
+}
+
+/// The family `models[k].family` of the index `file` names.
+fn family_named(name: &str, file: &str, k: usize) -> Result<Family> {
+    name.parse().map_err(|e: sasavan_sim::scene_gen::ParseNameError| CollectError::Name {
+        what: format!("{file}: models[{k}].family"),
+        reason: e.to_string(),
+    })
+}
+
 /// A training run folder, read: its config, its metrics and where it stands against the budget.
 struct Run {
     dir: PathBuf,
     name: String,
     config: TrainConfig,
-    method: &'static str,
+    method: Method,
+    /// The family of its config's `data.family`.
+    family: Family,
     records: Vec<UpdateRecord>,
     /// The run at the budget (or where it ended, to convergence); `None` while it has not got
     /// there.
@@ -279,7 +296,10 @@ fn load_run(dir: &Path, budget: Option<u64>, to_convergence: bool) -> Result<Run
     })?;
     let records = read_run_metrics(dir)?;
     let at_budget = if to_convergence { at_convergence(&config, &records) } else { at_budget(&records, budget) };
-    Ok(Run { dir: dir.to_path_buf(), name, method: publish::method_name(&config), config, records, at_budget })
+    let family = config.data.family.parse().map_err(|e: sasavan_sim::scene_gen::ParseNameError| {
+        CollectError::Name { what: format!("run {name}: config.toml: data.family"), reason: e.to_string() }
+    })?;
+    Ok(Run { dir: dir.to_path_buf(), name, method: publish::method_of(&config), family, config, records, at_budget })
 }
 
 /// The run at update `budget` (the last record when there is no budget); `None` before the
@@ -335,13 +355,13 @@ fn choose(run: &Run, budget: Option<u64>) -> Result<Chosen> {
     let checkpoint = Checkpoint::from_bytes(&bytes, &file)?;
     let cfg = &checkpoint.header.config;
     // The checkpoint's own config is what trained; config.toml only labels the run.
-    if publish::method_name(cfg) != run.method
+    if publish::method_of(cfg) != run.method
         || cfg.data.family != run.config.data.family
         || cfg.run.seed != run.config.run.seed
     {
         return Err(CollectError::NotTheRunsCheckpoint {
             file,
-            method: publish::method_name(cfg),
+            method: publish::method_of(cfg),
             family: cfg.data.family.clone(),
             seed: cfg.run.seed,
             run_method: run.method,
@@ -712,8 +732,8 @@ fn evaluations(runs: &[Run], shipped: Vec<ShippedModel>, options: &CollectOption
             }
             pending.push(PendingRun {
                 run: run.name.clone(),
-                family: run.config.data.family.clone(),
-                method: run.method.to_string(),
+                family: run.family,
+                method: run.method,
                 seed: run.config.run.seed,
                 updates,
             });
@@ -774,8 +794,8 @@ fn evaluations(runs: &[Run], shipped: Vec<ShippedModel>, options: &CollectOption
                 let p = &ckpt.header.progress;
                 let r = RunResults {
                     run: run.name.clone(),
-                    family: run.config.data.family.clone(),
-                    method: run.method.to_string(),
+                    family: run.family,
+                    method: run.method,
                     seed: run.config.run.seed,
                     trained_sounds: format!("{:?}", run.config.data.sounds).to_lowercase(),
                     held_out_families: run.config.data.held_out_families.clone(),
@@ -862,7 +882,7 @@ fn baselines(runs: &[Run], options: &CollectOptions) -> Result<Vec<BaselineResul
                 );
                 results.push(BaselineResults {
                     agent: agent.to_string(),
-                    family: family.name().to_string(),
+                    family,
                     hearing,
                     episodes: indices.len() as u32,
                     mean,
@@ -876,15 +896,15 @@ fn baselines(runs: &[Run], options: &CollectOptions) -> Result<Vec<BaselineResul
 }
 
 /// The runs of `method` in `family` that reached the budget, lowest seed first.
-fn seeds_of<'a>(runs: &'a [Run], family: &str, method: &str) -> Vec<&'a Run> {
+fn seeds_of<'a>(runs: &'a [Run], family: Family, method: Method) -> Vec<&'a Run> {
     let mut seeds: Vec<&Run> =
-        runs.iter().filter(|r| r.at_budget.is_some() && r.method == method && r.config.data.family == family).collect();
+        runs.iter().filter(|r| r.at_budget.is_some() && r.method == method && r.family == family).collect();
     seeds.sort_by_key(|r| r.config.run.seed);
     seeds
 }
 
 /// The lowest-seed run of `method` in `family` among the runs that reached the budget.
-fn lowest_seed<'a>(runs: &'a [Run], family: &str, method: &str) -> Option<&'a Run> {
+fn lowest_seed<'a>(runs: &'a [Run], family: Family, method: Method) -> Option<&'a Run> {
     seeds_of(runs, family, method).first().copied()
 }
 
@@ -894,7 +914,7 @@ fn learning_curves(runs: &[Run], options: &CollectOptions) -> Result<LearningCur
     let mut chosen = Vec::new();
     for family in Family::ALL {
         for method in [AV_NAV, SA2_AV_NAV] {
-            chosen.extend(seeds_of(runs, family.name(), method));
+            chosen.extend(seeds_of(runs, family, method));
         }
     }
     let mut plan = Vec::new();
@@ -982,8 +1002,8 @@ fn learning_curves(runs: &[Run], options: &CollectOptions) -> Result<LearningCur
             .collect();
         out.push(RunCurve {
             run: run.name.clone(),
-            method: run.method.to_string(),
-            family: run.config.data.family.clone(),
+            method: run.method,
+            family: run.family,
             seed: run.config.run.seed,
             test_unheard,
             validation,
@@ -1019,7 +1039,7 @@ model in --models when no --run is given)";
 /// first AV-Nav and SA²+AV-Nav models of one family in `models/index.json`. `None`: no pair.
 fn figure_agents(runs: &[Run], models: &[(Agent, ShippedModel)], budget: Option<u64>) -> Result<Option<Vec<Agent>>> {
     if !runs.is_empty() {
-        let pair = runs.iter().map(|r| r.config.data.family.as_str()).find_map(|f| {
+        let pair = runs.iter().map(|r| r.family).find_map(|f| {
             Some((f, [(AV_NAV, lowest_seed(runs, f, AV_NAV)?), (SA2_AV_NAV, lowest_seed(runs, f, SA2_AV_NAV)?)]))
         });
         let Some((family, pair)) = pair else { return Ok(None) };
@@ -1028,8 +1048,8 @@ fn figure_agents(runs: &[Run], models: &[(Agent, ShippedModel)], budget: Option<
             let selection = publish::select_checkpoint(&run.dir, &run.records, budget)?;
             agents.push(Agent {
                 id: run.name.clone(),
-                method: method.to_string(),
-                family: family.to_string(),
+                method,
+                family,
                 config: run.config.clone(),
                 source: Source::Checkpoint(selection.file),
             });
@@ -1064,7 +1084,7 @@ fn task_geometry(
     data: &Dataset,
     episode: &Episode,
     dataset: &str,
-    family: &str,
+    family: Family,
     env: &EnvConfig,
 ) -> Result<TaskGeometry> {
     let mut env_config = env.clone();
@@ -1075,7 +1095,7 @@ fn task_geometry(
     let record = run_episode(&mut sim, &mut ShortestPathAgent, 0);
     let path = compact_path(record.steps.iter().map(|s| s.position).chain(std::iter::once(record.final_position)));
     Ok(TaskGeometry {
-        family: family.to_string(),
+        family,
         scene_id: episode.scene_id.clone(),
         episode_id: episode.episode_id.clone(),
         dataset: dataset.to_string(),
@@ -1115,7 +1135,7 @@ fn walk(
         .records
         .iter()
         .map(|e| PathRun {
-            method: model.method.clone(),
+            method: model.method,
             model_id: model.id.clone(),
             sound: e.sound.clone().unwrap_or_default(),
             seed,
@@ -1148,16 +1168,16 @@ fn first_per_scene(data: &Dataset) -> Vec<Episode> {
 fn trajectories(chosen: &[Agent], options: &CollectOptions) -> Result<Trajectories> {
     let base = chosen.first().ok_or(CollectError::NothingToCollect("no policies for the figures"))?;
     let data = test_data(&base.config, Hearing::Unheard, None, options.log.as_ref())?;
-    let family = base.family.clone();
+    let family = base.family;
     let task = long_task(&data, 20)?;
     let sounds = spread_unheard_sounds(&data, 4);
-    let geometry = task_geometry(&data, &task, "test_unheard", &family, &base.config.env)?;
+    let geometry = task_geometry(&data, &task, "test_unheard", family, &base.config.env)?;
     let mut four = TaskRuns { task: geometry, runs: Vec::new() };
     let mut per_scene: Vec<TaskRuns> = Vec::new();
     let scene_tasks = first_per_scene(&data);
     for t in &scene_tasks {
         per_scene.push(TaskRuns {
-            task: task_geometry(&data, t, "test_unheard", &family, &base.config.env)?,
+            task: task_geometry(&data, t, "test_unheard", family, &base.config.env)?,
             runs: Vec::new(),
         });
     }
@@ -1218,7 +1238,7 @@ fn consistency(chosen: &[Agent], options: &CollectOptions) -> Result<(Consistenc
     let mut examples: Vec<TaskRuns> = Vec::new();
     for t in tasks.iter().take(CONSISTENCY_EXAMPLES) {
         examples.push(TaskRuns {
-            task: task_geometry(&data, t, "test_unheard", &base.family, &base.config.env)?,
+            task: task_geometry(&data, t, "test_unheard", base.family, &base.config.env)?,
             runs: Vec::new(),
         });
     }
@@ -1261,7 +1281,7 @@ fn consistency(chosen: &[Agent], options: &CollectOptions) -> Result<(Consistenc
             example.runs.extend(by_sound.iter().map(|r| r[k].clone()));
         }
         methods.push(MethodConsistency {
-            method: model.method.clone(),
+            method: model.method,
             model_id: model.id.clone(),
             across_sounds_m,
             across_seeds_m,
@@ -1270,7 +1290,7 @@ fn consistency(chosen: &[Agent], options: &CollectOptions) -> Result<(Consistenc
     }
     let consistency = Consistency {
         format: FORMAT,
-        family: base.family.clone(),
+        family: base.family,
         tasks: tasks.iter().map(|t| [t.scene_id.clone(), t.episode_id.clone()]).collect(),
         sounds,
         seeds,

@@ -11,7 +11,7 @@ use crate::runlog::{read_metrics, read_run_metrics, UpdateRecord, METRICS_FILE};
 use burn::module::Module;
 use burn::tensor::Device;
 use sasavan_policy::{IndexEntry, ModelCard, ModelIndex, SoundSplit};
-use sasavan_results::method_label;
+use sasavan_results::Method;
 use sasavan_sim::metrics::EpisodeMetrics;
 use sasavan_vec_env::layout;
 use std::collections::BTreeMap;
@@ -83,13 +83,13 @@ pub fn select_checkpoint(
     })
 }
 
-/// The method name of a config: `av_nav`, `sa2_av_nav`, or an ablation.
-pub fn method_name(config: &crate::TrainConfig) -> &'static str {
+/// The method a config trains: AV-Nav, SA²+AV-Nav, or an ablation (which SA² heads it has).
+pub fn method_of(config: &crate::TrainConfig) -> Method {
     match (config.sa2.classifier, config.sa2.location_predictor) {
-        (false, false) => "av_nav",
-        (true, true) => "sa2_av_nav",
-        (true, false) => "av_nav_classifier_only",
-        (false, true) => "av_nav_location_only",
+        (false, false) => Method::AvNav,
+        (true, true) => Method::Sa2AvNav,
+        (true, false) => Method::AvNavClassifierOnly,
+        (false, true) => Method::AvNavLocationOnly,
     }
 }
 
@@ -111,7 +111,7 @@ pub fn card_for_checkpoint(ckpt: &Checkpoint, run_dir: Option<&Path>, notes: &st
         crate::config::DataSource::Generated => format!("generated {}/{}", cfg.data.family, cfg.data.train_split),
     };
     let mut card = ModelCard {
-        model: method_name(cfg).into(),
+        model: method_of(cfg).name().into(),
         config: serde_json::to_value(cfg).unwrap_or_default(),
         seed: cfg.run.seed,
         env_steps: ckpt.header.progress.env_steps,
@@ -210,7 +210,7 @@ pub fn add_to_index(index_path: &Path, onnx: &Path, card: &ModelCard, bytes: u64
     let family = card.family().unwrap_or_default().to_string();
     let val_split = card.val_split().unwrap_or("val_unheard");
     index.upsert(IndexEntry {
-        name: format!("{} ({family})", method_label(&card.model)),
+        name: format!("{} ({family})", Method::from_name(&card.model).map_or(card.model.as_str(), |m| m.label())),
         family,
         method: card.model.clone(),
         onnx: onnx_rel,

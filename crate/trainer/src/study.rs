@@ -34,7 +34,7 @@ impl StudyRun {
     }
 
     fn method(&self) -> &'static str {
-        sasavan_results::method_label(crate::publish::method_name(&self.config))
+        crate::publish::method_of(&self.config).label()
     }
 
     /// The best validation record by SPL, SoftSPL breaking ties (the trainer's own rule).
