@@ -41,12 +41,12 @@ fn triple(m: &EpisodeMetrics) -> [f64; 3] {
 }
 
 /// Every evaluated run of a family.
-fn runs_of_family<'a>(e: &'a Evaluations, family: Family) -> impl Iterator<Item = &'a RunResults> {
+fn runs_of_family(e: &Evaluations, family: Family) -> impl Iterator<Item = &RunResults> {
     e.runs.iter().filter(move |r| r.family == family)
 }
 
 /// The evaluated runs of (family, method), by seed.
-fn runs_of<'a>(e: &'a Evaluations, family: Family, method: Method) -> Vec<&'a RunResults> {
+fn runs_of(e: &Evaluations, family: Family, method: Method) -> Vec<&RunResults> {
     let mut v: Vec<&RunResults> = e.runs.iter().filter(|r| r.family == family && r.method == method).collect();
     v.sort_by_key(|r| r.seed);
     v
@@ -403,7 +403,7 @@ fn pending_note(e: &Evaluations, family: Family) -> String {
 }
 
 /// The runs of `method` in `family` with `seed`.
-fn seed_runs<'a>(e: &'a Evaluations, family: Family, method: Method, seed: u64) -> Vec<&'a RunResults> {
+fn seed_runs(e: &Evaluations, family: Family, method: Method, seed: u64) -> Vec<&RunResults> {
     runs_of(e, family, method).into_iter().filter(|r| r.seed == seed).collect()
 }
 
@@ -1648,7 +1648,7 @@ mod tests {
         RunResults {
             run: format!("{method}_seed{seed}"),
             family: Family::Apartment,
-            method: method.into(),
+            method,
             seed,
             trained_sounds: "both".into(),
             held_out_families: Vec::new(),
@@ -1874,7 +1874,7 @@ mod tests {
             for (family, sr) in [(Family::Apartment, apartment_sr), (Family::House, house_sr)] {
                 for method in [Method::AvNav, Method::Sa2AvNav] {
                     let mut r = run(method, 0, sr);
-                    r.family = family.into();
+                    r.family = family;
                     let mut heard = r.results[0].clone();
                     heard.hearing = Hearing::Heard;
                     r.results.push(heard);

@@ -693,10 +693,10 @@ mod tests {
     }
 
     /// The renderer's FFT had its own table, `cos(πk/h)` and `sin(πk/h)` with the sign applied
-    /// in the butterfly (`±1 · sin`); the shared table stores `e^{−iπk/h}` and its conjugate. They
-    /// are the same bits because `libm`'s cos is even and its sin odd, which this checks over
-    /// every stage the renderer can use: its plan is at most 2^19 long (`max_rir_s` ≤ 4 s at
-    /// 96 kHz, the config's limits).
+    /// in the butterfly (`±1 · sin`, which is `±sin` exactly); the shared table stores
+    /// `e^{−iπk/h}` and its conjugate. They are the same bits because `libm`'s cos is even and
+    /// its sin odd, which this checks over every stage the renderer can use: its plan is at most
+    /// 2^19 long (`max_rir_s` ≤ 4 s at 96 kHz, the config's limits).
     #[test]
     fn the_shared_twiddles_are_the_renderers_former_ones_bit_for_bit() {
         let len = 1usize << 19;
@@ -710,8 +710,8 @@ mod tests {
                 let (c, s) = (libm::cos(phase) as f32, libm::sin(phase) as f32);
                 assert_eq!(fwd_re[k].to_bits(), c.to_bits(), "h = {half}, k = {k}");
                 assert_eq!(inv_re[k].to_bits(), c.to_bits(), "h = {half}, k = {k}");
-                assert_eq!(fwd_im[k].to_bits(), (-1.0 * s).to_bits(), "h = {half}, k = {k}");
-                assert_eq!(inv_im[k].to_bits(), (1.0 * s).to_bits(), "h = {half}, k = {k}");
+                assert_eq!(fwd_im[k].to_bits(), (-s).to_bits(), "h = {half}, k = {k}");
+                assert_eq!(inv_im[k].to_bits(), s.to_bits(), "h = {half}, k = {k}");
             }
             half *= 2;
         }

@@ -896,7 +896,7 @@ fn baselines(runs: &[Run], options: &CollectOptions) -> Result<Vec<BaselineResul
 }
 
 /// The runs of `method` in `family` that reached the budget, lowest seed first.
-fn seeds_of<'a>(runs: &'a [Run], family: Family, method: Method) -> Vec<&'a Run> {
+fn seeds_of(runs: &[Run], family: Family, method: Method) -> Vec<&Run> {
     let mut seeds: Vec<&Run> =
         runs.iter().filter(|r| r.at_budget.is_some() && r.method == method && r.family == family).collect();
     seeds.sort_by_key(|r| r.config.run.seed);
@@ -904,7 +904,7 @@ fn seeds_of<'a>(runs: &'a [Run], family: Family, method: Method) -> Vec<&'a Run>
 }
 
 /// The lowest-seed run of `method` in `family` among the runs that reached the budget.
-fn lowest_seed<'a>(runs: &'a [Run], family: Family, method: Method) -> Option<&'a Run> {
+fn lowest_seed(runs: &[Run], family: Family, method: Method) -> Option<&Run> {
     seeds_of(runs, family, method).first().copied()
 }
 
