@@ -3,7 +3,7 @@
 // Everything simulated runs in the wasm module (crate/web); this file only drives and draws.
 
 import init, * as wasm from '../pkg/sasavan_web.js';
-import { drawTask, makeTransform, palette, YOU_SLOT } from './map.js';
+import { drawTask, makeTransform, palette, taskColours, useStyle, YOU_SLOT } from './map.js';
 import { LiveSound } from './live.js';
 import { readLink, writeLink } from './link.js';
 import { drawDepth, drawSpectrograms, drawCompass, drawProbs } from './panels.js';
@@ -70,8 +70,9 @@ function fetchBytes(path) {
   }
   return state.datasets.get(path);
 }
-const datasetPath = (family, split) => `scenes/episodes/${family}/${split}.json.gz`;
-const scenePath = (family, split, scene) => `scenes/${family}/${split.split('_')[0]}/${scene}.json`;
+// The repository's layout is the simulator's (sasavan_sim::layout), the one the native tools use.
+const datasetPath = (family, split) => wasm.dataset_path(family, split);
+const scenePath = (family, split, scene) => wasm.scene_path(family, split, scene);
 
 // ---------------------------------------------------------------- sounds
 const esc = (t) => String(t).replace(/[&<>"]/g, (c) => ({ '&': '&amp;', '<': '&lt;', '>': '&gt;', '"': '&quot;' }[c]));
@@ -783,7 +784,8 @@ function drawAll() {
   $('timeline').value = state.viewStep ?? last;
   $('timeline-label').textContent = state.viewStep == null ? `step ${last} (live)` : `step ${state.viewStep} of ${last}`;
   drawTask($('map'), state.map, state.task, runs);
-  $('legend').innerHTML = '<span class="swatch" style="background:#ffd60a"></span>start <span class="swatch" style="background:#e3262b"></span>goal <span class="swatch" style="background:#2ca02c"></span>shortest path ' +
+  const c = taskColours();
+  $('legend').innerHTML = `<span class="swatch" style="background:${c.start}"></span>start <span class="swatch" style="background:${c.goal}"></span>goal <span class="swatch" style="background:${c.shortestPath}"></span>shortest path ` +
     runs.map((r) => `<span class="swatch" style="background:${agentSlotColour(r.slot)}"></span>${r.agent.label} (dark → light = early → late)`).join(' ');
   const sel = selectedRun();
   const r = sel && runs.find((x) => x.run === sel.run);
@@ -1147,6 +1149,7 @@ async function main() {
   await init();
   state.timings.wasmInitMs = performance.now() - t0;
   $('version').textContent = wasm.version();
+  useStyle(JSON.parse(wasm.style_json())); // the figures' trajectory colours
   useMarks(wasm, () => state.sounds);
   state.bank = new wasm.Sounds(); // the page's sound library and real pack, handed to every World
   state.sounds = JSON.parse(state.bank.sounds_json());

@@ -1,22 +1,33 @@
 // Top-down map in the SA² paper's trajectory style: start yellow, goal red, shortest path
 // green, each agent's path fading from dark to light along time.
 
+// The colours come from Rust (sasavan_results::style through crate/web's style_json), the same
+// ones the results' figures draw with; `useStyle` installs them once the wasm module is up. The
+// values below are only what a page without it would show.
 /** Path colours per agent slot: [dark, light] RGB. Slot 0 is the paper's blue. */
-export const PALETTES = [
-  [[8, 48, 107], [158, 202, 225]],    // blue
-  [[84, 39, 143], [203, 180, 228]],   // purple
-  [[127, 39, 4], [253, 174, 107]],    // brown-orange (not green: that is the shortest path)
-  [[0, 90, 100], [150, 215, 225]],    // teal
-  [[60, 60, 60], [200, 200, 200]],    // grey
-  [[85, 75, 20], [215, 205, 140]],    // olive
-];
+export let PALETTES = [[[8, 48, 107], [150, 205, 250]]];
+let COLOURS = { start: [250, 204, 21], goal: [220, 38, 38], shortestPath: [34, 160, 70] };
 
 /** The slot of the "you" run (walk it yourself): its own colours, whatever the agent count. */
 export const YOU_SLOT = 100;
-const YOU_PALETTE = [[122, 1, 119], [247, 104, 161]]; // magenta
+let YOU_PALETTE = [[122, 1, 119], [247, 104, 161]]; // magenta
+
+/** Installs the shared trajectory style (`JSON.parse(wasm.style_json())`). */
+export function useStyle(style) {
+  PALETTES = style.agent_paths;
+  YOU_PALETTE = style.you_path;
+  COLOURS = { start: style.start, goal: style.goal, shortestPath: style.shortest_path };
+}
 
 export function palette(slot) {
   return slot === YOU_SLOT ? YOU_PALETTE : PALETTES[slot % PALETTES.length];
+}
+
+const css = (c) => `rgb(${c.join(',')})`;
+
+/** The task's colours as CSS: {start, goal, shortestPath} (for legends). */
+export function taskColours() {
+  return { start: css(COLOURS.start), goal: css(COLOURS.goal), shortestPath: css(COLOURS.shortestPath) };
 }
 
 function mix(a, b, t) {
@@ -71,7 +82,7 @@ export function drawScene(ctx, tf, map, { nodes = false } = {}) {
 
 export function drawShortestPath(ctx, tf, flat) {
   if (!flat || flat.length < 4) return;
-  ctx.strokeStyle = '#2ca02c';
+  ctx.strokeStyle = css(COLOURS.shortestPath);
   ctx.lineWidth = Math.max(2, tf.scale * 0.08);
   ctx.lineJoin = 'round';
   ctx.beginPath();
@@ -143,8 +154,8 @@ export function drawTask(canvas, map, task, runs, opts = {}) {
   if (task) drawShortestPath(ctx, tf, task.shortestPath);
   for (const r of runs) drawAgentPath(ctx, tf, r.trajectory, r.slot, opts);
   if (task) {
-    drawMarker(ctx, tf, task.start, '#ffd60a');
-    drawMarker(ctx, tf, task.goal, '#e3262b');
+    drawMarker(ctx, tf, task.start, css(COLOURS.start));
+    drawMarker(ctx, tf, task.goal, css(COLOURS.goal));
   }
   if (!opts.noPose) for (const r of runs) if (r.frame) drawAgentPose(ctx, tf, r.frame.position, r.frame.quarter_turns, r.slot);
   return tf;

@@ -6,21 +6,25 @@
 use crate::analysis::{curve_runs, figure_names, first_reaching, ResultsData, FAMILIES};
 use crate::chart::{fraction_label, integer_label, steps_label, ticks, with_legend, Chart, Mark, RefLine, Series};
 use crate::floorplan::{PlanCanvas, PlanStyle, Rgba, TEXT_COLOUR};
-use crate::{Family, FigureError, LearningCurves, Method, PathRun, TaskGeometry, TaskRuns};
+use crate::{style, Family, FigureError, LearningCurves, Method, PathRun, TaskGeometry, TaskRuns};
 use sasavan_sim::Scene;
 use std::collections::BTreeMap;
 use std::sync::Arc;
 use tiny_skia::{Color, Pixmap, PixmapPaint, Transform};
 
-const START: Rgba = Rgba::rgb(250, 204, 21);
-const GOAL: Rgba = Rgba::rgb(220, 38, 38);
-const SHORTEST: Rgba = Rgba::rgb(34, 160, 70);
-const PATH_DARK: Rgba = Rgba::rgb(8, 48, 107);
-const PATH_LIGHT: Rgba = Rgba::rgb(150, 205, 250);
-const AV_NAV: Rgba = Rgba::rgb(31, 119, 180);
-const AV_NAV_LIGHT: Rgba = Rgba::rgb(150, 190, 225);
-const SA2: Rgba = Rgba::rgb(230, 85, 13);
-const SA2_LIGHT: Rgba = Rgba::rgb(245, 180, 140);
+// The trajectory style is the one the viewer draws too (crate::style).
+const fn rgb(c: style::Rgb) -> Rgba {
+    Rgba::rgb(c[0], c[1], c[2])
+}
+const START: Rgba = rgb(style::START);
+const GOAL: Rgba = rgb(style::GOAL);
+const SHORTEST: Rgba = rgb(style::SHORTEST_PATH);
+const PATH_DARK: Rgba = rgb(style::AGENT_PATHS[0].0);
+const PATH_LIGHT: Rgba = rgb(style::AGENT_PATHS[0].1);
+const AV_NAV: Rgba = rgb(style::method_colours_const(Method::AvNav).0);
+const AV_NAV_LIGHT: Rgba = rgb(style::method_colours_const(Method::AvNav).1);
+const SA2: Rgba = rgb(style::method_colours_const(Method::Sa2AvNav).0);
+const SA2_LIGHT: Rgba = rgb(style::method_colours_const(Method::Sa2AvNav).1);
 const REFERENCE: Rgba = Rgba::rgb(110, 110, 110);
 /// The training budget's vertical line on the learning curves.
 const BUDGET: Rgba = Rgba::rgb(40, 40, 40);
@@ -64,11 +68,8 @@ impl<'a> SceneCache<'a> {
 type Result<T, E = FigureError> = std::result::Result<T, E>;
 
 fn method_colours(method: Method) -> (Rgba, Rgba) {
-    if method == Method::Sa2AvNav {
-        (SA2, SA2_LIGHT)
-    } else {
-        (AV_NAV, AV_NAV_LIGHT)
-    }
+    let (solid, light) = style::method_colours(method);
+    (rgb(solid), rgb(light))
 }
 
 /// How a path is drawn on a panel.

@@ -31,6 +31,7 @@ pub mod figures;
 pub mod floorplan;
 pub mod paper;
 pub mod pixel_font;
+pub mod style;
 
 use sasavan_sim::metrics::EpisodeMetrics;
 use serde::de::DeserializeOwned;

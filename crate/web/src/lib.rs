@@ -37,6 +37,28 @@ pub fn start() {
     panic_hook::install();
 }
 
+/// Where the page fetches a family's episode dataset (`test_heard`, …), relative to the page:
+/// [`sasavan_sim::layout::episodes_file`], the path the native tools use too.
+#[wasm_bindgen]
+pub fn dataset_path(family: &str, dataset: &str) -> String {
+    sasavan_sim::layout::episodes_file(family, dataset)
+}
+
+/// Where the page fetches a scene of a dataset, relative to the page:
+/// [`sasavan_sim::layout::scene_file`].
+#[wasm_bindgen]
+pub fn scene_path(family: &str, dataset: &str, scene: &str) -> String {
+    sasavan_sim::layout::scene_file(family, dataset, scene)
+}
+
+/// The trajectory style the results' figures use, for the page's map: markers, the shortest
+/// path, each agent slot's dark → light colours, the "you" path and each method's label and
+/// colours ([`sasavan_results::style::style_json`]).
+#[wasm_bindgen]
+pub fn style_json() -> String {
+    sasavan_results::style::style_json()
+}
+
 /// The crate version, shown in the page footer.
 #[wasm_bindgen]
 pub fn version() -> String {
