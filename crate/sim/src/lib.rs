@@ -18,6 +18,7 @@ pub mod env;
 pub mod episode;
 pub mod fft;
 pub mod geom;
+pub mod layout;
 pub mod location_target;
 pub mod maps;
 pub mod material;

@@ -1,5 +1,7 @@
 //! Where the repository's data lives, for the native tools (CLI, trainer, Python package): one
-//! place instead of one copy per tool. The simulator reads bytes only, so it has no such module.
+//! place instead of one copy per tool. The relative layout of scenes and episode datasets is
+//! `sasavan_sim::layout` (the viewer fetches the same paths); this module adds the roots on disk
+//! and the folders only the native tools write.
 //!
 //! ```text
 //! scenes/{family}/{train,val,test}/*.json        scenes            scenes_root()
@@ -19,10 +21,7 @@
 
 use std::path::{Path, PathBuf};
 
-/// The scenes folder, relative to the repository root.
-pub const SCENES_DIR: &str = "scenes";
-/// The episode datasets' folder inside the scenes folder.
-pub const EPISODES_DIR: &str = "episodes";
+pub use sasavan_sim::layout::{scene_file, EPISODES_DIR, SCENES_DIR};
 /// The published models' index, relative to the repository root (the viewer's default too).
 pub const MODELS_INDEX: &str = "models/index.json";
 /// Where `sasavan-train train` puts a run by default (`runs/<run.name>`), relative to the
@@ -62,7 +61,7 @@ pub fn episodes_file(scenes_root: &Path, family: &str, dataset: &str) -> PathBuf
 /// [`episodes_file`] as the repository names it (`scenes/episodes/…`, `/`-separated whatever the
 /// platform): how model cards record where their training episodes came from.
 pub fn repo_episodes_file(family: &str, dataset: &str) -> String {
-    format!("{SCENES_DIR}/{EPISODES_DIR}/{family}/{dataset}.json.gz")
+    sasavan_sim::layout::episodes_file(family, dataset)
 }
 
 /// `./<dir>` when it is a folder, else `<dir>` of the checkout this crate was built from.
