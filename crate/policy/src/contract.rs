@@ -140,68 +140,98 @@ impl PolicyDims {
     /// Reads the sizes from a model's graph inputs/outputs and checks every name, dtype and
     /// axis against the contract. `file` names the model in errors.
     pub fn from_model_proto(proto: &pb::ModelProto, file: &str) -> Result<PolicyDims, ContractError> {
+        let io = GraphIo::read(proto, file, &INPUT_NAMES, &OUTPUT_NAMES)?;
+        let depth = io.axes(INPUT_DEPTH, "input")?;
+        let spectrogram = io.axes(INPUT_SPECTROGRAM, "input")?;
+        let state = io.axes(INPUT_GRU_STATE, "input")?;
+        let classes = io.axes(OUTPUT_CLASS_LOGITS, "output")?;
+        let dims = PolicyDims {
+            depth_height: io.fixed(&depth, 1, INPUT_DEPTH)?,
+            depth_width: io.fixed(&depth, 2, INPUT_DEPTH)?,
+            spectrogram_freq_bins: io.fixed(&spectrogram, 1, INPUT_SPECTROGRAM)?,
+            spectrogram_frames: io.fixed(&spectrogram, 2, INPUT_SPECTROGRAM)?,
+            hidden_size: io.fixed(&state, 2, INPUT_GRU_STATE)?,
+            num_classes: io.fixed(&classes, 1, OUTPUT_CLASS_LOGITS)?,
+        };
+        io.check(&dims.inputs(), &dims.outputs())?;
+        Ok(dims)
+    }
+}
+
+/// A graph's inputs (initializers left out) and outputs, checked against a contract's names.
+struct GraphIo<'a> {
+    file: &'a str,
+    inputs: Vec<&'a pb::ValueInfoProto>,
+    outputs: Vec<&'a pb::ValueInfoProto>,
+}
+
+impl<'a> GraphIo<'a> {
+    fn err(&self, problem: String) -> ContractError {
+        ContractError { file: self.file.to_string(), problem }
+    }
+
+    fn read(
+        proto: &'a pb::ModelProto,
+        file: &'a str,
+        input_names: &[&str],
+        output_names: &[&str],
+    ) -> Result<GraphIo<'a>, ContractError> {
         let err = |what: String| ContractError { file: file.to_string(), problem: what };
         let graph = proto.graph.as_ref().ok_or_else(|| err("the model has no graph".into()))?;
         let initializers: Vec<&str> = graph.initializer.iter().map(|t| t.name.as_str()).collect();
         let inputs: Vec<&pb::ValueInfoProto> =
             graph.input.iter().filter(|v| !initializers.contains(&v.name.as_str())).collect();
-        let input_names: Vec<&str> = inputs.iter().map(|v| v.name.as_str()).collect();
-        for name in &input_names {
-            if !INPUT_NAMES.contains(name) {
+        for v in &inputs {
+            if !input_names.contains(&v.name.as_str()) {
                 return Err(err(format!(
-                    "unexpected graph input \"{name}\" (the contract's inputs are {})",
-                    INPUT_NAMES.join(", ")
+                    "unexpected graph input \"{}\" (the contract's inputs are {})",
+                    v.name,
+                    input_names.join(", ")
                 )));
             }
         }
-        let find = |list: &[&pb::ValueInfoProto], name: &str, kind: &str| -> Result<Vec<AxisValue>, ContractError> {
-            let v = list
-                .iter()
-                .find(|v| v.name == name)
-                .ok_or_else(|| err(format!("the graph has no {kind} named \"{name}\"")))?;
-            axes_of(v).map_err(|p| err(format!("{kind} \"{name}\": {p}")))
-        };
         let outputs: Vec<&pb::ValueInfoProto> = graph.output.iter().collect();
         for v in &outputs {
-            if !OUTPUT_NAMES.contains(&v.name.as_str()) {
+            if !output_names.contains(&v.name.as_str()) {
                 return Err(err(format!(
                     "unexpected graph output \"{}\" (the contract's outputs are {})",
                     v.name,
-                    OUTPUT_NAMES.join(", ")
+                    output_names.join(", ")
                 )));
             }
         }
-        let depth = find(&inputs, INPUT_DEPTH, "input")?;
-        let spectrogram = find(&inputs, INPUT_SPECTROGRAM, "input")?;
-        let state = find(&inputs, INPUT_GRU_STATE, "input")?;
-        let classes = find(&outputs, OUTPUT_CLASS_LOGITS, "output")?;
-        let fixed = |axes: &[AxisValue], i: usize, name: &str| -> Result<usize, ContractError> {
-            match axes.get(i) {
-                Some(AxisValue::Fixed(n)) => Ok(*n),
-                Some(AxisValue::Symbolic(s)) => {
-                    Err(err(format!("\"{name}\" axis {i} is symbolic (\"{s}\") but must be a fixed size")))
-                }
-                None => Err(err(format!("\"{name}\" has rank {} but axis {i} is needed", axes.len()))),
+        Ok(GraphIo { file, inputs, outputs })
+    }
+
+    /// The axes of input or output (`kind`) `name`.
+    fn axes(&self, name: &str, kind: &str) -> Result<Vec<AxisValue>, ContractError> {
+        let list = if kind == "input" { &self.inputs } else { &self.outputs };
+        let v = list
+            .iter()
+            .find(|v| v.name == name)
+            .ok_or_else(|| self.err(format!("the graph has no {kind} named \"{name}\"")))?;
+        axes_of(v).map_err(|p| self.err(format!("{kind} \"{name}\": {p}")))
+    }
+
+    fn fixed(&self, axes: &[AxisValue], i: usize, name: &str) -> Result<usize, ContractError> {
+        match axes.get(i) {
+            Some(AxisValue::Fixed(n)) => Ok(*n),
+            Some(AxisValue::Symbolic(s)) => {
+                Err(self.err(format!("\"{name}\" axis {i} is symbolic (\"{s}\") but must be a fixed size")))
             }
-        };
-        let dims = PolicyDims {
-            depth_height: fixed(&depth, 1, INPUT_DEPTH)?,
-            depth_width: fixed(&depth, 2, INPUT_DEPTH)?,
-            spectrogram_freq_bins: fixed(&spectrogram, 1, INPUT_SPECTROGRAM)?,
-            spectrogram_frames: fixed(&spectrogram, 2, INPUT_SPECTROGRAM)?,
-            hidden_size: fixed(&state, 2, INPUT_GRU_STATE)?,
-            num_classes: fixed(&classes, 1, OUTPUT_CLASS_LOGITS)?,
-        };
-        // Now every tensor against the full expected shape.
+            None => Err(self.err(format!("\"{name}\" has rank {} but axis {i} is needed", axes.len()))),
+        }
+    }
+
+    /// Every tensor against its full expected shape, with one batch axis shared by all.
+    fn check(&self, inputs: &[TensorSpec], outputs: &[TensorSpec]) -> Result<(), ContractError> {
         let mut batch: Option<AxisValue> = None;
-        let checks =
-            dims.inputs().into_iter().map(|s| (s, "input")).chain(dims.outputs().into_iter().map(|s| (s, "output")));
+        let checks = inputs.iter().map(|s| (s, "input")).chain(outputs.iter().map(|s| (s, "output")));
         for (spec, kind) in checks {
-            let list = if kind == "input" { &inputs } else { &outputs };
-            let got = find(list, spec.name, kind)?;
+            let got = self.axes(spec.name, kind)?;
             let shown = describe_axes(&got);
             if got.len() != spec.axes.len() {
-                return Err(err(format!(
+                return Err(self.err(format!(
                     "{kind} \"{}\" has shape {shown} but the contract wants {}",
                     spec.name,
                     spec.describe()
@@ -211,7 +241,7 @@ impl PolicyDims {
                 match want {
                     Axis::Fixed(n) => {
                         if *have != AxisValue::Fixed(*n) {
-                            return Err(err(format!(
+                            return Err(self.err(format!(
                                 "{kind} \"{}\" has shape {shown} but the contract wants {} (axis {i})",
                                 spec.name,
                                 spec.describe()
@@ -221,7 +251,7 @@ impl PolicyDims {
                     Axis::Batch => match &batch {
                         None => batch = Some(have.clone()),
                         Some(b) if b != have => {
-                            return Err(err(format!(
+                            return Err(self.err(format!(
                                 "{kind} \"{}\" has batch axis {} but other tensors use {}",
                                 spec.name,
                                 have.describe(),
@@ -233,6 +263,103 @@ impl PolicyDims {
                 }
             }
         }
+        Ok(())
+    }
+}
+
+/// AV-WaN's policy step (spec §4.1): the same state, value and SA² outputs as AV-Nav's
+/// [`PolicyDims`], but no depth input; the maps and the action map instead, and one logit per
+/// waypoint.
+///
+/// | name | direction | shape | dtype | meaning |
+/// |---|---|---|---|---|
+/// | `spectrogram` | input | `[N, F, T, 2]` | f32 | as AV-Nav's |
+/// | `gm` | input | `[N, G, G, 2]` | f32 | egocentric geometric map (obstacle, explored), agent at the centre facing row 0 |
+/// | `am` | input | `[N, A, A, 1]` | f32 | egocentric acoustic map (mean-square intensities at visited lattice cells) |
+/// | `action_map` | input | `[N, 9, 9, 1]` | f32 | 1 where a waypoint may be chosen, 0 where the map rules it out |
+/// | `gru_state_in` | input | `[1, N, S]` | f32 | as AV-Nav's |
+/// | `action_logits` | output | `[N, 81]` | f32 | waypoint logits, row-major over the 9 × 9 lattice (centre 40 = STOP), with [`MASKED_LOGIT_OFFSET`] added where `action_map` is 0, so a softmax over them is the reference's renormalised masked distribution |
+/// | `value`, `gru_state_out`, `location`, `class_logits` | output | | f32 | as AV-Nav's |
+///
+/// `G` (200 apartment, 400 house), `A` (20), `F`, `T`, `S` and `C` are fixed per file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct WaypointPolicyDims {
+    pub geometric_map_side: usize,
+    pub acoustic_map_side: usize,
+    pub spectrogram_freq_bins: usize,
+    pub spectrogram_frames: usize,
+    pub hidden_size: usize,
+    pub num_classes: usize,
+}
+
+pub const INPUT_GEOMETRIC_MAP: &str = "gm";
+pub const INPUT_ACOUSTIC_MAP: &str = "am";
+pub const INPUT_ACTION_MAP: &str = "action_map";
+/// AV-WaN's inputs in the order a runner feeds them.
+pub const WAYPOINT_INPUT_NAMES: [&str; 5] =
+    [INPUT_SPECTROGRAM, INPUT_GEOMETRIC_MAP, INPUT_ACOUSTIC_MAP, INPUT_ACTION_MAP, INPUT_GRU_STATE];
+/// The waypoint lattice's side (9) and its waypoints (81).
+pub const WAYPOINT_SIDE: usize = 9;
+pub const NUM_WAYPOINTS: usize = WAYPOINT_SIDE * WAYPOINT_SIDE;
+pub const GEOMETRIC_MAP_CHANNELS: usize = 2;
+/// What the exported graph adds to a ruled-out waypoint's logit.
+pub const MASKED_LOGIT_OFFSET: f32 = -1e9;
+
+impl WaypointPolicyDims {
+    pub fn inputs(&self) -> [TensorSpec; 5] {
+        use Axis::{Batch, Fixed};
+        let (g, a) = (self.geometric_map_side, self.acoustic_map_side);
+        [
+            TensorSpec {
+                name: INPUT_SPECTROGRAM,
+                axes: vec![
+                    Batch,
+                    Fixed(self.spectrogram_freq_bins),
+                    Fixed(self.spectrogram_frames),
+                    Fixed(SPECTROGRAM_CHANNELS),
+                ],
+            },
+            TensorSpec {
+                name: INPUT_GEOMETRIC_MAP,
+                axes: vec![Batch, Fixed(g), Fixed(g), Fixed(GEOMETRIC_MAP_CHANNELS)],
+            },
+            TensorSpec { name: INPUT_ACOUSTIC_MAP, axes: vec![Batch, Fixed(a), Fixed(a), Fixed(1)] },
+            TensorSpec {
+                name: INPUT_ACTION_MAP,
+                axes: vec![Batch, Fixed(WAYPOINT_SIDE), Fixed(WAYPOINT_SIDE), Fixed(1)],
+            },
+            TensorSpec { name: INPUT_GRU_STATE, axes: vec![Fixed(1), Batch, Fixed(self.hidden_size)] },
+        ]
+    }
+
+    pub fn outputs(&self) -> [TensorSpec; 5] {
+        use Axis::{Batch, Fixed};
+        [
+            TensorSpec { name: OUTPUT_ACTION_LOGITS, axes: vec![Batch, Fixed(NUM_WAYPOINTS)] },
+            TensorSpec { name: OUTPUT_VALUE, axes: vec![Batch, Fixed(1)] },
+            TensorSpec { name: OUTPUT_GRU_STATE, axes: vec![Fixed(1), Batch, Fixed(self.hidden_size)] },
+            TensorSpec { name: OUTPUT_LOCATION, axes: vec![Batch, Fixed(LOCATION_DIMS)] },
+            TensorSpec { name: OUTPUT_CLASS_LOGITS, axes: vec![Batch, Fixed(self.num_classes)] },
+        ]
+    }
+
+    /// [`PolicyDims::from_model_proto`] for an AV-WaN policy file.
+    pub fn from_model_proto(proto: &pb::ModelProto, file: &str) -> Result<WaypointPolicyDims, ContractError> {
+        let io = GraphIo::read(proto, file, &WAYPOINT_INPUT_NAMES, &OUTPUT_NAMES)?;
+        let gm = io.axes(INPUT_GEOMETRIC_MAP, "input")?;
+        let am = io.axes(INPUT_ACOUSTIC_MAP, "input")?;
+        let spectrogram = io.axes(INPUT_SPECTROGRAM, "input")?;
+        let state = io.axes(INPUT_GRU_STATE, "input")?;
+        let classes = io.axes(OUTPUT_CLASS_LOGITS, "output")?;
+        let dims = WaypointPolicyDims {
+            geometric_map_side: io.fixed(&gm, 1, INPUT_GEOMETRIC_MAP)?,
+            acoustic_map_side: io.fixed(&am, 1, INPUT_ACOUSTIC_MAP)?,
+            spectrogram_freq_bins: io.fixed(&spectrogram, 1, INPUT_SPECTROGRAM)?,
+            spectrogram_frames: io.fixed(&spectrogram, 2, INPUT_SPECTROGRAM)?,
+            hidden_size: io.fixed(&state, 2, INPUT_GRU_STATE)?,
+            num_classes: io.fixed(&classes, 1, OUTPUT_CLASS_LOGITS)?,
+        };
+        io.check(&dims.inputs(), &dims.outputs())?;
         Ok(dims)
     }
 }
@@ -366,5 +493,35 @@ mod tests {
         p.graph.as_mut().unwrap().input.push(value_info(&TensorSpec { name: "rgb", axes: vec![Axis::Batch] }));
         let e = PolicyDims::from_model_proto(&p, "policy.onnx").unwrap_err().to_string();
         assert!(e.contains("\"rgb\""), "{e}");
+    }
+
+    fn waypoint_dims() -> WaypointPolicyDims {
+        WaypointPolicyDims {
+            geometric_map_side: 200,
+            acoustic_map_side: 20,
+            spectrogram_freq_bins: 65,
+            spectrogram_frames: 26,
+            hidden_size: 8,
+            num_classes: 5,
+        }
+    }
+
+    /// An AV-WaN file satisfies its own contract and not AV-Nav's (and the reverse), each error
+    /// naming the tensor that differs.
+    #[test]
+    fn waypoint_policies_have_their_own_contract_and_are_told_apart_from_av_nav() {
+        let d = waypoint_dims();
+        let p = proto(d.inputs().iter().map(value_info).collect(), d.outputs().iter().map(value_info).collect());
+        assert_eq!(WaypointPolicyDims::from_model_proto(&p, "wan.onnx"), Ok(d));
+        let e = PolicyDims::from_model_proto(&p, "wan.onnx").unwrap_err().to_string();
+        assert!(e.contains("wan.onnx") && e.contains("\"gm\""), "{e}");
+        let e = WaypointPolicyDims::from_model_proto(&contract_proto(&dims()), "nav.onnx").unwrap_err().to_string();
+        assert!(e.contains("nav.onnx") && e.contains("\"depth\""), "{e}");
+        let mut p = p;
+        let bad = TensorSpec { name: OUTPUT_ACTION_LOGITS, axes: vec![Axis::Batch, Axis::Fixed(4)] };
+        let graph = p.graph.as_mut().unwrap();
+        graph.output[0] = value_info(&bad);
+        let e = WaypointPolicyDims::from_model_proto(&p, "wan.onnx").unwrap_err().to_string();
+        assert!(e.contains("action_logits") && e.contains("[N, 81]"), "{e}");
     }
 }

@@ -1,7 +1,9 @@
 //! Runs an exported policy with tract-onnx, natively and in wasm32 (no threads, no files: the
 //! model comes in as bytes).
 
-use crate::contract::{self, ContractError, PolicyDims, TensorSpec, INPUT_NAMES, OUTPUT_NAMES};
+use crate::contract::{
+    self, ContractError, PolicyDims, TensorSpec, WaypointPolicyDims, INPUT_NAMES, OUTPUT_NAMES, WAYPOINT_INPUT_NAMES,
+};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use tract_onnx::pb;
 use tract_onnx::prelude::*;
@@ -16,8 +18,8 @@ pub enum PolicyError {
     Plan { file: String, batch: usize, reason: String },
     #[error("{file}: input \"{name}\" has {got} values, which is not a whole batch of {per_item} (shape {shape})")]
     InputSize { file: String, name: &'static str, got: usize, per_item: usize, shape: String },
-    #[error("{file}: inputs disagree on the batch size: depth says {depth}, \"{name}\" says {other}")]
-    BatchMismatch { file: String, name: &'static str, depth: usize, other: usize },
+    #[error("{file}: inputs disagree on the batch size: {first} says {depth}, \"{name}\" says {other}")]
+    BatchMismatch { file: String, first: &'static str, name: &'static str, depth: usize, other: usize },
     #[error("{file}: running the policy failed: {reason}")]
     Run { file: String, reason: String },
     #[error(
@@ -56,9 +58,10 @@ pub struct PolicyOutput {
 }
 
 impl PolicyOutput {
-    /// The logits of env `i`.
+    /// The logits of env `i` (4 actions for AV-Nav, 81 waypoints for AV-WaN).
     pub fn logits_of(&self, i: usize) -> &[f32] {
-        &self.action_logits[i * contract::NUM_ACTIONS..(i + 1) * contract::NUM_ACTIONS]
+        let width = if self.batch == 0 { contract::NUM_ACTIONS } else { self.action_logits.len() / self.batch };
+        &self.action_logits[i * width..(i + 1) * width]
     }
 
     /// The greedy action id of env `i` (ties go to the lower id).
@@ -76,13 +79,24 @@ impl PolicyOutput {
 
 /// A loaded, contract-checked policy. Plans are built per batch size on first use and kept.
 pub struct PolicyRunner {
-    file: String,
     dims: PolicyDims,
+    core: Core,
+}
+
+/// A loaded, contract-checked AV-WaN policy ([`WaypointPolicyDims`]).
+pub struct WaypointPolicyRunner {
+    dims: WaypointPolicyDims,
+    core: Core,
+}
+
+/// What both runners share: the tract model, where each contract tensor sits, the plans.
+struct Core {
+    file: String,
     model: InferenceModel,
     /// Position of each contract input among the model's inputs.
-    input_slots: [usize; 3],
+    input_slots: Vec<usize>,
     /// Position of each contract output among the model's outputs.
-    output_slots: [usize; 5],
+    output_slots: Vec<usize>,
     plans: Vec<(usize, Arc<TypedSimplePlan>)>,
     properties: Vec<(String, String)>,
     graph_sha256: Option<String>,
@@ -132,20 +146,21 @@ fn panic_text(p: Box<dyn std::any::Any + Send>) -> String {
         .unwrap_or_else(|| "tract panicked".into())
 }
 
-impl PolicyRunner {
-    /// Decodes, validates against the contract and prepares `bytes`; `file` names the model in
-    /// every error.
-    pub fn from_bytes(bytes: &[u8], file: &str) -> Result<PolicyRunner, PolicyError> {
-        let decode_err = |reason: String| PolicyError::Decode { file: file.to_string(), reason };
-        let proto: pb::ModelProto =
-            tract_onnx::onnx().proto_model_for_read(&mut &bytes[..]).map_err(|e| decode_err(format!("{e:#}")))?;
-        Self::from_proto(&proto, file)
-    }
+fn decode(bytes: &[u8], file: &str) -> Result<pb::ModelProto, PolicyError> {
+    tract_onnx::onnx()
+        .proto_model_for_read(&mut &bytes[..])
+        .map_err(|e| PolicyError::Decode { file: file.to_string(), reason: format!("{e:#}") })
+}
 
-    /// Like [`PolicyRunner::from_bytes`] for an already decoded model.
-    pub fn from_proto(proto: &pb::ModelProto, file: &str) -> Result<PolicyRunner, PolicyError> {
+impl Core {
+    /// The model of a contract-checked `proto` whose tensors are `input_names` / `output_names`.
+    fn load(
+        proto: &pb::ModelProto,
+        file: &str,
+        input_names: &[&str],
+        output_names: &[&str],
+    ) -> Result<Core, PolicyError> {
         let decode_err = |reason: String| PolicyError::Decode { file: file.to_string(), reason };
-        let dims = PolicyDims::from_model_proto(proto, file)?;
         let graph = proto.graph.as_ref().ok_or_else(|| decode_err("no graph".into()))?;
         let graph_sha256 = verify_graph_digest(proto, graph, file)?;
         check_weights_finite(graph, file)?;
@@ -154,21 +169,20 @@ impl PolicyRunner {
             graph.input.iter().map(|v| v.name.as_str()).filter(|n| !initializers.contains(n)).collect();
         let output_order: Vec<&str> = graph.output.iter().map(|v| v.name.as_str()).collect();
         let slot = |order: &[&str], name: &str| order.iter().position(|n| *n == name);
-        let mut input_slots = [0; 3];
-        for (s, name) in input_slots.iter_mut().zip(INPUT_NAMES) {
-            *s = slot(&input_order, name).ok_or_else(|| decode_err(format!("no input {name}")))?;
-        }
-        let mut output_slots = [0; 5];
-        for (s, name) in output_slots.iter_mut().zip(OUTPUT_NAMES) {
-            *s = slot(&output_order, name).ok_or_else(|| decode_err(format!("no output {name}")))?;
-        }
+        let input_slots = input_names
+            .iter()
+            .map(|name| slot(&input_order, name).ok_or_else(|| decode_err(format!("no input {name}"))))
+            .collect::<Result<Vec<_>, _>>()?;
+        let output_slots = output_names
+            .iter()
+            .map(|name| slot(&output_order, name).ok_or_else(|| decode_err(format!("no output {name}"))))
+            .collect::<Result<Vec<_>, _>>()?;
         let model = catch_unwind(AssertUnwindSafe(|| tract_onnx::onnx().model_for_proto_model(proto)))
             .map_err(|p| decode_err(panic_text(p)))?
             .map_err(|e| decode_err(format!("{e:#}")))?;
         let properties = proto.metadata_props.iter().map(|p| (p.key.clone(), p.value.clone())).collect();
-        Ok(PolicyRunner {
+        Ok(Core {
             file: file.to_string(),
-            dims,
             model,
             input_slots,
             output_slots,
@@ -178,36 +192,15 @@ impl PolicyRunner {
         })
     }
 
-    /// The graph's SHA-256 (hex), checked against the embedded model card's on load; `None` for a
-    /// model whose card carries none (exported before the digest existed, or without a card).
-    pub fn graph_sha256(&self) -> Option<&str> {
-        self.graph_sha256.as_deref()
-    }
-
-    pub fn dims(&self) -> &PolicyDims {
-        &self.dims
-    }
-
-    pub fn file(&self) -> &str {
-        &self.file
-    }
-
-    /// The model's `metadata_props` (the exporter stores the model card under `sasavan.model_card`).
-    pub fn metadata(&self, key: &str) -> Option<&str> {
+    fn metadata(&self, key: &str) -> Option<&str> {
         self.properties.iter().find(|(k, _)| k == key).map(|(_, v)| v.as_str())
     }
 
-    /// The zero state `[1, N, S]` an episode starts from.
-    pub fn initial_state(&self, batch: usize) -> Vec<f32> {
-        vec![0.0; batch * self.dims.hidden_size]
-    }
-
-    fn plan(&mut self, batch: usize) -> Result<Arc<TypedSimplePlan>, PolicyError> {
+    fn plan(&mut self, specs: &[TensorSpec], batch: usize) -> Result<Arc<TypedSimplePlan>, PolicyError> {
         if let Some((_, p)) = self.plans.iter().find(|(b, _)| *b == batch) {
             return Ok(p.clone());
         }
         let plan_err = |reason: String| PolicyError::Plan { file: self.file.clone(), batch, reason };
-        let specs = self.dims.inputs();
         let mut model = self.model.clone();
         let build = || -> TractResult<Arc<TypedSimplePlan>> {
             for (spec, &slot) in specs.iter().zip(&self.input_slots) {
@@ -226,10 +219,14 @@ impl PolicyRunner {
         Ok(plan)
     }
 
-    /// One step for a batch: `depth` `[N, H, W, 1]`, `spectrogram` `[N, F, T, 2]`, `state`
-    /// `[1, N, S]`, all flat row-major. `N` is taken from `depth`.
-    pub fn step(&mut self, depth: &[f32], spectrogram: &[f32], state: &[f32]) -> Result<PolicyOutput, PolicyError> {
-        let specs = self.dims.inputs();
+    /// One step: `data[i]` is the flat row-major value of `specs[i]`; the batch comes from the
+    /// first input. Returns the batch and the outputs of `out_specs`, in order.
+    fn run(
+        &mut self,
+        specs: &[TensorSpec],
+        data: &[&[f32]],
+        out_specs: &[TensorSpec],
+    ) -> Result<(usize, Vec<Vec<f32>>), PolicyError> {
         let batch_of = |spec: &TensorSpec, data: &[f32]| -> Result<usize, PolicyError> {
             let per_item = spec.len(1);
             if per_item == 0 || !data.len().is_multiple_of(per_item) || data.is_empty() {
@@ -243,28 +240,29 @@ impl PolicyRunner {
             }
             Ok(data.len() / per_item)
         };
-        let batch = batch_of(&specs[0], depth)?;
-        for (spec, data) in specs[1..].iter().zip([spectrogram, state]) {
+        let batch = batch_of(&specs[0], data[0])?;
+        for (spec, data) in specs[1..].iter().zip(&data[1..]) {
             let b = batch_of(spec, data)?;
             if b != batch {
                 return Err(PolicyError::BatchMismatch {
                     file: self.file.clone(),
+                    first: specs[0].name,
                     name: spec.name,
                     depth: batch,
                     other: b,
                 });
             }
         }
-        for (spec, data) in specs.iter().zip([depth, spectrogram, state]) {
+        for (spec, data) in specs.iter().zip(data) {
             if let Some((i, value)) = crate::integrity::first_non_finite(data) {
                 let (file, name, item) = (self.file.clone(), spec.name, i / spec.len(1).max(1));
                 return Err(PolicyError::NonFiniteInput { file, name, item, value });
             }
         }
-        let plan = self.plan(batch)?;
+        let plan = self.plan(specs, batch)?;
         let run_err = |reason: String| PolicyError::Run { file: self.file.clone(), reason };
-        let mut inputs: Vec<Option<TValue>> = vec![None, None, None];
-        for ((spec, data), &slot) in specs.iter().zip([depth, spectrogram, state]).zip(&self.input_slots) {
+        let mut inputs: Vec<Option<TValue>> = vec![None; specs.len()];
+        for ((spec, data), &slot) in specs.iter().zip(data).zip(&self.input_slots) {
             let t = Tensor::from_shape(&spec.shape(batch), data).map_err(|e| run_err(format!("{e:#}")))?;
             inputs[slot] = Some(t.into());
         }
@@ -272,8 +270,7 @@ impl PolicyRunner {
         let outputs = catch_unwind(AssertUnwindSafe(|| plan.run(inputs)))
             .map_err(|p| run_err(panic_text(p)))?
             .map_err(|e| run_err(format!("{e:#}")))?;
-        let out_specs = self.dims.outputs();
-        let mut flat: Vec<Vec<f32>> = Vec::with_capacity(5);
+        let mut flat: Vec<Vec<f32>> = Vec::with_capacity(out_specs.len());
         for (spec, &slot) in out_specs.iter().zip(&self.output_slots) {
             let t = outputs.get(slot).ok_or_else(|| run_err(format!("output \"{}\" is missing", spec.name)))?;
             let view =
@@ -293,16 +290,113 @@ impl PolicyRunner {
             }
             flat.push(values);
         }
-        let mut it = flat.into_iter();
-        let mut next = || it.next().unwrap_or_default();
-        Ok(PolicyOutput {
-            batch,
-            action_logits: next(),
-            value: next(),
-            gru_state: next(),
-            location: next(),
-            class_logits: next(),
-        })
+        Ok((batch, flat))
+    }
+}
+
+fn policy_output(batch: usize, flat: Vec<Vec<f32>>) -> PolicyOutput {
+    let mut it = flat.into_iter();
+    let mut next = || it.next().unwrap_or_default();
+    PolicyOutput {
+        batch,
+        action_logits: next(),
+        value: next(),
+        gru_state: next(),
+        location: next(),
+        class_logits: next(),
+    }
+}
+
+impl PolicyRunner {
+    /// Decodes, validates against the contract and prepares `bytes`; `file` names the model in
+    /// every error.
+    pub fn from_bytes(bytes: &[u8], file: &str) -> Result<PolicyRunner, PolicyError> {
+        Self::from_proto(&decode(bytes, file)?, file)
+    }
+
+    /// Like [`PolicyRunner::from_bytes`] for an already decoded model.
+    pub fn from_proto(proto: &pb::ModelProto, file: &str) -> Result<PolicyRunner, PolicyError> {
+        let dims = PolicyDims::from_model_proto(proto, file)?;
+        Ok(PolicyRunner { dims, core: Core::load(proto, file, &INPUT_NAMES, &OUTPUT_NAMES)? })
+    }
+
+    /// The graph's SHA-256 (hex), checked against the embedded model card's on load; `None` for a
+    /// model whose card carries none (exported before the digest existed, or without a card).
+    pub fn graph_sha256(&self) -> Option<&str> {
+        self.core.graph_sha256.as_deref()
+    }
+
+    pub fn dims(&self) -> &PolicyDims {
+        &self.dims
+    }
+
+    pub fn file(&self) -> &str {
+        &self.core.file
+    }
+
+    /// The model's `metadata_props` (the exporter stores the model card under `sasavan.model_card`).
+    pub fn metadata(&self, key: &str) -> Option<&str> {
+        self.core.metadata(key)
+    }
+
+    /// The zero state `[1, N, S]` an episode starts from.
+    pub fn initial_state(&self, batch: usize) -> Vec<f32> {
+        vec![0.0; batch * self.dims.hidden_size]
+    }
+
+    /// One step for a batch: `depth` `[N, H, W, 1]`, `spectrogram` `[N, F, T, 2]`, `state`
+    /// `[1, N, S]`, all flat row-major. `N` is taken from `depth`.
+    pub fn step(&mut self, depth: &[f32], spectrogram: &[f32], state: &[f32]) -> Result<PolicyOutput, PolicyError> {
+        let (batch, flat) = self.core.run(&self.dims.inputs(), &[depth, spectrogram, state], &self.dims.outputs())?;
+        Ok(policy_output(batch, flat))
+    }
+}
+
+impl WaypointPolicyRunner {
+    /// [`PolicyRunner::from_bytes`] for an AV-WaN policy file.
+    pub fn from_bytes(bytes: &[u8], file: &str) -> Result<WaypointPolicyRunner, PolicyError> {
+        Self::from_proto(&decode(bytes, file)?, file)
+    }
+
+    pub fn from_proto(proto: &pb::ModelProto, file: &str) -> Result<WaypointPolicyRunner, PolicyError> {
+        let dims = WaypointPolicyDims::from_model_proto(proto, file)?;
+        Ok(WaypointPolicyRunner { dims, core: Core::load(proto, file, &WAYPOINT_INPUT_NAMES, &OUTPUT_NAMES)? })
+    }
+
+    pub fn graph_sha256(&self) -> Option<&str> {
+        self.core.graph_sha256.as_deref()
+    }
+
+    pub fn dims(&self) -> &WaypointPolicyDims {
+        &self.dims
+    }
+
+    pub fn file(&self) -> &str {
+        &self.core.file
+    }
+
+    pub fn metadata(&self, key: &str) -> Option<&str> {
+        self.core.metadata(key)
+    }
+
+    pub fn initial_state(&self, batch: usize) -> Vec<f32> {
+        vec![0.0; batch * self.dims.hidden_size]
+    }
+
+    /// One decision for a batch: `spectrogram` `[N, F, T, 2]`, `gm` `[N, G, G, 2]`, `am`
+    /// `[N, A, A, 1]`, `action_map` `[N, 9, 9, 1]`, `state` `[1, N, S]`, flat row-major; `N` from
+    /// the spectrogram. `action_logits` is `[N, 81]` (masked).
+    pub fn step(
+        &mut self,
+        spectrogram: &[f32],
+        gm: &[f32],
+        am: &[f32],
+        action_map: &[f32],
+        state: &[f32],
+    ) -> Result<PolicyOutput, PolicyError> {
+        let (batch, flat) =
+            self.core.run(&self.dims.inputs(), &[spectrogram, gm, am, action_map, state], &self.dims.outputs())?;
+        Ok(policy_output(batch, flat))
     }
 }
 

@@ -51,6 +51,10 @@ pub struct TrainProgress {
     #[serde(default)]
     pub best_val_softspl: Option<f32>,
     pub best_update: Option<u64>,
+    /// AV-WaN: primitive env steps so far (`env_steps` counts its waypoint decisions). Absent for
+    /// AV-Nav, whose checkpoints stay as they were.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub primitive_steps: Option<u64>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

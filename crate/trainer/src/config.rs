@@ -163,13 +163,52 @@ pub enum EncoderStyle {
     Sa2,
 }
 
+/// Which policy a run trains: AV-Nav (spec §3, one decision per primitive step on depth and
+/// audio) or AV-WaN (spec §4, one decision per waypoint on the geometric and acoustic maps and
+/// audio, stepping [`sasavan_sim::waypoint::WaypointEnv`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Backbone {
+    #[default]
+    AvNav,
+    AvWan,
+}
+
+impl Backbone {
+    /// Serialised configs leave the field out for AV-Nav, so that AV-Nav checkpoints and
+    /// `config.toml`s stay readable by builds from before the field existed.
+    pub fn is_av_nav(&self) -> bool {
+        *self == Backbone::AvNav
+    }
+}
+
+/// AV-WaN's map CNNs' output channels (spec §4.1: 32, 64, 32).
+pub const PAPER_MAP_CHANNELS: [usize; 3] = [32, 64, 32];
+
+fn paper_map_channels() -> [usize; 3] {
+    PAPER_MAP_CHANNELS
+}
+
+fn is_paper_map_channels(c: &[usize; 3]) -> bool {
+    *c == PAPER_MAP_CHANNELS
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ModelConfig {
+    /// `av_nav` (the default) or `av_wan`.
+    #[serde(skip_serializing_if = "Backbone::is_av_nav")]
+    pub backbone: Backbone,
     /// Output channels of the three depth convolutions (paper: 32, 64, 64).
     pub depth_channels: [usize; 3],
-    /// Output channels of the three audio convolutions (paper: 32, 64, 64).
+    /// Output channels of the three audio convolutions (paper: 32, 64, 64; AV-WaN's paper
+    /// network 32, 64, 32).
     pub audio_channels: [usize; 3],
+    /// AV-WaN: output channels of the three convolutions of both map CNNs (geometric and
+    /// acoustic map; paper 32, 64, 32). Unused by AV-Nav, and left out of a serialised config
+    /// while it has the paper's value.
+    #[serde(default = "paper_map_channels", skip_serializing_if = "is_paper_map_channels")]
+    pub map_channels: [usize; 3],
     /// Width of each encoder's output and the GRU hidden size (paper: 512).
     pub hidden_size: usize,
     pub encoder_style: EncoderStyle,
@@ -189,8 +228,10 @@ impl ModelConfig {
     /// The reference network (spec §3): 4,346,693 parameters for Replica shapes.
     pub fn paper() -> Self {
         ModelConfig {
+            backbone: Backbone::AvNav,
             depth_channels: [32, 64, 64],
             audio_channels: [32, 64, 64],
+            map_channels: PAPER_MAP_CHANNELS,
             hidden_size: 512,
             encoder_style: EncoderStyle::AvNav,
             depth_cnn: DepthCnn::Reference,
@@ -206,6 +247,17 @@ impl ModelConfig {
     /// remain comparable.
     pub fn cpu() -> Self {
         ModelConfig { depth_channels: [17, 32, 32], audio_channels: [17, 32, 32], hidden_size: 128, ..Self::paper() }
+    }
+
+    /// The reference AV-WaN network (spec §4.1): audio CNN 32/64/32, map CNNs 32/64/32, GRU 512
+    /// over `[audio, gm, am]`; 11,156,210 parameters for Replica shapes.
+    pub fn av_wan_paper() -> Self {
+        ModelConfig { backbone: Backbone::AvWan, audio_channels: [32, 64, 32], ..Self::paper() }
+    }
+
+    /// AV-WaN sized as [`ModelConfig::cpu`]: 17/32/32-channel CNNs and a 128-wide GRU.
+    pub fn av_wan_cpu() -> Self {
+        ModelConfig { backbone: Backbone::AvWan, map_channels: [17, 32, 32], ..Self::cpu() }
     }
 }
 
@@ -392,9 +444,11 @@ impl TrainConfig {
         within("ppo.num_steps", p.num_steps as u64, 1, limits::MAX_NUM_STEPS as u64)?;
         within("ppo.ppo_epoch", p.ppo_epoch as u64, 1, limits::MAX_PPO_EPOCH as u64)?;
         within("model.hidden_size", m.hidden_size as u64, 1, limits::MAX_HIDDEN_SIZE as u64)?;
-        for (field, channels) in
-            [("model.depth_channels", m.depth_channels), ("model.audio_channels", m.audio_channels)]
-        {
+        for (field, channels) in [
+            ("model.depth_channels", m.depth_channels),
+            ("model.audio_channels", m.audio_channels),
+            ("model.map_channels", m.map_channels),
+        ] {
             if let Some(c) = channels.iter().find(|c| !(1..=limits::MAX_CHANNELS).contains(c)) {
                 return bad(field, format!("{c} channels: each must lie in 1..={}", limits::MAX_CHANNELS));
             }
@@ -450,12 +504,14 @@ impl TrainConfig {
         if let Err(e) = self.env.depth.validate() {
             return bad("env.depth", e.to_string());
         }
-        if crate::geometry::depth_cnn_output(
-            self.env.depth.height as usize,
-            self.env.depth.width as usize,
-            self.model.depth_cnn,
-        )
-        .is_none()
+        // AV-WaN encodes no depth (spec §4.1: depth only feeds the geometric map).
+        if m.backbone == Backbone::AvNav
+            && crate::geometry::depth_cnn_output(
+                self.env.depth.height as usize,
+                self.env.depth.width as usize,
+                self.model.depth_cnn,
+            )
+            .is_none()
         {
             return bad(
                 "env.depth",
@@ -464,6 +520,12 @@ impl TrainConfig {
                     self.env.depth.height, self.env.depth.width
                 ),
             );
+        }
+        if m.backbone == Backbone::AvWan {
+            // The maps' sizes and lattice are the family's (spec §4.2).
+            if let Err(e) = self.data.family.parse::<sasavan_sim::scene_gen::Family>() {
+                return bad("data.family", format!("{e}; AV-WaN's maps are sized per family"));
+            }
         }
         if self.data.source == DataSource::Generated && self.data.generated_episodes_per_scene == 0 {
             return bad("data.generated_episodes_per_scene", "must be at least 1".into());

@@ -161,7 +161,7 @@ struct Running {
     steps: Vec<EvalStep>,
 }
 
-fn position(env: &AudioGoalEnv, info: &StepInfo) -> [f32; 2] {
+pub(crate) fn position(env: &AudioGoalEnv, info: &StepInfo) -> [f32; 2] {
     let p = env.current_scene().nav.position(info.pose.node);
     [p.x, p.y]
 }

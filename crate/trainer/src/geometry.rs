@@ -79,6 +79,35 @@ pub fn depth_cnn_output(h: usize, w: usize, cnn: DepthCnn) -> Option<(usize, usi
     conv_stack_output(h, w, &depth_convs(cnn))
 }
 
+/// AV-WaN's geometric-map CNN for a 200 × 200 map (Replica, apartment): k8 s4, k4 s2, k3 s1 → 21 × 21.
+pub const GEOMETRIC_MAP_CONVS_SMALL: [ConvGeometry; 3] = [
+    ConvGeometry { kernel: 8, stride: 4 },
+    ConvGeometry { kernel: 4, stride: 2 },
+    ConvGeometry { kernel: 3, stride: 1 },
+];
+/// AV-WaN's geometric-map CNN for a 400 × 400 map (MP3D, house): k8 s5, k4 s4, k3 s2 → 9 × 9.
+pub const GEOMETRIC_MAP_CONVS_LARGE: [ConvGeometry; 3] = [
+    ConvGeometry { kernel: 8, stride: 5 },
+    ConvGeometry { kernel: 4, stride: 4 },
+    ConvGeometry { kernel: 3, stride: 2 },
+];
+/// AV-WaN's acoustic-map CNN (20 × 20 → 4 × 4): k5 s2, k3 s1, k3 s1.
+pub const ACOUSTIC_MAP_CONVS: [ConvGeometry; 3] = [
+    ConvGeometry { kernel: 5, stride: 2 },
+    ConvGeometry { kernel: 3, stride: 1 },
+    ConvGeometry { kernel: 3, stride: 1 },
+];
+
+/// The reference's rule for the geometric-map CNN (upstream `map_cnn.py` chooses by map size):
+/// the large-map geometry from 400 cells on, the small-map one below.
+pub fn geometric_map_convs(side: usize) -> [ConvGeometry; 3] {
+    if side >= 400 {
+        GEOMETRIC_MAP_CONVS_LARGE
+    } else {
+        GEOMETRIC_MAP_CONVS_SMALL
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -91,5 +120,9 @@ mod tests {
         assert_eq!(depth_cnn_output(64, 64, DepthCnn::Reference), Some((2, 2)));
         assert_eq!(depth_cnn_output(64, 64, DepthCnn::Spatial), Some((4, 4)));
         assert_eq!(depth_cnn_output(20, 20, DepthCnn::Reference), None);
+        // AV-WaN (spec §4.1).
+        assert_eq!(conv_stack_output(200, 200, &geometric_map_convs(200)), Some((21, 21)));
+        assert_eq!(conv_stack_output(400, 400, &geometric_map_convs(400)), Some((9, 9)));
+        assert_eq!(conv_stack_output(20, 20, &ACOUSTIC_MAP_CONVS), Some((4, 4)));
     }
 }

@@ -21,6 +21,7 @@
 //! `sasavan eval --model` and `sasavan bench train` run.
 
 pub mod allocator;
+pub mod av_wan;
 pub mod bench;
 pub mod checkpoint;
 pub mod collect;
@@ -48,4 +49,4 @@ pub mod train;
 pub use config::TrainConfig;
 pub use error::TrainError;
 pub use model::AvNavNet;
-pub use train::{run_training, TrainOptions, Trainer};
+pub use train::{run_training, TrainOptions, Trainer, WaypointTrainer};

@@ -19,9 +19,13 @@
 //!
 //! For the v2 runs (16 envs, 75 steps, 64 × 64 depth, hidden 128, 4 minibatches) this gives
 //! about 2.9 GB against a measured peak RSS of about 2.4 GB; for the paper preset about 4 GB.
+//!
+//! AV-WaN (`model.backbone = "av_wan"`) stores no depth in its rollout but the maps: D is then
+//! the geometric map, the acoustic map and the action map (S·S·2 + 20·20 + 81 values), and its
+//! encoders are the audio CNN and the two map CNNs, with a GRU over 3 H inputs.
 
-use crate::config::{ConfigError, TrainConfig};
-use crate::geometry::{audio_convs, depth_convs, ConvGeometry};
+use crate::config::{Backbone, ConfigError, TrainConfig};
+use crate::geometry::{audio_convs, depth_convs, geometric_map_convs, ConvGeometry, ACOUSTIC_MAP_CONVS};
 use crate::sa2::{classifier_widths, location_widths};
 
 const F32_BYTES: f64 = 4.0;
@@ -125,19 +129,35 @@ fn mlp(widths: &[usize]) -> Part {
 pub fn estimate(config: &TrainConfig) -> MemoryEstimate {
     let shapes = crate::model::input_shapes(config);
     let (n, t, h) = (f64::from(config.run.num_envs), config.ppo.num_steps as f64, config.model.hidden_size);
-    let (d, s) = (shapes.depth_len() as f64, shapes.spectrogram_len() as f64);
+    let s = shapes.spectrogram_len() as f64;
     let m = &config.model;
-    let depth = encoder(1, (shapes.depth_height, shapes.depth_width), m.depth_channels, depth_convs(m.depth_cnn), h);
     let (f, frames) = (shapes.spectrogram_freq_bins, shapes.spectrogram_frames);
     let audio = encoder(2, (f, frames), m.audio_channels, audio_convs(f, frames), h);
     let hf = h as f64;
-    let gru = Part { parameters: 9.0 * hf * hf + 6.0 * hf, activations: 16.0 * hf };
-    let heads = mlp(&[h, 4]);
+    // The image inputs (depth, or AV-WaN's maps), their encoders and the GRU's input width.
+    let (d, image, gru_inputs, actions) = match (m.backbone, crate::av_wan::waypoint_shapes(config)) {
+        (Backbone::AvWan, Ok(w)) => {
+            let (g, a) = (w.geometric_map_side, w.acoustic_map_side);
+            let gm = encoder(2, (g, g), m.map_channels, geometric_map_convs(g), h);
+            let am = encoder(1, (a, a), m.map_channels, ACOUSTIC_MAP_CONVS, h);
+            let maps = (w.geometric_map_len() + w.acoustic_map_len() + w.action_map_len()) as f64;
+            let image =
+                Part { parameters: gm.parameters + am.parameters, activations: gm.activations + am.activations };
+            (maps, image, 3.0, crate::av_wan::NUM_WAYPOINTS)
+        }
+        _ => {
+            let depth =
+                encoder(1, (shapes.depth_height, shapes.depth_width), m.depth_channels, depth_convs(m.depth_cnn), h);
+            (shapes.depth_len() as f64, depth, 2.0, 4)
+        }
+    };
+    let gru = Part { parameters: 3.0 * hf * (gru_inputs * hf + hf) + 6.0 * hf, activations: 16.0 * hf };
+    let heads = mlp(&[h, actions]);
     let critic = mlp(&[h, 1]);
     let classes = if m.num_classes == 0 { UNRESOLVED_NUM_CLASSES } else { m.num_classes };
     let classifier = if config.sa2.classifier { mlp(&classifier_widths(h, classes)) } else { Part::default() };
     let location = if config.sa2.location_predictor { mlp(&location_widths(h)) } else { Part::default() };
-    let parts = [depth, audio, gru, heads, critic, classifier, location];
+    let parts = [image, audio, gru, heads, critic, classifier, location];
     let parameters: f64 = parts.iter().map(|p| p.parameters).sum();
     let per_sample: f64 = d + s + parts.iter().map(|p| p.activations).sum::<f64>();
     let minibatch = t * n / config.ppo.num_mini_batch.max(1) as f64;

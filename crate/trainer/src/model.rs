@@ -55,6 +55,15 @@ pub fn input_shapes(config: &TrainConfig) -> InputShapes {
 /// network (training, resume, export, evaluation of checkpoints). `model.num_classes` must be
 /// resolved (`train::resolve_num_classes`) when the classifier is on.
 pub fn build_model(config: &TrainConfig, device: &Device) -> Result<AvNavNet, ConfigError> {
+    if config.model.backbone != crate::config::Backbone::AvNav {
+        return Err(ConfigError::Invalid {
+            file: "(config)".into(),
+            field: "model.backbone",
+            reason: "this is an AV-WaN config: its network is built by av_wan::build_av_wan, and this command \
+                     supports AV-Nav only"
+                .into(),
+        });
+    }
     let mut model = AvNavNet::new(
         &config.model,
         input_shapes(config),
@@ -111,7 +120,7 @@ pub struct ConvEncoder {
 
 impl ConvEncoder {
     #[allow(clippy::too_many_arguments)]
-    fn new(
+    pub(crate) fn new(
         rng: &mut Pcg32,
         in_channels: usize,
         (h, w): (usize, usize),
@@ -317,7 +326,7 @@ pub struct FusedGru {
 }
 
 impl FusedGru {
-    fn new(rng: &mut Pcg32, d_in: usize, h: usize, device: &Device) -> FusedGru {
+    pub(crate) fn new(rng: &mut Pcg32, d_in: usize, h: usize, device: &Device) -> FusedGru {
         // As the reference: orthogonal weight_ih [3H, in] and weight_hh [3H, H], zero biases.
         FusedGru {
             input: new_linear(rng, d_in, 3 * h, LinearInit::Orthogonal(1.0), device),
@@ -550,7 +559,7 @@ impl AvNavNet {
 /// The `steps` step-major slices `[envs, F]` of `x` `[steps·envs, F]`, cut in blocks of about
 /// √steps steps: the backward of a slice writes a zero tensor the size of what it was cut from,
 /// so cutting every step straight from `x` costs `steps` full-size passes, blocks about 2√steps.
-fn split_steps(x: Tensor<2>, steps: usize, envs: usize) -> Vec<Tensor<2>> {
+pub(crate) fn split_steps(x: Tensor<2>, steps: usize, envs: usize) -> Vec<Tensor<2>> {
     let block = (steps as f64).sqrt().ceil().max(1.0) as usize;
     let mut out = Vec::with_capacity(steps);
     for start in (0..steps).step_by(block) {

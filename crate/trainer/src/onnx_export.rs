@@ -10,12 +10,14 @@
 //! `[out, in, k, k]` in both. The classifier's gradient reversal is the identity forward, so it
 //! does not appear in the graph. A model without an SA² head exports that output as zeros.
 
+use crate::av_wan::{AvWanNet, MASKED_LOGIT_OFFSET, NUM_WAYPOINTS};
 use crate::init::transpose;
 use crate::layers::to_vec;
-use crate::model::{AvNavNet, ConvEncoder};
+use crate::model::{AvNavNet, ConvEncoder, FusedGru};
+use crate::sa2::{AudioClassifier, LocationPredictor};
 use burn::module::Module;
 use burn::nn::Linear;
-use sasavan_policy::contract::{self, value_info, PolicyDims};
+use sasavan_policy::contract::{self, value_info, PolicyDims, WaypointPolicyDims};
 use sasavan_policy::pb;
 use sasavan_policy::{ModelCard, MODEL_CARD_METADATA_KEY};
 
@@ -160,26 +162,17 @@ pub fn policy_dims(model: &AvNavNet, num_classes: usize) -> PolicyDims {
     }
 }
 
-/// Builds the ONNX model of one policy step. `num_classes` sizes `class_logits` when the model
-/// has no classifier; `card` is embedded as metadata, with `graph_sha256` set to the graph's
-/// digest (a model exported without a card carries no digest).
-pub fn export_policy(model: &AvNavNet, num_classes: usize, card: Option<&ModelCard>) -> pb::ModelProto {
-    let model = model.valid();
-    let h = model.hidden_size();
-    let num_classes = model.classifier.as_ref().map_or(num_classes, |c| c.num_classes());
-    let dims = policy_dims(&model, num_classes);
-    let mut g = GraphBuilder::default();
-    let audio = g.encoder("audio_encoder", contract::INPUT_SPECTROGRAM, &model.audio_encoder.effective());
-    let visual = g.encoder("depth_encoder", contract::INPUT_DEPTH, &model.depth_encoder.effective());
-    let fused = g.node("Concat", &[&audio, &visual], None, vec![attr_int("axis", 1)]);
+/// The GRU node over `fused` `[N, d_in]` from the graph's state input; returns the features
+/// `[N, H]` (its `Y_h` without the direction axis, which is also the graph's state output).
+fn gru_step(g: &mut GraphBuilder, gru: &FusedGru, fused: &str, d_in: usize) -> String {
+    let h = gru.hidden_size;
     let axes0 = g.int64("axes_0", vec![0]);
-    let sequence = g.node("Unsqueeze", &[&fused, &axes0], None, vec![]);
+    let sequence = g.node("Unsqueeze", &[fused, &axes0], None, vec![]);
     // GRU weights: [in, 3H] (burn) → [1, 3H, in] (ONNX), gate blocks already z, r, h.
-    let d_in = 2 * h;
-    let w = g.float("gru.W", &[1, 3 * h, d_in], transpose(&to_vec(model.gru.input.weight.val()), d_in, 3 * h));
-    let r = g.float("gru.R", &[1, 3 * h, h], transpose(&to_vec(model.gru.hidden.weight.val()), h, 3 * h));
-    let mut bias = model.gru.input.bias.as_ref().map_or(vec![0.0; 3 * h], |b| to_vec(b.val()));
-    bias.extend(model.gru.hidden.bias.as_ref().map_or(vec![0.0; 3 * h], |b| to_vec(b.val())));
+    let w = g.float("gru.W", &[1, 3 * h, d_in], transpose(&to_vec(gru.input.weight.val()), d_in, 3 * h));
+    let r = g.float("gru.R", &[1, 3 * h, h], transpose(&to_vec(gru.hidden.weight.val()), h, 3 * h));
+    let mut bias = gru.input.bias.as_ref().map_or(vec![0.0; 3 * h], |b| to_vec(b.val()));
+    bias.extend(gru.hidden.bias.as_ref().map_or(vec![0.0; 3 * h], |b| to_vec(b.val())));
     let b = g.float("gru.B", &[1, 6 * h], bias);
     let gru_name = g.fresh("GRU");
     g.nodes.push(pb::NodeProto {
@@ -190,12 +183,23 @@ pub fn export_policy(model: &AvNavNet, num_classes: usize, card: Option<&ModelCa
         attribute: vec![attr_int("hidden_size", h as i64), attr_int("linear_before_reset", 1)],
         ..Default::default()
     });
-    let features = g.node("Squeeze", &[contract::OUTPUT_GRU_STATE, &axes0], None, vec![]);
-    g.linear("actor", &features, &model.actor, Some(contract::OUTPUT_ACTION_LOGITS));
-    g.linear("critic", &features, &model.critic, Some(contract::OUTPUT_VALUE));
-    match &model.location_predictor {
+    g.node("Squeeze", &[contract::OUTPUT_GRU_STATE, &axes0], None, vec![])
+}
+
+/// The SA² outputs: the location predictor on `features`, the classifier on `audio` (the GRL is
+/// the identity forward); zeros for a head the model lacks.
+fn sa2_outputs(
+    g: &mut GraphBuilder,
+    features: &str,
+    audio: &str,
+    location_predictor: Option<&LocationPredictor>,
+    classifier: Option<&AudioClassifier>,
+    h: usize,
+    num_classes: usize,
+) {
+    match location_predictor {
         Some(lp) => {
-            let mut x = features.clone();
+            let mut x = features.to_string();
             let last = lp.layers.len() - 1;
             for (i, layer) in lp.layers.iter().enumerate() {
                 x = g.linear(&format!("location_predictor.{i}"), &x, layer, None);
@@ -204,12 +208,12 @@ pub fn export_policy(model: &AvNavNet, num_classes: usize, card: Option<&ModelCa
             }
         }
         None => {
-            g.zeros("location_predictor", &features, h, contract::LOCATION_DIMS, contract::OUTPUT_LOCATION);
+            g.zeros("location_predictor", features, h, contract::LOCATION_DIMS, contract::OUTPUT_LOCATION);
         }
     }
-    match &model.classifier {
+    match classifier {
         Some(c) => {
-            let mut x = audio.clone();
+            let mut x = audio.to_string();
             let last = c.layers.len() - 1;
             for (i, layer) in c.effective_layers().iter().enumerate() {
                 let out = (i == last).then_some(contract::OUTPUT_CLASS_LOGITS);
@@ -220,15 +224,24 @@ pub fn export_policy(model: &AvNavNet, num_classes: usize, card: Option<&ModelCa
             }
         }
         None => {
-            g.zeros("classifier", &audio, h, num_classes, contract::OUTPUT_CLASS_LOGITS);
+            g.zeros("classifier", audio, h, num_classes, contract::OUTPUT_CLASS_LOGITS);
         }
     }
+}
+
+/// The model around a finished graph, with `card` embedded (carrying the graph's digest).
+fn model_proto(
+    g: GraphBuilder,
+    inputs: &[contract::TensorSpec],
+    outputs: &[contract::TensorSpec],
+    card: Option<&ModelCard>,
+) -> pb::ModelProto {
     let graph = pb::GraphProto {
         name: "sasavan_policy_step".into(),
         node: g.nodes,
         initializer: g.initializers,
-        input: dims.inputs().iter().map(value_info).collect(),
-        output: dims.outputs().iter().map(value_info).collect(),
+        input: inputs.iter().map(value_info).collect(),
+        output: outputs.iter().map(value_info).collect(),
         ..Default::default()
     };
     // The embedded card carries the graph's digest, which the runner checks on load.
@@ -250,7 +263,88 @@ pub fn export_policy(model: &AvNavNet, num_classes: usize, card: Option<&ModelCa
     }
 }
 
+/// Builds the ONNX model of one policy step. `num_classes` sizes `class_logits` when the model
+/// has no classifier; `card` is embedded as metadata, with `graph_sha256` set to the graph's
+/// digest (a model exported without a card carries no digest).
+pub fn export_policy(model: &AvNavNet, num_classes: usize, card: Option<&ModelCard>) -> pb::ModelProto {
+    let model = model.valid();
+    let h = model.hidden_size();
+    let num_classes = model.classifier.as_ref().map_or(num_classes, |c| c.num_classes());
+    let dims = policy_dims(&model, num_classes);
+    let mut g = GraphBuilder::default();
+    let audio = g.encoder("audio_encoder", contract::INPUT_SPECTROGRAM, &model.audio_encoder.effective());
+    let visual = g.encoder("depth_encoder", contract::INPUT_DEPTH, &model.depth_encoder.effective());
+    let fused = g.node("Concat", &[&audio, &visual], None, vec![attr_int("axis", 1)]);
+    let features = gru_step(&mut g, &model.gru, &fused, 2 * h);
+    g.linear("actor", &features, &model.actor, Some(contract::OUTPUT_ACTION_LOGITS));
+    g.linear("critic", &features, &model.critic, Some(contract::OUTPUT_VALUE));
+    sa2_outputs(
+        &mut g,
+        &features,
+        &audio,
+        model.location_predictor.as_ref(),
+        model.classifier.as_ref(),
+        h,
+        num_classes,
+    );
+    model_proto(g, &dims.inputs(), &dims.outputs(), card)
+}
+
 /// [`export_policy`] serialised to ONNX bytes.
 pub fn export_policy_bytes(model: &AvNavNet, num_classes: usize, card: Option<&ModelCard>) -> Vec<u8> {
     prost::Message::encode_to_vec(&export_policy(model, num_classes, card))
+}
+
+/// The contract sizes of an AV-WaN `model`.
+pub fn waypoint_policy_dims(model: &AvWanNet, num_classes: usize) -> WaypointPolicyDims {
+    let s = model.shapes;
+    WaypointPolicyDims {
+        geometric_map_side: s.geometric_map_side,
+        acoustic_map_side: s.acoustic_map_side,
+        spectrogram_freq_bins: s.spectrogram_freq_bins,
+        spectrogram_frames: s.spectrogram_frames,
+        hidden_size: model.hidden_size(),
+        num_classes,
+    }
+}
+
+/// [`export_policy`] for AV-WaN ([`WaypointPolicyDims`]): the three encoders concatenated
+/// `[audio, gm, am]` into the GRU, and the actor's 81 logits masked by the `action_map` input as
+/// [`crate::av_wan::masked_logits`] does: `logits + (action_map − 1) · 10⁹`.
+pub fn export_waypoint_policy(model: &AvWanNet, num_classes: usize, card: Option<&ModelCard>) -> pb::ModelProto {
+    let model = model.valid();
+    let h = model.hidden_size();
+    let num_classes = model.classifier.as_ref().map_or(num_classes, |c| c.num_classes());
+    let dims = waypoint_policy_dims(&model, num_classes);
+    let mut g = GraphBuilder::default();
+    let audio = g.encoder("audio_encoder", contract::INPUT_SPECTROGRAM, &model.audio_encoder.effective());
+    let gm =
+        g.encoder("geometric_map_encoder", contract::INPUT_GEOMETRIC_MAP, &model.geometric_map_encoder.effective());
+    let am = g.encoder("acoustic_map_encoder", contract::INPUT_ACOUSTIC_MAP, &model.acoustic_map_encoder.effective());
+    let fused = g.node("Concat", &[&audio, &gm, &am], None, vec![attr_int("axis", 1)]);
+    let features = gru_step(&mut g, &model.gru, &fused, 3 * h);
+    let logits = g.linear("actor", &features, &model.actor, None);
+    let shape = g.int64("action_map_shape", vec![-1, NUM_WAYPOINTS as i64]);
+    let action_map = g.node("Reshape", &[contract::INPUT_ACTION_MAP, &shape], None, vec![]);
+    let one = g.float("one", &[], vec![1.0]);
+    let scale = g.float("mask_scale", &[], vec![-MASKED_LOGIT_OFFSET]);
+    let shifted = g.node("Sub", &[&action_map, &one], None, vec![]);
+    let offset = g.node("Mul", &[&shifted, &scale], None, vec![]);
+    g.node("Add", &[&logits, &offset], Some(contract::OUTPUT_ACTION_LOGITS), vec![]);
+    g.linear("critic", &features, &model.critic, Some(contract::OUTPUT_VALUE));
+    sa2_outputs(
+        &mut g,
+        &features,
+        &audio,
+        model.location_predictor.as_ref(),
+        model.classifier.as_ref(),
+        h,
+        num_classes,
+    );
+    model_proto(g, &dims.inputs(), &dims.outputs(), card)
+}
+
+/// [`export_waypoint_policy`] serialised to ONNX bytes.
+pub fn export_waypoint_policy_bytes(model: &AvWanNet, num_classes: usize, card: Option<&ModelCard>) -> Vec<u8> {
+    prost::Message::encode_to_vec(&export_waypoint_policy(model, num_classes, card))
 }

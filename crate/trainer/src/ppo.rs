@@ -5,11 +5,13 @@
 //! (`ppo.update_shards`) whose passes run in parallel and whose weighted gradients add up to the
 //! minibatch's.
 
+use crate::av_wan::{AvWanNet, WaypointPatches, WaypointShapes};
 use crate::config::TrainConfig;
 use crate::layers::{tensor2, tensor4};
-use crate::model::{AvNavNet, InputShapes, ObservationPatches};
+use crate::model::{AvNavNet, InputShapes, ObservationPatches, PolicyForward};
 use crate::optim::Adam;
-use crate::sa2;
+use crate::sa2::{self, AudioClassifier, LocationPredictor};
+use burn::module::Module;
 use burn::tensor::activation::log_softmax;
 use burn::tensor::{Device, Int, Tensor, TensorData};
 use rayon::prelude::*;
@@ -39,6 +41,19 @@ pub struct RolloutStorage {
     /// Recurrent state before step 0 (unmasked), `[N, H]`.
     pub h0: Vec<f32>,
     pub returns: Vec<f32>,
+    /// AV-WaN's observations (empty for AV-Nav, whose `depth` is then the one image input).
+    pub maps: Option<MapRollout>,
+}
+
+/// AV-WaN's map observations of a rollout, step-major as the rest of [`RolloutStorage`].
+pub struct MapRollout {
+    pub shapes: WaypointShapes,
+    /// `[T·N, S, S, 2]`.
+    pub geometric_maps: Vec<f32>,
+    /// `[T·N, 20, 20, 1]`.
+    pub acoustic_maps: Vec<f32>,
+    /// `[T·N, 81]`: the waypoints the step could choose.
+    pub action_maps: Vec<f32>,
 }
 
 impl RolloutStorage {
@@ -61,6 +76,27 @@ impl RolloutStorage {
             location_targets: vec![0.0; n * 3],
             h0: vec![0.0; envs * hidden_size],
             returns: vec![0.0; n],
+            maps: None,
+        }
+    }
+
+    /// AV-WaN's rollout: the spectrograms here, no depth, and the maps in [`Self::maps`].
+    pub fn with_maps(steps: usize, envs: usize, shapes: WaypointShapes, hidden_size: usize) -> Self {
+        let n = steps * envs;
+        let primitive = InputShapes {
+            depth_height: 0,
+            depth_width: 0,
+            spectrogram_freq_bins: shapes.spectrogram_freq_bins,
+            spectrogram_frames: shapes.spectrogram_frames,
+        };
+        RolloutStorage {
+            maps: Some(MapRollout {
+                shapes,
+                geometric_maps: vec![0.0; n * shapes.geometric_map_len()],
+                acoustic_maps: vec![0.0; n * shapes.acoustic_map_len()],
+                action_maps: vec![0.0; n * shapes.action_map_len()],
+            }),
+            ..Self::new(steps, envs, primitive, hidden_size)
         }
     }
 
@@ -161,12 +197,106 @@ fn gather_envs(data: &[f32], per_sample: usize, steps: usize, envs: usize, pick:
     out
 }
 
+/// What PPO needs of a recurrent actor-critic: its observations' patches from a rollout, a
+/// forward pass over whole env sequences, and its SA² heads. AV-Nav and AV-WaN share every loss,
+/// the sharding and the optimiser step through it.
+pub trait PpoPolicy: Module + Sync {
+    /// The observations of a minibatch as the encoders' first-convolution patches.
+    type Patches: Clone + Send + Sync;
+    /// The patches of envs `pick` of `storage`, step-major (`t · |pick| + k`).
+    fn rollout_patches(&self, storage: &RolloutStorage, pick: &[usize], device: &Device) -> Self::Patches;
+    /// [`AvNavNet::evaluate_sequence`] and its AV-WaN counterpart.
+    fn forward_sequence(
+        &self,
+        patches: Self::Patches,
+        h0: Tensor<2>,
+        masks: Tensor<2>,
+        steps: usize,
+        envs: usize,
+    ) -> PolicyForward;
+    fn classifier(&self) -> Option<&AudioClassifier>;
+    fn location_predictor(&self) -> Option<&LocationPredictor>;
+}
+
+impl PpoPolicy for AvNavNet {
+    type Patches = ObservationPatches;
+    fn rollout_patches(&self, s: &RolloutStorage, pick: &[usize], device: &Device) -> ObservationPatches {
+        let (t, n) = (s.steps, s.envs);
+        let b = t * pick.len();
+        let sh = s.shapes;
+        let g = |data: &[f32], per: usize| gather_envs(data, per, t, n, pick);
+        self.observation_patches(
+            tensor4(g(&s.depth, sh.depth_len()), [b, sh.depth_height, sh.depth_width, 1], device),
+            tensor4(
+                g(&s.spectrogram, sh.spectrogram_len()),
+                [b, sh.spectrogram_freq_bins, sh.spectrogram_frames, 2],
+                device,
+            ),
+        )
+    }
+    fn forward_sequence(
+        &self,
+        patches: ObservationPatches,
+        h0: Tensor<2>,
+        masks: Tensor<2>,
+        steps: usize,
+        envs: usize,
+    ) -> PolicyForward {
+        self.evaluate_sequence(patches, h0, masks, steps, envs)
+    }
+    fn classifier(&self) -> Option<&AudioClassifier> {
+        self.classifier.as_ref()
+    }
+    fn location_predictor(&self) -> Option<&LocationPredictor> {
+        self.location_predictor.as_ref()
+    }
+}
+
+impl PpoPolicy for AvWanNet {
+    type Patches = WaypointPatches;
+    /// Panics if `s` holds no maps (a rollout not made by [`RolloutStorage::with_maps`]): a bug.
+    fn rollout_patches(&self, s: &RolloutStorage, pick: &[usize], device: &Device) -> WaypointPatches {
+        let (t, n) = (s.steps, s.envs);
+        let b = t * pick.len();
+        let maps = s.maps.as_ref().expect("an AV-WaN rollout holds maps");
+        let sh = maps.shapes;
+        let g = |data: &[f32], per: usize| gather_envs(data, per, t, n, pick);
+        let (gs, a) = (sh.geometric_map_side, sh.acoustic_map_side);
+        self.observation_patches(
+            tensor4(
+                g(&s.spectrogram, sh.spectrogram_len()),
+                [b, sh.spectrogram_freq_bins, sh.spectrogram_frames, 2],
+                device,
+            ),
+            tensor4(g(&maps.geometric_maps, sh.geometric_map_len()), [b, gs, gs, 2], device),
+            tensor4(g(&maps.acoustic_maps, sh.acoustic_map_len()), [b, a, a, 1], device),
+            tensor2(g(&maps.action_maps, sh.action_map_len()), [b, sh.action_map_len()], device),
+        )
+    }
+    fn forward_sequence(
+        &self,
+        patches: WaypointPatches,
+        h0: Tensor<2>,
+        masks: Tensor<2>,
+        steps: usize,
+        envs: usize,
+    ) -> PolicyForward {
+        self.evaluate_sequence(patches, h0, masks, steps, envs)
+    }
+    fn classifier(&self) -> Option<&AudioClassifier> {
+        self.classifier.as_ref()
+    }
+    fn location_predictor(&self) -> Option<&LocationPredictor> {
+        self.location_predictor.as_ref()
+    }
+}
+
 /// Tensors of one minibatch (a subset of the envs, whole sequences).
-struct MiniBatch {
+struct MiniBatch<P> {
     envs: usize,
     /// The observations as the encoders' first-convolution patches (weight-independent, so one
     /// minibatch's serve every epoch).
-    patches: ObservationPatches,
+    patches: P,
     h0: Tensor<2>,
     masks: Tensor<2>,
     actions: Tensor<2, Int>,
@@ -178,17 +308,16 @@ struct MiniBatch {
     location_targets: Tensor<2>,
 }
 
-fn minibatch(
-    model: &AvNavNet,
+fn minibatch<M: PpoPolicy>(
+    model: &M,
     s: &RolloutStorage,
     advantages: &[f32],
     pick: &[usize],
     num_classes: usize,
     device: &Device,
-) -> MiniBatch {
+) -> MiniBatch<M::Patches> {
     let (t, n) = (s.steps, s.envs);
     let b = t * pick.len();
-    let sh = s.shapes;
     let g = |data: &[f32], per: usize| gather_envs(data, per, t, n, pick);
     let mut h0 = Vec::with_capacity(pick.len() * s.hidden_size);
     for &e in pick {
@@ -211,14 +340,7 @@ fn minibatch(
     });
     MiniBatch {
         envs: pick.len(),
-        patches: model.observation_patches(
-            tensor4(g(&s.depth, sh.depth_len()), [b, sh.depth_height, sh.depth_width, 1], device),
-            tensor4(
-                g(&s.spectrogram, sh.spectrogram_len()),
-                [b, sh.spectrogram_freq_bins, sh.spectrogram_frames, 2],
-                device,
-            ),
-        ),
+        patches: model.rollout_patches(s, pick, device),
         h0: tensor2(h0, [pick.len(), s.hidden_size], device),
         masks: tensor2(g(&s.masks, 1), [b, 1], device),
         actions: Tensor::from_data(TensorData::new(actions, [b, 1]), device),
@@ -238,15 +360,15 @@ fn scalar(t: &Tensor<1>) -> f32 {
 /// One PPO update (`ppo_epoch` × `num_mini_batch` Adam steps) on a filled rollout whose returns
 /// are computed. `update` is the 0-based update index (for the schedules). `rng` permutes the
 /// envs into minibatches when there is more than one.
-pub fn ppo_update(
-    mut model: AvNavNet,
+pub fn ppo_update<M: PpoPolicy>(
+    mut model: M,
     adam: &mut Adam,
     storage: &RolloutStorage,
     config: &TrainConfig,
     update: u64,
     rng: &mut Pcg32,
     device: &Device,
-) -> (AvNavNet, UpdateStats, UpdateTimes) {
+) -> (M, UpdateStats, UpdateTimes) {
     let mut times = UpdateTimes::default();
     let clock = std::time::Instant::now();
     let (lr, clip) = schedules(config, update);
@@ -258,7 +380,7 @@ pub fn ppo_update(
     let m = p.num_mini_batch;
     let per_batch = storage.envs / m;
     let mut stats = UpdateStats { lr, clip_param: clip, grl_lambda: grl, ..UpdateStats::default() };
-    let shards_of = |model: &AvNavNet, envs: &[usize]| -> Vec<MiniBatch> {
+    let shards_of = |model: &M, envs: &[usize]| -> Vec<MiniBatch<M::Patches>> {
         shard_envs(envs, p.update_shards)
             .into_iter()
             .map(|pick| minibatch(model, storage, &advantages, pick, num_classes, device))
@@ -381,12 +503,12 @@ struct ShardPass {
 /// Forward, losses and backward of one shard. Every loss is the shard's mean weighted by its
 /// share of the minibatch's samples (the classifier's by its share of samples with a class), so
 /// the shards' losses — and gradients — add up to the whole minibatch's. One shard has weight 1.
-fn shard_pass(model: &AvNavNet, mb: &MiniBatch, batch: &Batch, config: &TrainConfig) -> ShardPass {
+fn shard_pass<M: PpoPolicy>(model: &M, mb: &MiniBatch<M::Patches>, batch: &Batch, config: &TrainConfig) -> ShardPass {
     let clock = std::time::Instant::now();
     let p = &config.ppo;
     let clip = batch.clip;
     let share = mb.envs as f32 / batch.envs as f32;
-    let fwd = model.evaluate_sequence(mb.patches.clone(), mb.h0.clone(), mb.masks.clone(), batch.steps, mb.envs);
+    let fwd = model.forward_sequence(mb.patches.clone(), mb.h0.clone(), mb.masks.clone(), batch.steps, mb.envs);
     let log_p = log_softmax(fwd.logits, 1);
     let action_log_p = log_p.clone().gather(1, mb.actions.clone());
     let entropy = (log_p.clone().exp() * log_p).sum_dim(1).mean().neg().mul_scalar(share);
@@ -407,7 +529,7 @@ fn shard_pass(model: &AvNavNet, mb: &MiniBatch, batch: &Batch, config: &TrainCon
     let mut total = value_loss.clone().mul_scalar(p.value_loss_coef) + action_loss.clone()
         - entropy.clone().mul_scalar(p.entropy_coef);
     let (mut classifier_loss, mut location_loss) = (0.0, 0.0);
-    if let (Some(classifier), true) = (&model.classifier, config.sa2.classifier) {
+    if let (Some(classifier), true) = (model.classifier(), config.sa2.classifier) {
         if let Some((one_hot, valid)) = &mb.class_one_hot {
             let logits = classifier.forward(sa2::gradient_reversal(fwd.audio_embedding.clone(), batch.grl));
             let loss =
@@ -417,7 +539,7 @@ fn shard_pass(model: &AvNavNet, mb: &MiniBatch, batch: &Batch, config: &TrainCon
             total = total + loss.mul_scalar(config.sa2.classifier_loss_weight);
         }
     }
-    if let (Some(predictor), true) = (&model.location_predictor, config.sa2.location_predictor) {
+    if let (Some(predictor), true) = (model.location_predictor(), config.sa2.location_predictor) {
         let loss =
             sa2::location_loss(predictor.forward(fwd.features.clone()), mb.location_targets.clone()).mul_scalar(share);
         location_loss = scalar(&loss);

@@ -3,7 +3,9 @@
 //! (schema: [`sasavan_policy::ModelIndex`], shared with the viewer and the results collector);
 //! and choosing which checkpoint of a run to publish ([`select_checkpoint`]).
 
+use crate::av_wan::build_av_wan;
 use crate::checkpoint::{apply_parameters, write_atomic, Checkpoint};
+use crate::config::Backbone;
 use crate::data;
 use crate::error::TrainError;
 use crate::model::build_model;
@@ -164,17 +166,26 @@ pub fn export_checkpoint(checkpoint: &Path, out: &Path, notes: &str) -> Result<(
     let file = checkpoint.display().to_string();
     let ckpt = Checkpoint::load(checkpoint)?;
     let cfg = &ckpt.header.config;
-    let model = apply_parameters(build_model(cfg, &Device::flex())?, &ckpt.parameters, &file)?;
     // best.ckpt / latest.ckpt sit in the run folder, periodic ones in <run>/checkpoints/.
     let parent = checkpoint.parent().unwrap_or(Path::new("."));
     let run_dir = if parent.file_name().is_some_and(|n| n == "checkpoints") { parent.parent() } else { Some(parent) };
     let mut card = card_for_checkpoint(&ckpt, run_dir, notes)?;
-    card.parameters = model.num_params() as u64;
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)
             .map_err(|e| TrainError::Io { file: dir.display().to_string(), reason: e.to_string() })?;
     }
-    let proto = crate::onnx_export::export_policy(&model, cfg.model.num_classes, Some(&card));
+    let proto = match cfg.model.backbone {
+        Backbone::AvNav => {
+            let model = apply_parameters(build_model(cfg, &Device::flex())?, &ckpt.parameters, &file)?;
+            card.parameters = model.num_params() as u64;
+            crate::onnx_export::export_policy(&model, cfg.model.num_classes, Some(&card))
+        }
+        Backbone::AvWan => {
+            let model = apply_parameters(build_av_wan(cfg, &Device::flex())?, &ckpt.parameters, &file)?;
+            card.parameters = model.num_params() as u64;
+            crate::onnx_export::export_waypoint_policy(&model, cfg.model.num_classes, Some(&card))
+        }
+    };
     // The card next to the file names the graph it describes, as the embedded one does.
     card.graph_sha256 = proto.graph.as_ref().map(sasavan_policy::integrity::graph_sha256);
     let bytes = prost::Message::encode_to_vec(&proto);

@@ -40,6 +40,14 @@ pub struct RolloutDiagnostics {
     /// STOPs sampled, and how many of them on the goal (successes).
     pub stops: u32,
     pub stops_on_goal: u32,
+    /// AV-WaN: the primitive env steps the rollout's waypoints took (its decisions are the
+    /// record's steps). Left out for AV-Nav, where every step is one primitive step.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub primitive_steps: u32,
+}
+
+fn is_zero(v: &u32) -> bool {
+    *v == 0
 }
 
 /// One line of `metrics.jsonl`.

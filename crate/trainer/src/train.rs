@@ -8,8 +8,12 @@
 //! every env back into exactly the state it had (the env is a deterministic function of its
 //! seed and its inputs).
 
+mod waypoint;
+
+pub use waypoint::WaypointTrainer;
+
 use crate::checkpoint::{apply_parameters, Checkpoint, CheckpointHeader, EnvReplay, TrainProgress, FORMAT_VERSION};
-use crate::config::{ConfigError, TrainConfig};
+use crate::config::{Backbone, ConfigError, TrainConfig};
 use crate::data::{self, Dataset};
 use crate::error::{io_err, TrainError};
 use crate::eval::{self, BurnPolicy, EvalOptions, EvalReport};
@@ -439,6 +443,66 @@ impl Trainer {
     }
 }
 
+/// What [`run_training`] drives: AV-Nav's [`Trainer`] or AV-WaN's [`WaypointTrainer`]. The
+/// loop (validation, best and periodic checkpoints, early stopping, the run log) is one.
+pub trait Learner {
+    fn config(&self) -> &TrainConfig;
+    fn progress(&self) -> &TrainProgress;
+    fn progress_mut(&mut self) -> &mut TrainProgress;
+    /// The last rollout's diagnostics.
+    fn diagnostics(&self) -> RolloutDiagnostics;
+    /// Rollout + update, with timings.
+    fn train_one_update(&mut self) -> Result<(UpdateStats, PhaseTimes), TrainError>;
+    /// The validation subset's report (`None` without validation data).
+    fn validate(&self) -> Result<Option<EvalReport>, TrainError>;
+    fn checkpoint(&self) -> Checkpoint;
+    /// Means over the metric window, and its episode count.
+    fn window_metrics(&self) -> (EpisodeMetrics, u32);
+}
+
+impl Learner for Trainer {
+    fn config(&self) -> &TrainConfig {
+        &self.config
+    }
+    fn progress(&self) -> &TrainProgress {
+        &self.progress
+    }
+    fn progress_mut(&mut self) -> &mut TrainProgress {
+        &mut self.progress
+    }
+    fn diagnostics(&self) -> RolloutDiagnostics {
+        self.diagnostics
+    }
+    fn train_one_update(&mut self) -> Result<(UpdateStats, PhaseTimes), TrainError> {
+        Trainer::train_one_update(self)
+    }
+    fn validate(&self) -> Result<Option<EvalReport>, TrainError> {
+        Trainer::validate(self)
+    }
+    fn checkpoint(&self) -> Checkpoint {
+        Trainer::checkpoint(self)
+    }
+    fn window_metrics(&self) -> (EpisodeMetrics, u32) {
+        Trainer::window_metrics(self)
+    }
+}
+
+/// A new run of `config`'s backbone.
+pub fn new_learner(config: TrainConfig) -> Result<Box<dyn Learner>, TrainError> {
+    Ok(match config.model.backbone {
+        Backbone::AvNav => Box::new(Trainer::new(config)?),
+        Backbone::AvWan => Box::new(WaypointTrainer::new(config)?),
+    })
+}
+
+/// A run continued from `checkpoint`, of the backbone its config names.
+pub fn resume_learner(checkpoint: Checkpoint, file: &str) -> Result<Box<dyn Learner>, TrainError> {
+    Ok(match checkpoint.header.config.model.backbone {
+        Backbone::AvNav => Box::new(Trainer::resume(checkpoint, file)?),
+        Backbone::AvWan => Box::new(WaypointTrainer::resume(checkpoint, file)?),
+    })
+}
+
 /// The first loss (or the gradient norm) of an update that is NaN or infinite: the weights it
 /// produced are then garbage, and no checkpoint may be written from them.
 pub fn first_non_finite(s: &UpdateStats) -> Option<(&'static str, f32)> {
@@ -513,18 +577,18 @@ pub fn run_training(config: Option<TrainConfig>, options: &TrainOptions) -> Resu
     let mut trainer = if options.resume {
         let ckpt = Checkpoint::load(&latest)?;
         truncate_metrics(&metrics_path, ckpt.header.progress.updates)?;
-        Trainer::resume(ckpt, &latest.display().to_string())?
+        resume_learner(ckpt, &latest.display().to_string())?
     } else {
         let config = config.ok_or_else(|| TrainError::Resume {
             file: latest.display().to_string(),
             reason: "no config given and not resuming".into(),
         })?;
         let _ = std::fs::remove_file(&metrics_path);
-        let t = Trainer::new(config)?;
-        crate::checkpoint::write_atomic(&out.join("config.toml"), t.config.to_toml().as_bytes())?;
+        let t = new_learner(config)?;
+        crate::checkpoint::write_atomic(&out.join("config.toml"), t.config().to_toml().as_bytes())?;
         t
     };
-    let cfg = trainer.config.clone();
+    let cfg = trainer.config().clone();
     let total_updates = cfg.run.num_updates;
     let stop_at = options.stop_after_updates.map_or(total_updates, |s| s.min(total_updates));
     let steps_per_update = cfg.steps_per_update();
@@ -538,15 +602,15 @@ pub fn run_training(config: Option<TrainConfig>, options: &TrainOptions) -> Resu
             .progress_chars("=> "),
     );
     bar.set_prefix(cfg.run.name.clone());
-    bar.set_position(trainer.progress.env_steps);
+    bar.set_position(trainer.progress().env_steps);
     let session_start = Instant::now();
-    let wall_before = trainer.progress.wall_clock_s;
+    let wall_before = trainer.progress().wall_clock_s;
     let ckpt_dir = out.join("checkpoints");
     let mut stopped_early = false;
-    while trainer.progress.updates < stop_at {
+    while trainer.progress().updates < stop_at {
         let update_start = Instant::now();
         let (losses, times) = trainer.train_one_update()?;
-        let u = trainer.progress.updates;
+        let u = trainer.progress().updates;
         if let Some((what, value)) = first_non_finite(&losses) {
             return Err(TrainError::NotFinite { update: u, what, value, latest: latest.display().to_string() });
         }
@@ -555,30 +619,30 @@ pub fn run_training(config: Option<TrainConfig>, options: &TrainOptions) -> Resu
             if let Some(report) = trainer.validate()? {
                 val = Some(report.mean);
                 let to_beat =
-                    trainer.progress.best_val_spl.map(|s| (s, trainer.progress.best_val_softspl.unwrap_or(0.0)));
+                    trainer.progress().best_val_spl.map(|s| (s, trainer.progress().best_val_softspl.unwrap_or(0.0)));
                 if crate::publish::better_validation(&report.mean, to_beat) {
-                    trainer.progress.best_val_spl = Some(report.mean.spl);
-                    trainer.progress.best_val_softspl = Some(report.mean.softspl);
-                    trainer.progress.best_update = Some(u);
-                    trainer.progress.wall_clock_s = wall_before + session_start.elapsed().as_secs_f64();
+                    trainer.progress_mut().best_val_spl = Some(report.mean.spl);
+                    trainer.progress_mut().best_val_softspl = Some(report.mean.softspl);
+                    trainer.progress_mut().best_update = Some(u);
+                    trainer.progress_mut().wall_clock_s = wall_before + session_start.elapsed().as_secs_f64();
                     trainer.checkpoint().save(&best)?;
                 }
             }
         }
-        trainer.progress.wall_clock_s = wall_before + session_start.elapsed().as_secs_f64();
+        trainer.progress_mut().wall_clock_s = wall_before + session_start.elapsed().as_secs_f64();
         let (train, window) = trainer.window_metrics();
         let record = UpdateRecord {
             update: u,
-            env_steps: trainer.progress.env_steps,
-            episodes: trainer.progress.episodes,
-            wall_clock_s: trainer.progress.wall_clock_s,
+            env_steps: trainer.progress().env_steps,
+            episodes: trainer.progress().episodes,
+            wall_clock_s: trainer.progress().wall_clock_s,
             steps_per_s: steps_per_update as f64 / update_start.elapsed().as_secs_f64().max(1e-9),
             train,
             train_window: window,
             losses,
             times,
             val,
-            diagnostics: trainer.diagnostics,
+            diagnostics: trainer.diagnostics(),
         };
         append_record(&metrics_path, &record)?;
         let periodic = cfg.run.checkpoint_interval > 0 && u % cfg.run.checkpoint_interval == 0;
@@ -594,19 +658,19 @@ pub fn run_training(config: Option<TrainConfig>, options: &TrainOptions) -> Resu
                 let _ = crate::plot::learning_curve(&records, &out.join("learning_curve.png"));
             }
         }
-        if plateaued(&cfg.run, trainer.progress.best_update, u) {
+        if plateaued(&cfg.run, trainer.progress().best_update, u) {
             let ckpt = trainer.checkpoint();
             ckpt.save(&latest)?;
             bar.println(format!(
                 "{}: stopped at update {u}: {} validations in a row without a better validation SPL than update {}",
                 cfg.run.name,
                 cfg.run.early_stop_validations,
-                trainer.progress.best_update.unwrap_or(0)
+                trainer.progress().best_update.unwrap_or(0)
             ));
             stopped_early = true;
             break;
         }
-        bar.set_position(trainer.progress.env_steps);
+        bar.set_position(trainer.progress().env_steps);
         bar.set_message(format!(
             "{:.0} steps/s SR {:.2} SPL {:.2}{}",
             record.steps_per_s,
@@ -616,18 +680,18 @@ pub fn run_training(config: Option<TrainConfig>, options: &TrainOptions) -> Resu
         ));
     }
     bar.finish_and_clear();
-    if options.export_at_end && (trainer.progress.updates == total_updates || stopped_early) {
+    if options.export_at_end && (trainer.progress().updates == total_updates || stopped_early) {
         let source = if best.exists() { &best } else { &latest };
         crate::publish::export_checkpoint(source, &out.join("policy.onnx"), "")?;
     }
     let (final_train, _) = trainer.window_metrics();
     Ok(TrainSummary {
-        updates: trainer.progress.updates,
-        env_steps: trainer.progress.env_steps,
-        wall_clock_s: trainer.progress.wall_clock_s,
+        updates: trainer.progress().updates,
+        env_steps: trainer.progress().env_steps,
+        wall_clock_s: trainer.progress().wall_clock_s,
         final_train,
-        best_val_spl: trainer.progress.best_val_spl,
-        best_update: trainer.progress.best_update,
+        best_val_spl: trainer.progress().best_val_spl,
+        best_update: trainer.progress().best_update,
         out_dir: out.clone(),
     })
 }

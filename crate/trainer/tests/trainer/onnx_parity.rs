@@ -135,6 +135,7 @@ fn exported_plain_av_nav_exports_zero_heads_and_matches() {
         depth_cnn: DepthCnn::Reference,
         encoder_spectral_norm: true,
         num_classes: 7,
+        ..ModelConfig::paper()
     };
     let model = AvNavNet::new(&config, shapes(40), false, false, 5, &device).unwrap();
     let mut model = perturbed(model, 2);
@@ -174,4 +175,92 @@ fn burn_policy_wrapper_and_model_card_metadata_survive_export() {
     let mut policy = BurnPolicy::new(&model);
     let out = policy.step(1, &vec![0.5; 64 * 64], &vec![0.0; 65 * 26 * 2], &vec![0.0; 128]).unwrap();
     assert_eq!((out.logits.len(), out.state.len(), out.location.len()), (4, 128, 3));
+}
+
+/// AV-WaN's export (spec §4.1, `WaypointPolicyDims`): on random maps, spectrograms, states and
+/// action maps with ruled-out waypoints, and along a 10-step rollout with the state fed back, tract
+/// computes what burn computes (masked logits included) within 1e-4.
+#[test]
+fn exported_av_wan_policy_matches_burn_on_random_inputs_and_a_rollout() {
+    use sasavan_policy::WaypointPolicyRunner;
+    use sasavan_trainer::av_wan::{AvWanNet, WaypointShapes, NUM_WAYPOINTS};
+    use sasavan_trainer::onnx_export::export_waypoint_policy_bytes;
+    let device = Device::flex();
+    let shapes = WaypointShapes {
+        geometric_map_side: 200,
+        acoustic_map_side: 20,
+        spectrogram_freq_bins: 65,
+        spectrogram_frames: 26,
+    };
+    let config = ModelConfig { num_classes: 11, encoder_style: EncoderStyle::Sa2, ..ModelConfig::av_wan_cpu() };
+    let mut model = perturbed_wan(AvWanNet::new(&config, shapes, true, true, 13, &device).unwrap(), 5);
+    model.audio_encoder.spectral_norm = true;
+    if let Some(c) = model.classifier.as_mut() {
+        c.spectral_norm = true;
+    }
+    let bytes = export_waypoint_policy_bytes(&model, 11, None);
+    let mut runner = WaypointPolicyRunner::from_bytes(&bytes, "wan.onnx").expect("the export satisfies the contract");
+    assert!(PolicyRunner::from_bytes(&bytes, "wan.onnx").is_err(), "an AV-WaN file is not an AV-Nav policy");
+    let (batch, h) = (3, model.hidden_size());
+    let mut rng = Pcg32::new(21, 0);
+    let mut burn_state = vec![0.0; batch * h];
+    let mut onnx_state = runner.initial_state(batch);
+    let mut worst = 0.0f32;
+    for step in 0..10 {
+        let spec = random(&mut rng, batch * shapes.spectrogram_len(), 4.0);
+        let gm: Vec<f32> =
+            random(&mut rng, batch * shapes.geometric_map_len(), 1.0).iter().map(|x| x.round()).collect();
+        let am = random(&mut rng, batch * shapes.acoustic_map_len(), 0.1);
+        let action_map: Vec<f32> =
+            random(&mut rng, batch * NUM_WAYPOINTS, 1.0).iter().map(|&x| if x < 0.2 { 0.0 } else { 1.0 }).collect();
+        if step == 0 {
+            burn_state = random(&mut rng, batch * h, 2.0).iter().map(|x| x - 1.0).collect();
+            onnx_state = burn_state.clone();
+        }
+        let t4 = |v: &[f32], s: [usize; 4]| tensor4(v.to_vec(), s, &device);
+        let out = model.step(
+            t4(&spec, [batch, 65, 26, 2]),
+            t4(&gm, [batch, 200, 200, 2]),
+            t4(&am, [batch, 20, 20, 1]),
+            tensor2(action_map.clone(), [batch, NUM_WAYPOINTS], &device),
+            tensor2(burn_state.clone(), [batch, h], &device),
+            tensor2(vec![1.0; batch], [batch, 1], &device),
+        );
+        let location = to_vec(model.location_predictor.as_ref().unwrap().forward(out.features.clone()));
+        let classes = to_vec(model.classifier.as_ref().unwrap().forward(out.audio_embedding.clone()));
+        let (logits, value, state) = (to_vec(out.logits), to_vec(out.value), to_vec(out.features));
+        let o = runner.step(&spec, &gm, &am, &action_map, &onnx_state).expect("tract runs the policy");
+        assert_eq!(o.action_logits.len(), batch * NUM_WAYPOINTS);
+        assert_eq!(o.logits_of(1).len(), NUM_WAYPOINTS);
+        // Masked waypoints: both sides give the same (huge negative) logit.
+        for (i, &m) in action_map.iter().enumerate() {
+            if m == 0.0 {
+                assert!(o.action_logits[i] < -1e8 && logits[i] < -1e8, "waypoint {i} not masked");
+            }
+        }
+        for (name, x, y) in [
+            ("action_logits", &logits, &o.action_logits),
+            ("value", &value, &o.value),
+            ("gru_state_out", &state, &o.gru_state),
+            ("location", &location, &o.location),
+            ("class_logits", &classes, &o.class_logits),
+        ] {
+            let d = max_diff(x, y);
+            assert!(d <= TOLERANCE, "step {step}: {name}: max abs diff {d}");
+            worst = worst.max(d);
+        }
+        burn_state = state;
+        onnx_state = o.gru_state;
+    }
+    println!("av_wan cpu preset: max abs diff {worst:e}");
+}
+
+fn perturbed_wan(model: sasavan_trainer::av_wan::AvWanNet, seed: u64) -> sasavan_trainer::av_wan::AvWanNet {
+    let mut rng = Pcg32::new(seed, 99);
+    map_parameters(model, |_, _, mut v| {
+        for x in &mut v {
+            *x += (rng.next_f32() - 0.5) * 0.1;
+        }
+        Some(v)
+    })
 }

@@ -1,0 +1,430 @@
+//! The AV-WaN actor-critic (spec §4.1): an audio CNN on the spectrogram, a CNN on the
+//! egocentric geometric map `gm` and one on the acoustic map `am`, concatenated
+//! `[audio, gm, am]` into the single-layer GRU ([`FusedGru`]), whose output feeds a masked actor
+//! over the 81 waypoints and a critic, plus the optional SA² heads ([`crate::sa2`]: the
+//! classifier behind the GRL on the audio embedding, the location predictor on the GRU output,
+//! as on AV-Nav, spec §6.1). Depth is not encoded: it only feeds the maps (in the simulator).
+//!
+//! The actor is CategoricalNetWithMask: `softmax(logits) ⊙ action_map`, renormalised. That is a
+//! softmax over the free waypoints alone, so the network returns its logits with
+//! [`MASKED_LOGIT_OFFSET`] added where the action map is 0 ([`masked_logits`]): sampling, the
+//! log-probabilities and the entropy then see exactly the renormalised distribution, and the
+//! exported graph computes the same three operations.
+
+use crate::config::{Backbone, ConfigError, EncoderStyle, ModelConfig, TrainConfig};
+use crate::geometry::{audio_convs, geometric_map_convs, ConvGeometry, ACOUSTIC_MAP_CONVS};
+use crate::layers::{new_linear, LinearInit};
+use crate::model::{split_steps, ConvEncoder, FusedGru, Patches, PolicyForward, ShapeError};
+use crate::sa2::{AudioClassifier, LocationPredictor};
+use burn::module::Module;
+use burn::nn::Linear;
+use burn::tensor::{Device, Tensor};
+use sasavan_sim::audio::spectrogram::SpectrogramShape;
+use sasavan_sim::maps::MapConfig;
+use sasavan_sim::rng::Pcg32;
+use sasavan_sim::scene_gen::Family;
+use sasavan_sim::waypoint::{WAYPOINT_COUNT, WAYPOINT_SIDE};
+
+/// The actor's outputs: one per waypoint of the 9 × 9 lattice.
+pub const NUM_WAYPOINTS: usize = WAYPOINT_COUNT as usize;
+/// Added to the logit of a waypoint the action map rules out: its probability is then exactly 0
+/// in f32 (and its `p · log p` term of the entropy 0, not NaN as with −∞).
+pub const MASKED_LOGIT_OFFSET: f32 = -1e9;
+/// Geometric-map channels (obstacle, explored).
+pub const GEOMETRIC_MAP_CHANNELS: usize = 2;
+
+/// Input sizes of the AV-WaN network.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct WaypointShapes {
+    /// Side of the egocentric geometric map `gm` (S × S × 2).
+    pub geometric_map_side: usize,
+    /// Side of the egocentric acoustic map `am` (20 × 20 × 1).
+    pub acoustic_map_side: usize,
+    pub spectrogram_freq_bins: usize,
+    pub spectrogram_frames: usize,
+}
+
+impl WaypointShapes {
+    pub fn geometric_map_len(&self) -> usize {
+        self.geometric_map_side * self.geometric_map_side * GEOMETRIC_MAP_CHANNELS
+    }
+    pub fn acoustic_map_len(&self) -> usize {
+        self.acoustic_map_side * self.acoustic_map_side
+    }
+    pub fn spectrogram_len(&self) -> usize {
+        self.spectrogram_freq_bins * self.spectrogram_frames * 2
+    }
+    /// The action map `[9, 9, 1]`.
+    pub fn action_map_len(&self) -> usize {
+        NUM_WAYPOINTS
+    }
+}
+
+/// The maps of a config's family (spec §4.2: apartment 200 × 200 gm, house 400 × 400).
+pub fn map_config(config: &TrainConfig) -> Result<MapConfig, ConfigError> {
+    let family: Family = config.data.family.parse().map_err(|e: sasavan_sim::scene_gen::ParseNameError| {
+        ConfigError::Invalid { file: "(config)".into(), field: "data.family", reason: e.to_string() }
+    })?;
+    Ok(MapConfig::for_family(family))
+}
+
+/// The network's input sizes for a config: its family's maps and the 16 kHz spectrogram.
+pub fn waypoint_shapes(config: &TrainConfig) -> Result<WaypointShapes, ConfigError> {
+    let maps = map_config(config)?;
+    let s = SpectrogramShape::binaural_one_second(16_000);
+    Ok(WaypointShapes {
+        geometric_map_side: maps.egocentric_cells as usize,
+        acoustic_map_side: maps.acoustic_egocentric_cells as usize,
+        spectrogram_freq_bins: s.freq_bins,
+        spectrogram_frames: s.frames,
+    })
+}
+
+/// A fresh AV-WaN network for `config` (whose `model.backbone` is `av_wan`), on `device`: the
+/// AV-WaN counterpart of [`crate::model::build_model`].
+pub fn build_av_wan(config: &TrainConfig, device: &Device) -> Result<AvWanNet, ConfigError> {
+    let invalid = |field: &'static str, reason: String| ConfigError::Invalid { file: "(config)".into(), field, reason };
+    if config.model.backbone != Backbone::AvWan {
+        return Err(invalid("model.backbone", "an AV-WaN network needs backbone = \"av_wan\"".into()));
+    }
+    let mut model = AvWanNet::new(
+        &config.model,
+        waypoint_shapes(config)?,
+        config.sa2.classifier,
+        config.sa2.location_predictor,
+        config.run.seed,
+        device,
+    )
+    .map_err(|e| {
+        let field = match e {
+            ShapeError::NoClasses => "model.num_classes",
+            ShapeError::InputTooSmall { .. } => "data.family",
+        };
+        invalid(field, e.to_string())
+    })?;
+    if let Some(c) = model.classifier.as_mut() {
+        c.spectral_norm = config.sa2.classifier_spectral_norm;
+    }
+    // SA²'s map CNN is the upstream one (spec §4.1): spectral norm on the audio encoder only.
+    model.audio_encoder.spectral_norm = config.model.encoder_spectral_norm;
+    Ok(model)
+}
+
+/// `logits` `[B, 81]` with [`MASKED_LOGIT_OFFSET`] added where `action_map` `[B, 81]` is 0.
+pub fn masked_logits(logits: Tensor<2>, action_map: Tensor<2>) -> Tensor<2> {
+    logits + action_map.sub_scalar(1.0).mul_scalar(-MASKED_LOGIT_OFFSET)
+}
+
+/// The first-convolution patches of a batch of observations, for the three encoders, and the
+/// action maps `[B, 81]`.
+#[derive(Clone, Debug)]
+pub struct WaypointPatches {
+    pub spectrogram: Patches,
+    pub geometric_map: Patches,
+    pub acoustic_map: Patches,
+    pub action_map: Tensor<2>,
+}
+
+/// The AV-WaN network with optional SA² heads.
+#[derive(Module, Debug)]
+pub struct AvWanNet {
+    pub audio_encoder: ConvEncoder,
+    pub geometric_map_encoder: ConvEncoder,
+    pub acoustic_map_encoder: ConvEncoder,
+    pub gru: FusedGru,
+    /// `[H, 81]`, before the mask.
+    pub actor: Linear,
+    pub critic: Linear,
+    pub classifier: Option<AudioClassifier>,
+    pub location_predictor: Option<LocationPredictor>,
+    #[module(skip)]
+    pub shapes: WaypointShapes,
+}
+
+impl AvWanNet {
+    /// A freshly initialised network, fully determined by `seed`. The audio encoder has
+    /// `config.encoder_style` (SA²'s audio CNN on SA² runs); the map encoders are always the
+    /// upstream ones (ReLU after the Linear, none after conv3).
+    pub fn new(
+        config: &ModelConfig,
+        shapes: WaypointShapes,
+        with_classifier: bool,
+        with_location_predictor: bool,
+        seed: u64,
+        device: &Device,
+    ) -> Result<AvWanNet, ShapeError> {
+        if with_classifier && config.num_classes == 0 {
+            return Err(ShapeError::NoClasses);
+        }
+        let mut rng = Pcg32::new(seed, 0x1420);
+        let h = config.hidden_size;
+        let (sf, st) = (shapes.spectrogram_freq_bins, shapes.spectrogram_frames);
+        let audio_encoder = ConvEncoder::new(
+            &mut rng,
+            2,
+            (sf, st),
+            config.audio_channels,
+            audio_convs(sf, st),
+            h,
+            config.encoder_style,
+            device,
+        )
+        .ok_or(ShapeError::InputTooSmall { what: "spectrogram", h: sf, w: st })?;
+        let g = shapes.geometric_map_side;
+        let geometric_map_encoder = ConvEncoder::new(
+            &mut rng,
+            GEOMETRIC_MAP_CHANNELS,
+            (g, g),
+            config.map_channels,
+            geometric_map_convs(g),
+            h,
+            EncoderStyle::AvNav,
+            device,
+        )
+        .ok_or(ShapeError::InputTooSmall { what: "geometric map", h: g, w: g })?;
+        let a = shapes.acoustic_map_side;
+        let acoustic_map_encoder = ConvEncoder::new(
+            &mut rng,
+            1,
+            (a, a),
+            config.map_channels,
+            ACOUSTIC_MAP_CONVS,
+            h,
+            EncoderStyle::AvNav,
+            device,
+        )
+        .ok_or(ShapeError::InputTooSmall { what: "acoustic map", h: a, w: a })?;
+        let gru = FusedGru::new(&mut rng, 3 * h, h, device);
+        let actor = new_linear(&mut rng, h, NUM_WAYPOINTS, LinearInit::Orthogonal(0.01), device);
+        let critic = new_linear(&mut rng, h, 1, LinearInit::Orthogonal(1.0), device);
+        // The heads' streams are AV-Nav's: one place decides how a head is drawn from a seed.
+        let classifier =
+            with_classifier.then(|| AudioClassifier::new(&mut Pcg32::new(seed, 0x1418), h, config.num_classes, device));
+        let location_predictor =
+            with_location_predictor.then(|| LocationPredictor::new(&mut Pcg32::new(seed, 0x1419), h, device));
+        Ok(AvWanNet {
+            audio_encoder,
+            geometric_map_encoder,
+            acoustic_map_encoder,
+            gru,
+            actor,
+            critic,
+            classifier,
+            location_predictor,
+            shapes,
+        })
+    }
+
+    pub fn hidden_size(&self) -> usize {
+        self.gru.hidden_size
+    }
+
+    /// Parameters of the AV-WaN part alone (what spec §4.1's derived counts count).
+    pub fn av_wan_param_count(&self) -> usize {
+        self.audio_encoder.num_params()
+            + self.geometric_map_encoder.num_params()
+            + self.acoustic_map_encoder.num_params()
+            + self.gru.num_params()
+            + self.actor.num_params()
+            + self.critic.num_params()
+    }
+
+    /// The encoders' first-convolution patches: `spectrogram` `[B, F, T, 2]`, `gm` `[B, S, S, 2]`,
+    /// `am` `[B, 20, 20, 1]` (the observations' own layouts), and the action maps `[B, 81]`.
+    pub fn observation_patches(
+        &self,
+        spectrogram: Tensor<4>,
+        geometric_map: Tensor<4>,
+        acoustic_map: Tensor<4>,
+        action_map: Tensor<2>,
+    ) -> WaypointPatches {
+        WaypointPatches {
+            spectrogram: self.audio_encoder.input_patches(spectrogram),
+            geometric_map: self.geometric_map_encoder.input_patches(geometric_map),
+            acoustic_map: self.acoustic_map_encoder.input_patches(acoustic_map),
+            action_map,
+        }
+    }
+
+    /// The GRU input projection of the three encodings, concatenated `[audio, gm, am]` (the
+    /// reference's order, which the export follows).
+    fn gru_input(&self, audio: Tensor<2>, gm: Tensor<2>, am: Tensor<2>) -> Tensor<2> {
+        self.gru.input.forward(Tensor::cat(vec![audio, gm, am], 1))
+    }
+
+    fn heads(&self, features: Tensor<2>, audio_embedding: Tensor<2>, action_map: Tensor<2>) -> PolicyForward {
+        PolicyForward {
+            logits: masked_logits(self.actor.forward(features.clone()), action_map),
+            value: self.critic.forward(features.clone()),
+            features,
+            audio_embedding,
+        }
+    }
+
+    /// One decision for N envs: `h` `[N, H]` is multiplied by `mask` `[N, 1]` first. Returns the
+    /// masked logits `[N, 81]`.
+    pub fn step(
+        &self,
+        spectrogram: Tensor<4>,
+        geometric_map: Tensor<4>,
+        acoustic_map: Tensor<4>,
+        action_map: Tensor<2>,
+        h: Tensor<2>,
+        mask: Tensor<2>,
+    ) -> PolicyForward {
+        let (audio, (gm, am)) = rayon::join(
+            || self.audio_encoder.forward(spectrogram),
+            || {
+                rayon::join(
+                    || self.geometric_map_encoder.forward(geometric_map),
+                    || self.acoustic_map_encoder.forward(acoustic_map),
+                )
+            },
+        );
+        let x_proj = self.gru_input(audio.clone(), gm, am);
+        let h = self.gru.step(x_proj, h * mask);
+        self.heads(h, audio, action_map)
+    }
+
+    /// A whole rollout segment, step-major (`index = t · N + n`), as
+    /// [`crate::model::AvNavNet::evaluate_sequence`].
+    pub fn evaluate_sequence(
+        &self,
+        patches: WaypointPatches,
+        h0: Tensor<2>,
+        masks: Tensor<2>,
+        steps: usize,
+        envs: usize,
+    ) -> PolicyForward {
+        let audio = self.audio_encoder.forward_patches(patches.spectrogram);
+        let gm = self.geometric_map_encoder.forward_patches(patches.geometric_map);
+        let am = self.acoustic_map_encoder.forward_patches(patches.acoustic_map);
+        let x_proj = self.gru_input(audio.clone(), gm, am);
+        let mut h = h0;
+        let mut outputs = Vec::with_capacity(steps);
+        for (x_t, m_t) in split_steps(x_proj, steps, envs).into_iter().zip(split_steps(masks, steps, envs)) {
+            h = self.gru.step(x_t, h * m_t);
+            outputs.push(h.clone());
+        }
+        self.heads(Tensor::cat(outputs, 0), audio, patches.action_map)
+    }
+
+    /// Forward FLOPs of one decision (multiply-adds × 2), for the benchmark's GFLOP/s.
+    pub fn forward_flops_per_sample(&self) -> f64 {
+        let conv_macs = |enc: &ConvEncoder, c_in: usize, (h, w): (usize, usize)| {
+            let mut macs = 0.0;
+            let (mut h, mut w, mut c) = (h, w, c_in);
+            for conv in &enc.convs {
+                let g = ConvGeometry { kernel: conv.kernel_size[0], stride: conv.stride[0] };
+                let co = conv.weight.dims()[0];
+                h = (h - g.kernel) / g.stride + 1;
+                w = (w - g.kernel) / g.stride + 1;
+                macs += (h * w * co * c * g.kernel * g.kernel) as f64;
+                c = co;
+            }
+            macs + enc.linear.num_params() as f64
+        };
+        let s = &self.shapes;
+        let hs = self.hidden_size() as f64;
+        let mut macs = conv_macs(&self.audio_encoder, 2, (s.spectrogram_freq_bins, s.spectrogram_frames))
+            + conv_macs(
+                &self.geometric_map_encoder,
+                GEOMETRIC_MAP_CHANNELS,
+                (s.geometric_map_side, s.geometric_map_side),
+            )
+            + conv_macs(&self.acoustic_map_encoder, 1, (s.acoustic_map_side, s.acoustic_map_side))
+            + 3.0 * hs * (3.0 * hs + hs)
+            + (NUM_WAYPOINTS + 1) as f64 * hs;
+        if let Some(c) = &self.classifier {
+            macs += c.num_params() as f64;
+        }
+        if let Some(l) = &self.location_predictor {
+            macs += l.num_params() as f64;
+        }
+        2.0 * macs
+    }
+}
+
+const _: () = assert!(WAYPOINT_SIDE as usize * WAYPOINT_SIDE as usize == NUM_WAYPOINTS);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::layers::{tensor2, tensor4, to_vec};
+
+    fn shapes(gm: usize, frames: usize) -> WaypointShapes {
+        WaypointShapes {
+            geometric_map_side: gm,
+            acoustic_map_side: 20,
+            spectrogram_freq_bins: 65,
+            spectrogram_frames: frames,
+        }
+    }
+
+    /// Spec §4.1's derived counts: Replica (200 × 200 gm, 65 × 69 spectrogram) 11,156,210; MP3D
+    /// (400 × 400, 65 × 26) 5,552,434. With the SA² heads, the heads' own counts (spec §6.1).
+    #[test]
+    fn paper_network_has_the_reference_parameter_counts() {
+        let device = Device::flex();
+        let paper = ModelConfig { num_classes: 73, ..ModelConfig::av_wan_paper() };
+        let replica = AvWanNet::new(&paper, shapes(200, 69), true, true, 0, &device).unwrap();
+        assert_eq!(replica.av_wan_param_count(), 11_156_210);
+        assert_eq!(replica.num_params(), 11_156_210 + 436_297 + 2_101_251);
+        let mp3d = AvWanNet::new(&paper, shapes(400, 26), false, false, 0, &device).unwrap();
+        assert_eq!(mp3d.av_wan_param_count(), 5_552_434);
+        assert_eq!(mp3d.num_params(), 5_552_434);
+    }
+
+    /// A step gives 81 logits, a value and the next state per env; the waypoints the action map
+    /// rules out get probability 0; a sequence's first step equals a single step from the same
+    /// state.
+    #[test]
+    fn outputs_have_the_contract_shapes_and_the_mask_rules_waypoints_out() {
+        let device = Device::flex();
+        let config = ModelConfig { num_classes: 5, ..ModelConfig::av_wan_cpu() };
+        let s = shapes(200, 26);
+        let net = AvWanNet::new(&config, s, true, true, 3, &device).unwrap();
+        let n = 2;
+        let mut rng = Pcg32::new(1, 1);
+        let mut random = |len: usize| (0..len).map(|_| rng.next_f32()).collect::<Vec<f32>>();
+        let spec = random(n * s.spectrogram_len());
+        let gm: Vec<f32> = random(n * s.geometric_map_len()).iter().map(|x| x.round()).collect();
+        let am = random(n * s.acoustic_map_len());
+        let mut action_map = vec![1.0; n * NUM_WAYPOINTS];
+        for i in [0, 7, 80, 81 + 3] {
+            action_map[i] = 0.0;
+        }
+        let h = vec![0.0; n * 128];
+        let t4 = |v: &[f32], shape: [usize; 4]| tensor4(v.to_vec(), shape, &device);
+        let out = net.step(
+            t4(&spec, [n, 65, 26, 2]),
+            t4(&gm, [n, 200, 200, 2]),
+            t4(&am, [n, 20, 20, 1]),
+            tensor2(action_map.clone(), [n, NUM_WAYPOINTS], &device),
+            tensor2(h.clone(), [n, 128], &device),
+            tensor2(vec![1.0; n], [n, 1], &device),
+        );
+        assert_eq!(out.logits.dims(), [n, NUM_WAYPOINTS]);
+        assert_eq!(out.value.dims(), [n, 1]);
+        assert_eq!(out.features.dims(), [n, 128]);
+        let logits = to_vec(out.logits.clone());
+        for e in 0..n {
+            let p = crate::ppo::log_softmax_row(&logits[e * 81..(e + 1) * 81]);
+            for (a, lp) in p.iter().enumerate() {
+                let free = action_map[e * 81 + a] == 1.0;
+                assert_eq!(lp.exp() > 0.0, free, "env {e} waypoint {a}: log p {lp}");
+            }
+        }
+        let patches = net.observation_patches(
+            t4(&spec, [n, 65, 26, 2]),
+            t4(&gm, [n, 200, 200, 2]),
+            t4(&am, [n, 20, 20, 1]),
+            tensor2(action_map, [n, NUM_WAYPOINTS], &device),
+        );
+        let seq =
+            net.evaluate_sequence(patches, tensor2(h, [n, 128], &device), tensor2(vec![0.0; n], [n, 1], &device), 1, n);
+        let close = |a: Vec<f32>, b: Vec<f32>| a.iter().zip(&b).all(|(x, y)| (x - y).abs() <= 1e-5 * x.abs().max(1.0));
+        assert!(close(to_vec(seq.value), to_vec(out.value)));
+        assert!(close(to_vec(seq.features), to_vec(out.features)));
+    }
+}

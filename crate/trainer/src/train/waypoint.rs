@@ -1,0 +1,500 @@
+//! AV-WaN's training run (spec §4): PPO on a `VecEnv<WaypointEnv>`, one decision per waypoint,
+//! with the same losses, optimiser, checkpoints and run log as AV-Nav's [`Trainer`](super::Trainer)
+//! ([`crate::ppo::ppo_update`] through [`crate::ppo::PpoPolicy`]).
+//!
+//! A rollout step is one waypoint: the env runs up to 10 primitive steps for it and returns the
+//! summed reward. `progress.env_steps` counts decisions (the reference's "waypoint steps");
+//! `progress.primitive_steps` and each record's `diagnostics.primitive_steps` count the primitive
+//! steps, so speeds compare with AV-Nav's in primitive steps per second.
+//!
+//! Resume is exact as AV-Nav's: a checkpoint stores each env's resets and the waypoint ids of its
+//! current episode, and the waypoint env (planner RNG included) is a deterministic function of
+//! its seed and those inputs.
+
+use super::{resolve_num_classes, Learner};
+use crate::av_wan::{build_av_wan, map_config, waypoint_shapes, AvWanNet, WaypointShapes, NUM_WAYPOINTS};
+use crate::checkpoint::{apply_parameters, Checkpoint, CheckpointHeader, EnvReplay, TrainProgress, FORMAT_VERSION};
+use crate::config::TrainConfig;
+use crate::data::{self, Dataset};
+use crate::error::TrainError;
+use crate::eval::{EvalEpisode, EvalReport};
+use crate::layers::{tensor2, tensor4, to_vec};
+use crate::optim::{named_parameters, Adam};
+use crate::ppo::{log_softmax_row, ppo_update, sample_categorical, RolloutStorage, UpdateStats};
+use crate::runlog::{PhaseTimes, RolloutDiagnostics};
+use burn::module::Module;
+use burn::tensor::{Device, Tensor};
+use sasavan_sim::env::{AudioGoalEnv, EnvConfig, EpisodeOrder};
+use sasavan_sim::metrics::{EpisodeMetrics, MetricsSummary};
+use sasavan_sim::rng::Pcg32;
+use sasavan_sim::waypoint::{Waypoint, WaypointEnv, WaypointInfo, WaypointObservation};
+use sasavan_vec_env::VecEnv;
+use std::collections::VecDeque;
+use std::time::Instant;
+
+/// The state of an AV-WaN run between updates.
+pub struct WaypointTrainer {
+    pub config: TrainConfig,
+    pub device: Device,
+    pub model: AvWanNet,
+    pub adam: Adam,
+    pub rng: Pcg32,
+    pub progress: TrainProgress,
+    vec_env: VecEnv<WaypointEnv>,
+    replay: Vec<EnvReplay>,
+    observations: Vec<WaypointObservation>,
+    infos: Vec<WaypointInfo>,
+    masks: Vec<f32>,
+    gru_state: Vec<f32>,
+    window: VecDeque<EpisodeMetrics>,
+    pub storage: RolloutStorage,
+    pub diagnostics: RolloutDiagnostics,
+    pub train_data: Dataset,
+    pub val_data: Option<Dataset>,
+    pub git_commit: Option<String>,
+}
+
+fn waypoint_env(config: &TrainConfig, data: &Dataset, order: EpisodeOrder) -> Result<WaypointEnv, TrainError> {
+    let env_config = EnvConfig { episode_order: order, ..config.env.clone() };
+    let env =
+        AudioGoalEnv::with_library(data.scenes.clone(), data.library.clone(), &data.episodes, env_config, &data.source)
+            .map_err(|e| TrainError::Env(e.to_string()))?;
+    WaypointEnv::from_env(env, map_config(config)?).map_err(|e| TrainError::Env(e.to_string()))
+}
+
+fn make_envs(config: &TrainConfig, data: &Dataset) -> Result<Vec<WaypointEnv>, TrainError> {
+    (0..config.run.num_envs).map(|_| waypoint_env(config, data, EpisodeOrder::Shuffled)).collect()
+}
+
+fn check_observation(shapes: &WaypointShapes, obs: &WaypointObservation) -> Result<(), TrainError> {
+    let g = shapes.geometric_map_side as u32;
+    let a = shapes.acoustic_map_side as u32;
+    let want = [
+        (
+            "spectrogram",
+            &obs.primitive.spectrogram,
+            [shapes.spectrogram_freq_bins as u32, shapes.spectrogram_frames as u32, 2],
+        ),
+        ("gm", &obs.geometric_map, [g, g, 2]),
+        ("am", &obs.acoustic_map, [a, a, 1]),
+        ("action_map", &obs.action_map, [9, 9, 1]),
+    ];
+    for (name, t, shape) in want {
+        if t.shape != shape || t.data.len() != shape.iter().map(|&d| d as usize).product::<usize>() {
+            return Err(TrainError::Env(format!("{name} observation is {:?}, the network expects {shape:?}", t.shape)));
+        }
+    }
+    Ok(())
+}
+
+/// The primitive steps a waypoint step took (its execution is the finished episode's when the
+/// step ended one: the returned info then starts the next).
+fn primitive_steps_of(info: &WaypointInfo, final_info: Option<&WaypointInfo>) -> u32 {
+    final_info.unwrap_or(info).execution.as_ref().map_or(0, |x| x.primitive_actions.len() as u32)
+}
+
+/// The observations of `obs` as the network's four input tensors (`[N, …]`).
+fn batch_tensors(
+    shapes: &WaypointShapes,
+    obs: &[&WaypointObservation],
+    device: &Device,
+) -> (Tensor<4>, Tensor<4>, Tensor<4>, Tensor<2>) {
+    let n = obs.len();
+    let flat = |f: &dyn Fn(&WaypointObservation) -> &[f32]| -> Vec<f32> {
+        obs.iter().flat_map(|o| f(o).iter().copied()).collect()
+    };
+    let (g, a) = (shapes.geometric_map_side, shapes.acoustic_map_side);
+    (
+        tensor4(
+            flat(&|o| &o.primitive.spectrogram.data),
+            [n, shapes.spectrogram_freq_bins, shapes.spectrogram_frames, 2],
+            device,
+        ),
+        tensor4(flat(&|o| &o.geometric_map.data), [n, g, g, 2], device),
+        tensor4(flat(&|o| &o.acoustic_map.data), [n, a, a, 1], device),
+        tensor2(flat(&|o| &o.action_map.data), [n, NUM_WAYPOINTS], device),
+    )
+}
+
+/// The greedy waypoint of one row of masked logits (ties to the lower index).
+fn argmax(logits: &[f32]) -> u32 {
+    (0..logits.len()).fold(0, |best, a| if logits[a] > logits[best] { a } else { best }) as u32
+}
+
+impl WaypointTrainer {
+    /// A new run from `config` (`model.backbone = "av_wan"`).
+    pub fn new(mut config: TrainConfig) -> Result<WaypointTrainer, TrainError> {
+        config.validate("(config)")?;
+        crate::memory::check_fits(&config, "(config)", crate::memory::physical_memory_bytes())?;
+        resolve_num_classes(&mut config, "(config)")?;
+        let device = Device::flex().autodiff();
+        let model = build_av_wan(&config, &device)?;
+        let (train_data, val_data) = load_data(&config)?;
+        let mut vec_env = VecEnv::new(make_envs(&config, &train_data)?, config.run.env_threads)?;
+        let (observations, infos): (Vec<_>, Vec<_>) = vec_env.reset(Some(config.run.seed))?.into_iter().unzip();
+        let n = config.run.num_envs as usize;
+        let shapes = waypoint_shapes(&config)?;
+        check_observation(&shapes, &observations[0])?;
+        let h = config.model.hidden_size;
+        Ok(WaypointTrainer {
+            adam: Adam::new(config.ppo.eps),
+            rng: Pcg32::new(config.run.seed, 0x7ea1),
+            progress: TrainProgress { primitive_steps: Some(0), ..TrainProgress::default() },
+            vec_env,
+            replay: vec![EnvReplay { resets: 1, actions: Vec::new() }; n],
+            observations,
+            infos,
+            masks: vec![0.0; n],
+            gru_state: vec![0.0; n * h],
+            window: VecDeque::new(),
+            storage: RolloutStorage::with_maps(config.ppo.num_steps, n, shapes, h),
+            diagnostics: RolloutDiagnostics::default(),
+            device,
+            model,
+            train_data,
+            val_data,
+            git_commit: super::git_commit(),
+            config,
+        })
+    }
+
+    /// Continues a run from a checkpoint, replaying every env's resets and waypoints.
+    pub fn resume(checkpoint: Checkpoint, file: &str) -> Result<WaypointTrainer, TrainError> {
+        let config = checkpoint.header.config.clone();
+        config.validate(file)?;
+        crate::memory::check_fits(&config, file, crate::memory::physical_memory_bytes())?;
+        let device = Device::flex().autodiff();
+        let model = apply_parameters(build_av_wan(&config, &device)?, &checkpoint.parameters, file)?;
+        let (train_data, val_data) = load_data(&config)?;
+        let n = config.run.num_envs as usize;
+        let h = config.model.hidden_size;
+        let resume_err = |reason: String| TrainError::Resume { file: file.to_string(), reason };
+        let header = &checkpoint.header;
+        if header.envs.len() != n || header.masks.len() != n || checkpoint.gru_state.len() != n * h {
+            return Err(resume_err(format!(
+                "the checkpoint holds state for {} envs, the config has {n}",
+                header.envs.len()
+            )));
+        }
+        let mut envs = make_envs(&config, &train_data)?;
+        let mut observations = Vec::with_capacity(n);
+        let mut infos = Vec::with_capacity(n);
+        for (i, (env, replay)) in envs.iter_mut().zip(&header.envs).enumerate() {
+            if replay.resets == 0 {
+                return Err(resume_err(format!("env {i} has no reset recorded")));
+            }
+            let (mut obs, mut info) = env.reset(Some(config.run.seed.wrapping_add(i as u64)));
+            for _ in 1..replay.resets {
+                (obs, info) = env.reset(None);
+            }
+            for &a in &replay.actions {
+                let r = env.step(u32::from(a)).map_err(|e| resume_err(format!("env {i}: {e}")))?;
+                if r.terminated || r.truncated {
+                    return Err(resume_err(format!("env {i}: the replayed episode ended early (different data?)")));
+                }
+                (obs, info) = (r.observation, r.info);
+            }
+            observations.push(obs);
+            infos.push(info);
+        }
+        let vec_env = VecEnv::new(envs, config.run.env_threads)?;
+        let shapes = waypoint_shapes(&config)?;
+        Ok(WaypointTrainer {
+            adam: checkpoint.adam.clone(),
+            rng: header.rng.clone(),
+            progress: header.progress.clone(),
+            vec_env,
+            replay: header.envs.clone(),
+            observations,
+            infos,
+            masks: header.masks.clone(),
+            gru_state: checkpoint.gru_state.clone(),
+            window: header.window.iter().copied().collect(),
+            storage: RolloutStorage::with_maps(config.ppo.num_steps, n, shapes, h),
+            diagnostics: RolloutDiagnostics::default(),
+            device,
+            model,
+            train_data,
+            val_data,
+            git_commit: super::git_commit(),
+            config,
+        })
+    }
+
+    /// Fills the rollout buffer (`num_steps` waypoint decisions of every env) and the returns.
+    pub fn collect_rollout(&mut self) -> Result<PhaseTimes, TrainError> {
+        let mut times = PhaseTimes::default();
+        let policy = self.model.valid();
+        let device = Device::flex();
+        let n = self.config.run.num_envs as usize;
+        let hs = self.config.model.hidden_size;
+        let window = self.config.run.metrics_window as usize;
+        self.storage.h0.copy_from_slice(&self.gru_state);
+        let mut h = tensor2(self.gru_state.clone(), [n, hs], &device);
+        let mut actions = vec![Waypoint::STOP; n];
+        let success_distance_m = self.config.env.success_distance_m;
+        let stop = Waypoint::STOP.index() as usize;
+        let mut diag = RolloutDiagnostics::default();
+        let (mut stop_prob_sum, mut stop_prob_on_goal_sum) = (0.0f64, 0.0f64);
+        let Some(maps) = self.storage.maps.as_mut() else {
+            return Err(TrainError::Env("the AV-WaN rollout has no map buffers".into()));
+        };
+        let sh = maps.shapes;
+        let (gl, al, ml, sl) =
+            (sh.geometric_map_len(), sh.acoustic_map_len(), sh.action_map_len(), sh.spectrogram_len());
+        for t in 0..self.storage.steps {
+            let act_start = Instant::now();
+            let base = t * n;
+            let maps = self.storage.maps.as_mut().expect("checked above");
+            for (e, (obs, info)) in self.observations.iter().zip(&self.infos).enumerate() {
+                let i = base + e;
+                self.storage.spectrogram[i * sl..(i + 1) * sl].copy_from_slice(&obs.primitive.spectrogram.data);
+                maps.geometric_maps[i * gl..(i + 1) * gl].copy_from_slice(&obs.geometric_map.data);
+                maps.acoustic_maps[i * al..(i + 1) * al].copy_from_slice(&obs.acoustic_map.data);
+                maps.action_maps[i * ml..(i + 1) * ml].copy_from_slice(&obs.action_map.data);
+                self.storage.masks[i] = self.masks[e];
+                self.storage.class_ids[i] = info.primitive.sound_class_id.map_or(-1, |c| c as i32);
+                self.storage.location_targets[i * 3..i * 3 + 3].copy_from_slice(&info.primitive.location_target);
+            }
+            let (spec, gm, am, amap) = batch_tensors(&sh, &self.observations.iter().collect::<Vec<_>>(), &device);
+            let mask = tensor2(self.masks.clone(), [n, 1], &device);
+            let out = policy.step(spec, gm, am, amap, h, mask);
+            let logits = to_vec(out.logits);
+            let values = to_vec(out.value);
+            h = out.features;
+            for e in 0..n {
+                let row = &logits[e * NUM_WAYPOINTS..(e + 1) * NUM_WAYPOINTS];
+                let (a, log_p) = sample_categorical(row, &mut self.rng);
+                let stop_prob = f64::from(log_softmax_row(row)[stop]).exp();
+                let on_goal = self.infos[e].primitive.distance_to_goal_m < success_distance_m;
+                let stopped = a as usize == stop;
+                stop_prob_sum += stop_prob;
+                diag.stops += u32::from(stopped);
+                if on_goal {
+                    diag.goal_steps += 1;
+                    stop_prob_on_goal_sum += stop_prob;
+                    diag.stops_on_goal += u32::from(stopped);
+                    diag.goal_steps_without_stop += u32::from(!stopped);
+                }
+                let i = base + e;
+                self.storage.actions[i] = a;
+                self.storage.log_probs[i] = log_p;
+                self.storage.values[i] = values[e];
+                actions[e] = Waypoint::new(a).unwrap_or(Waypoint::STOP);
+            }
+            times.act_s += act_start.elapsed().as_secs_f64();
+            let env_start = Instant::now();
+            let results = self.vec_env.step(&actions)?;
+            times.env_s += env_start.elapsed().as_secs_f64();
+            for (e, r) in results.into_iter().enumerate() {
+                self.storage.rewards[base + e] = r.reward;
+                diag.primitive_steps += primitive_steps_of(&r.info, r.final_info.as_ref());
+                let done = r.terminated || r.truncated;
+                self.masks[e] = if done { 0.0 } else { 1.0 };
+                if done {
+                    self.replay[e].resets += 1;
+                    self.replay[e].actions.clear();
+                    self.progress.episodes += 1;
+                    if let Some(m) = r.final_info.as_ref().and_then(|i| i.primitive.episode_metrics) {
+                        self.window.push_back(m);
+                        while self.window.len() > window.max(1) {
+                            self.window.pop_front();
+                        }
+                    }
+                } else {
+                    // Waypoint ids are below 81, so they fit the checkpoint's u8 action ids.
+                    self.replay[e].actions.push(actions[e].index() as u8);
+                }
+                self.observations[e] = r.observation;
+                self.infos[e] = r.info;
+            }
+        }
+        let act_start = Instant::now();
+        self.gru_state = to_vec(h.clone());
+        let (spec, gm, am, amap) = batch_tensors(&sh, &self.observations.iter().collect::<Vec<_>>(), &device);
+        let out = policy.step(spec, gm, am, amap, h, tensor2(self.masks.clone(), [n, 1], &device));
+        let next_value = to_vec(out.value);
+        diag.stop_prob = (stop_prob_sum / (self.storage.steps * n).max(1) as f64) as f32;
+        diag.stop_prob_on_goal = (stop_prob_on_goal_sum / f64::from(diag.goal_steps.max(1))) as f32;
+        self.diagnostics = diag;
+        self.storage.next_masks.copy_from_slice(&self.masks);
+        self.storage.compute_returns(&next_value, self.config.ppo.gamma, self.config.ppo.gae_lambda);
+        times.act_s += act_start.elapsed().as_secs_f64();
+        self.progress.env_steps += self.config.steps_per_update();
+        self.progress.primitive_steps =
+            Some(self.progress.primitive_steps.unwrap_or(0) + u64::from(self.diagnostics.primitive_steps));
+        Ok(times)
+    }
+
+    /// One PPO update on the collected rollout.
+    pub fn update(&mut self) -> (UpdateStats, crate::ppo::UpdateTimes) {
+        let (model, stats, times) = ppo_update(
+            self.model.clone(),
+            &mut self.adam,
+            &self.storage,
+            &self.config,
+            self.progress.updates,
+            &mut self.rng,
+            &self.device,
+        );
+        self.model = model;
+        self.progress.updates += 1;
+        (stats, times)
+    }
+
+    /// Evaluates the current policy on the validation subset: `run.validation_episodes` val
+    /// episodes, `run.num_envs` side by side, greedy when `run.deterministic_eval` (the
+    /// reference's AV-WaN evaluation), sampled otherwise.
+    pub fn evaluate(&self, data: &Dataset, indices: &[u32]) -> Result<EvalReport, TrainError> {
+        let policy = self.model.valid();
+        let device = Device::flex();
+        let deterministic = self.config.run.deterministic_eval;
+        let seed = self.config.run.seed ^ 0x0e7a_1000 ^ self.progress.updates;
+        let parallel = (self.config.run.num_envs as usize).clamp(1, indices.len().max(1));
+        let shapes = waypoint_shapes(&self.config)?;
+        let hs = policy.hidden_size();
+        struct Slot {
+            env: WaypointEnv,
+            running: Option<(u32, WaypointObservation, WaypointInfo, Pcg32)>,
+        }
+        let mut slots = Vec::with_capacity(parallel);
+        for _ in 0..parallel {
+            slots.push(Slot { env: waypoint_env(&self.config, data, EpisodeOrder::Sequential)?, running: None });
+        }
+        let mut queue = indices.iter().copied();
+        let mut states = vec![0.0f32; parallel * hs];
+        let mut finished = Vec::with_capacity(indices.len());
+        let start = |slot: &mut Slot, index: u32, state: &mut [f32]| {
+            let (obs, info) = slot.env.reset_to(index);
+            state.fill(0.0);
+            slot.running = Some((index, obs, info, Pcg32::new(seed, u64::from(index))));
+        };
+        for (k, slot) in slots.iter_mut().enumerate() {
+            if let Some(i) = queue.next() {
+                start(slot, i, &mut states[k * hs..(k + 1) * hs]);
+            }
+        }
+        loop {
+            let active: Vec<usize> = (0..parallel).filter(|&k| slots[k].running.is_some()).collect();
+            if active.is_empty() {
+                break;
+            }
+            let obs: Vec<&WaypointObservation> =
+                active.iter().filter_map(|&k| slots[k].running.as_ref().map(|r| &r.1)).collect();
+            let (spec, gm, am, amap) = batch_tensors(&shapes, &obs, &device);
+            let b = active.len();
+            let state: Vec<f32> = active.iter().flat_map(|&k| states[k * hs..(k + 1) * hs].to_vec()).collect();
+            let out = policy.step(
+                spec,
+                gm,
+                am,
+                amap,
+                tensor2(state, [b, hs], &device),
+                tensor2(vec![1.0; b], [b, 1], &device),
+            );
+            let logits = to_vec(out.logits);
+            let next = to_vec(out.features);
+            if let Some(v) = logits.iter().chain(&next).find(|v| !v.is_finite()) {
+                return Err(TrainError::Eval(format!(
+                    "the policy's action logits or recurrent state hold {v}: evaluation stopped"
+                )));
+            }
+            for (j, &k) in active.iter().enumerate() {
+                states[k * hs..(k + 1) * hs].copy_from_slice(&next[j * hs..(j + 1) * hs]);
+                let slot = &mut slots[k];
+                let Some((index, _, _, rng)) = slot.running.as_mut() else { continue };
+                let row = &logits[j * NUM_WAYPOINTS..(j + 1) * NUM_WAYPOINTS];
+                let a = if deterministic { argmax(row) } else { sample_categorical(row, rng).0 };
+                let index = *index;
+                let r = slot.env.step(a).map_err(|e| TrainError::Eval(e.to_string()))?;
+                if let Some(metrics) = r.info.primitive.episode_metrics {
+                    let ep = &data.episodes[index as usize % data.episodes.len()];
+                    finished.push(EvalEpisode {
+                        episode_index: index,
+                        episode_id: ep.episode_id.clone(),
+                        scene_id: ep.scene_id.clone(),
+                        sound: ep.info.sound.clone(),
+                        metrics,
+                        steps: Vec::new(),
+                        final_position: crate::eval::position(slot.env.inner(), &r.info.primitive),
+                        goal_position: ep.goals.first().map_or([0.0; 2], |g| [g.position[0], g.position[2]]),
+                    });
+                    slot.running = None;
+                    if let Some(i) = queue.next() {
+                        start(slot, i, &mut states[k * hs..(k + 1) * hs]);
+                    }
+                } else if let Some(run) = slot.running.as_mut() {
+                    run.1 = r.observation;
+                    run.2 = r.info;
+                }
+            }
+        }
+        finished.sort_by_key(|e| e.episode_index);
+        Ok(EvalReport::from_records("burn".into(), data.source.clone(), deterministic, finished))
+    }
+}
+
+fn load_data(config: &TrainConfig) -> Result<(Dataset, Option<Dataset>), TrainError> {
+    let train = data::load_split(&config.data, &config.data.train_split, config.run.seed)?;
+    let val = if config.run.validation_interval > 0 {
+        Some(data::load_split(&config.data, &config.data.val_split, config.run.seed.wrapping_add(1))?)
+    } else {
+        None
+    };
+    Ok((train, val))
+}
+
+impl Learner for WaypointTrainer {
+    fn config(&self) -> &TrainConfig {
+        &self.config
+    }
+    fn progress(&self) -> &TrainProgress {
+        &self.progress
+    }
+    fn progress_mut(&mut self) -> &mut TrainProgress {
+        &mut self.progress
+    }
+    fn diagnostics(&self) -> RolloutDiagnostics {
+        self.diagnostics
+    }
+    fn train_one_update(&mut self) -> Result<(UpdateStats, PhaseTimes), TrainError> {
+        let mut times = self.collect_rollout()?;
+        let start = Instant::now();
+        let (stats, update_times) = self.update();
+        times.update_s = start.elapsed().as_secs_f64();
+        times.update = update_times;
+        Ok((stats, times))
+    }
+    fn validate(&self) -> Result<Option<EvalReport>, TrainError> {
+        let Some(val) = &self.val_data else { return Ok(None) };
+        let run = &self.config.run;
+        let indices = super::validation_indices(val.episodes.len(), run.validation_episodes, run.validation_spread);
+        self.evaluate(val, &indices).map(Some)
+    }
+    fn checkpoint(&self) -> Checkpoint {
+        Checkpoint {
+            header: CheckpointHeader {
+                format: FORMAT_VERSION,
+                config: self.config.clone(),
+                progress: self.progress.clone(),
+                rng: self.rng.clone(),
+                envs: self.replay.clone(),
+                masks: self.masks.clone(),
+                window: self.window.iter().copied().collect(),
+                adam_steps: self.adam.steps,
+                git_commit: self.git_commit.clone(),
+                tensors: Vec::new(),
+            },
+            parameters: named_parameters(&self.model),
+            adam: self.adam.clone(),
+            gru_state: self.gru_state.clone(),
+        }
+    }
+    fn window_metrics(&self) -> (EpisodeMetrics, u32) {
+        let mut s = MetricsSummary::default();
+        for m in &self.window {
+            s.add(m);
+        }
+        (s.mean(), s.episodes)
+    }
+}
