@@ -525,6 +525,10 @@ pub fn method_label(method: &str) -> &str {
         "sa2_av_nav" => "SA²+AV-Nav",
         "av_nav_location_only" => "AV-Nav w/o AC (location predictor only)",
         "av_nav_classifier_only" => "AV-Nav w/o LP (classifier only)",
+        "av_wan" => "AV-WaN",
+        "sa2_av_wan" => "SA²+AV-WaN",
+        "av_wan_location_only" => "AV-WaN w/o AC (location predictor only)",
+        "av_wan_classifier_only" => "AV-WaN w/o LP (classifier only)",
         other => other,
     }
 }

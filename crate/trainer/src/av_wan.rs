@@ -409,10 +409,11 @@ mod tests {
         assert_eq!(out.features.dims(), [n, 128]);
         let logits = to_vec(out.logits.clone());
         for e in 0..n {
-            let p = crate::ppo::log_softmax_row(&logits[e * 81..(e + 1) * 81]);
-            for (a, lp) in p.iter().enumerate() {
+            let row = &logits[e * 81..(e + 1) * 81];
+            let max = row.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+            for (a, l) in row.iter().enumerate() {
                 let free = action_map[e * 81 + a] == 1.0;
-                assert_eq!(lp.exp() > 0.0, free, "env {e} waypoint {a}: log p {lp}");
+                assert_eq!((l - max).exp() > 0.0, free, "env {e} waypoint {a}: logit {l}");
             }
         }
         let patches = net.observation_patches(

@@ -2,10 +2,11 @@
 //! heads on) for the `cpu` and `paper` presets, the GFLOP/s the network's arithmetic reaches, and
 //! a 512³ matmul on the same backend in the same run as the ceiling to compare with.
 
+use crate::config::Backbone;
 use crate::config::{DataSource, TrainConfig};
 use crate::error::{io_err, TrainError};
 use crate::logging::Log;
-use crate::train::Trainer;
+use crate::train::{Learner, Trainer, WaypointTrainer};
 use burn::module::Module;
 use burn::tensor::{Device, Distribution, Tensor};
 use serde::Serialize;
@@ -13,9 +14,10 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 /// The shipped presets, by name.
-pub const PRESETS: [(&str, &str); 2] = [
+pub const PRESETS: [(&str, &str); 3] = [
     ("cpu", include_str!("../../../configs/sa2_av_nav_cpu.toml")),
     ("paper", include_str!("../../../configs/sa2_av_nav_paper.toml")),
+    ("av_wan_cpu", include_str!("../../../configs/av_wan_cpu.toml")),
 ];
 
 #[derive(Clone, Debug, Serialize)]
@@ -29,7 +31,13 @@ pub struct PresetBench {
     pub hidden_size: usize,
     pub parameters: usize,
     pub timed_updates: u32,
+    /// Rollout steps per second of whole training: primitive steps for AV-Nav, waypoint decisions
+    /// for AV-WaN.
     pub env_steps_per_s: f64,
+    /// AV-WaN: the primitive env steps per second those decisions took (to compare with AV-Nav's
+    /// `env_steps_per_s`); absent for AV-Nav.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub primitive_steps_per_s: Option<f64>,
     pub rollout_s_per_update: f64,
     pub env_s_per_update: f64,
     pub update_s_per_update: f64,
@@ -96,13 +104,27 @@ pub fn bench_preset(
     data: BenchData,
     timed_updates: u32,
 ) -> Result<PresetBench, TrainError> {
-    let mut trainer = Trainer::new(config)?;
+    // The network's size and forward cost, and the run.
+    let (mut trainer, parameters, fwd): (Box<dyn Learner>, usize, f64) = match config.model.backbone {
+        Backbone::AvNav => {
+            let t = Trainer::new(config)?;
+            let (p, f) = (t.model.num_params(), t.model.forward_flops_per_sample(&t.config.model));
+            (Box::new(t), p, f)
+        }
+        Backbone::AvWan => {
+            let t = WaypointTrainer::new(config)?;
+            let (p, f) = (t.model.num_params(), t.model.forward_flops_per_sample());
+            (Box::new(t), p, f)
+        }
+    };
     trainer.train_one_update()?;
+    let mut primitive_steps = 0u64;
     let (mut rollout, mut env, mut update) = (0.0, 0.0, 0.0);
     let mut parts = [0.0f64; 4];
     let start = Instant::now();
     for _ in 0..timed_updates {
         let (_, t) = trainer.train_one_update()?;
+        primitive_steps += u64::from(trainer.diagnostics().primitive_steps);
         rollout += t.act_s + t.env_s;
         env += t.env_s;
         update += t.update_s;
@@ -113,9 +135,8 @@ pub fn bench_preset(
         }
     }
     let total = start.elapsed().as_secs_f64();
-    let c = &trainer.config;
+    let c = trainer.config();
     let steps = c.steps_per_update() as f64 * f64::from(timed_updates);
-    let fwd = trainer.model.forward_flops_per_sample(&c.model);
     let flops = steps * fwd * (1.0 + 3.0 * c.ppo.ppo_epoch as f64);
     let n = f64::from(timed_updates.max(1));
     Ok(PresetBench {
@@ -126,9 +147,10 @@ pub fn bench_preset(
         ppo_epoch: c.ppo.ppo_epoch,
         depth: [c.env.depth.height, c.env.depth.width],
         hidden_size: c.model.hidden_size,
-        parameters: trainer.model.num_params(),
+        parameters,
         timed_updates,
         env_steps_per_s: steps / total,
+        primitive_steps_per_s: (c.model.backbone == Backbone::AvWan).then(|| primitive_steps as f64 / total),
         rollout_s_per_update: rollout / n,
         env_s_per_update: env / n,
         update_s_per_update: update / n,
@@ -182,6 +204,9 @@ pub fn run(request: &BenchRequest, log: &dyn Log) -> Result<BenchReport, TrainEr
              {b:.2} forward {f:.2} backward {bw:.2} adam {o:.2}), {:.1} GFLOP/s",
             r.env_steps_per_s, r.rollout_s_per_update, r.env_s_per_update, r.update_s_per_update, r.gflops
         ));
+        if let Some(p) = r.primitive_steps_per_s {
+            log.line(&format!("  {name}: the env steps are waypoint decisions: {p:.0} primitive env steps/s"));
+        }
         presets.push(r);
     }
     let matmul = matmul_gflops(20);

@@ -1,12 +1,13 @@
 //! # sasavan-trainer
 //!
-//! Native PPO training of the AV-Nav actor-critic with the SA² auxiliary heads on the sasavan
+//! Native PPO training of the AV-Nav and AV-WaN actor-critics with the SA² auxiliary heads on the sasavan
 //! simulator (burn 0.22, flex CPU backend), evaluation of trained policies (burn or exported
 //! ONNX via tract), ONNX export following `sasavan_policy::contract`, and a training benchmark.
 //!
 //! Layout, in the order data flows: [`config`] (TOML) → [`data`] (scenes, episodes) →
-//! [`model`] (AV-Nav network, built from a config by [`model::build_model`]) + [`sa2`] (auxiliary
-//! heads), both made of [`layers`] with the convolution shapes of [`geometry`] → [`ppo`]
+//! [`model`] (AV-Nav network, built from a config by [`model::build_model`]) or [`av_wan`]
+//! (AV-WaN's map network, [`av_wan::build_av_wan`]) + [`sa2`] (auxiliary
+//! heads), all made of [`layers`] with the convolution shapes of [`geometry`] → [`ppo`]
 //! (rollouts, losses) + [`optim`] (Adam, global clip) → [`train`] (the run, [`checkpoint`]s, the
 //! run log [`runlog`] and its curve [`plot`]) → [`eval`] / [`onnx_export`] / [`bench`] →
 //! [`publish`] (ONNX + model card + `models/index.json`). [`init`] holds the deterministic

@@ -199,12 +199,12 @@ enum Command {
         #[arg(long, default_value_t = 0)]
         seed: u64,
     },
-    /// Env steps/s of full PPO training for the cpu and paper presets, GFLOP/s, 512³ matmul.
+    /// Env steps/s of full PPO training for the cpu, paper and av_wan_cpu presets, GFLOP/s, 512³ matmul.
     Bench {
         /// Timed updates per preset (after one warm-up update).
         #[arg(long, default_value_t = 2)]
         updates: u32,
-        /// Only these presets (cpu, paper).
+        /// Only these presets (cpu, paper, av_wan_cpu).
         #[arg(long, num_args = 1..)]
         preset: Vec<String>,
         /// Benchmark these config files instead of the presets.

@@ -85,13 +85,18 @@ pub fn select_checkpoint(
     })
 }
 
-/// The method name of a config: `av_nav`, `sa2_av_nav`, or an ablation.
+/// The method name of a config: `av_nav`, `sa2_av_nav`, `av_wan`, `sa2_av_wan`, or an ablation.
 pub fn method_name(config: &crate::TrainConfig) -> &'static str {
-    match (config.sa2.classifier, config.sa2.location_predictor) {
-        (false, false) => "av_nav",
-        (true, true) => "sa2_av_nav",
-        (true, false) => "av_nav_classifier_only",
-        (false, true) => "av_nav_location_only",
+    let heads = (config.sa2.classifier, config.sa2.location_predictor);
+    match (config.model.backbone, heads) {
+        (Backbone::AvNav, (false, false)) => "av_nav",
+        (Backbone::AvNav, (true, true)) => "sa2_av_nav",
+        (Backbone::AvNav, (true, false)) => "av_nav_classifier_only",
+        (Backbone::AvNav, (false, true)) => "av_nav_location_only",
+        (Backbone::AvWan, (false, false)) => "av_wan",
+        (Backbone::AvWan, (true, true)) => "sa2_av_wan",
+        (Backbone::AvWan, (true, false)) => "av_wan_classifier_only",
+        (Backbone::AvWan, (false, true)) => "av_wan_location_only",
     }
 }
 
