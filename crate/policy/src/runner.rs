@@ -60,7 +60,7 @@ pub struct PolicyOutput {
 impl PolicyOutput {
     /// The logits of env `i` (4 actions for AV-Nav, 81 waypoints for AV-WaN).
     pub fn logits_of(&self, i: usize) -> &[f32] {
-        let width = if self.batch == 0 { contract::NUM_ACTIONS } else { self.action_logits.len() / self.batch };
+        let width = self.action_logits.len().checked_div(self.batch).unwrap_or(contract::NUM_ACTIONS);
         &self.action_logits[i * width..(i + 1) * width]
     }
 

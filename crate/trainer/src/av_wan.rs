@@ -375,6 +375,31 @@ mod tests {
         assert_eq!(mp3d.num_params(), 5_552_434);
     }
 
+    /// `model.backbone` picks the network: each builder refuses the other's config (so an AV-WaN
+    /// checkpoint never loads into an AV-Nav network); the SA² switches add or drop each head as
+    /// on AV-Nav (the ablations); an AV-WaN config needs a family whose maps are known.
+    #[test]
+    fn each_backbone_builds_only_its_own_network_and_the_heads_follow_the_sa2_switches() {
+        let text = include_str!("../../../configs/smoke_av_wan.toml");
+        let mut config = TrainConfig::from_toml_str(text, "configs/smoke_av_wan.toml").unwrap();
+        config.model.num_classes = 73;
+        let device = Device::flex();
+        let e = crate::model::build_model(&config, &device).unwrap_err().to_string();
+        assert!(e.contains("model.backbone"), "{e}");
+        for (classifier, location) in [(true, true), (true, false), (false, true), (false, false)] {
+            config.sa2.classifier = classifier;
+            config.sa2.location_predictor = location;
+            let net = build_av_wan(&config, &device).unwrap();
+            assert_eq!((net.classifier.is_some(), net.location_predictor.is_some()), (classifier, location));
+        }
+        config.model.backbone = Backbone::AvNav;
+        assert!(build_av_wan(&config, &device).is_err());
+        let e = TrainConfig::from_toml_str("[model]\nbackbone = \"av_wan\"\n[data]\nfamily = \"castle\"\n", "f.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("f.toml") && e.contains("data.family"), "{e}");
+    }
+
     /// A step gives 81 logits, a value and the next state per env; the waypoints the action map
     /// rules out get probability 0; a sequence's first step equals a single step from the same
     /// state.
