@@ -88,14 +88,34 @@ pub enum Method {
     /// The location predictor head only (Table II's "w/o AC").
     #[serde(rename = "av_nav_location_only")]
     AvNavLocationOnly,
+    /// AV-WaN (waypoints and maps), no SA² head.
+    #[serde(rename = "av_wan")]
+    AvWan,
+    /// AV-WaN with the sound classifier head only.
+    #[serde(rename = "av_wan_classifier_only")]
+    AvWanClassifierOnly,
+    /// AV-WaN with the location predictor head only.
+    #[serde(rename = "av_wan_location_only")]
+    AvWanLocationOnly,
     /// Both heads.
     #[serde(rename = "sa2_av_nav")]
     Sa2AvNav,
+    /// AV-WaN with both heads.
+    #[serde(rename = "sa2_av_wan")]
+    Sa2AvWan,
 }
 
 impl Method {
-    pub const ALL: [Method; 4] =
-        [Method::AvNav, Method::AvNavClassifierOnly, Method::AvNavLocationOnly, Method::Sa2AvNav];
+    pub const ALL: [Method; 8] = [
+        Method::AvNav,
+        Method::AvNavClassifierOnly,
+        Method::AvNavLocationOnly,
+        Method::AvWan,
+        Method::AvWanClassifierOnly,
+        Method::AvWanLocationOnly,
+        Method::Sa2AvNav,
+        Method::Sa2AvWan,
+    ];
 
     /// The name in the results files, run folders and model ids, e.g. `sa2_av_nav`.
     pub fn name(self) -> &'static str {
@@ -103,7 +123,11 @@ impl Method {
             Method::AvNav => "av_nav",
             Method::AvNavClassifierOnly => "av_nav_classifier_only",
             Method::AvNavLocationOnly => "av_nav_location_only",
+            Method::AvWan => "av_wan",
+            Method::AvWanClassifierOnly => "av_wan_classifier_only",
+            Method::AvWanLocationOnly => "av_wan_location_only",
             Method::Sa2AvNav => "sa2_av_nav",
+            Method::Sa2AvWan => "sa2_av_wan",
         }
     }
 
@@ -119,6 +143,10 @@ impl Method {
             Method::Sa2AvNav => "SA²+AV-Nav",
             Method::AvNavLocationOnly => "AV-Nav w/o AC (location predictor only)",
             Method::AvNavClassifierOnly => "AV-Nav w/o LP (classifier only)",
+            Method::AvWan => "AV-WaN",
+            Method::Sa2AvWan => "SA²+AV-WaN",
+            Method::AvWanLocationOnly => "AV-WaN w/o AC (location predictor only)",
+            Method::AvWanClassifierOnly => "AV-WaN w/o LP (classifier only)",
         }
     }
 
@@ -130,6 +158,10 @@ impl Method {
             Method::Sa2AvNav => "SA²",
             Method::AvNavLocationOnly => "w/o AC",
             Method::AvNavClassifierOnly => "w/o LP",
+            Method::AvWan => "AV-WaN",
+            Method::Sa2AvWan => "SA²+AV-WaN",
+            Method::AvWanLocationOnly => "AV-WaN w/o AC",
+            Method::AvWanClassifierOnly => "AV-WaN w/o LP",
         }
     }
 
@@ -138,6 +170,8 @@ impl Method {
         match self {
             Method::AvNav => "AV-NAV",
             Method::Sa2AvNav => "SA2+AV-NAV",
+            Method::AvWan => "AV-WAN",
+            Method::Sa2AvWan => "SA2+AV-WAN",
             other => other.name(),
         }
     }
@@ -602,7 +636,16 @@ mod tests {
 
     #[test]
     fn methods_and_families_read_and_write_the_names_the_files_have() {
-        let names = ["av_nav", "av_nav_classifier_only", "av_nav_location_only", "sa2_av_nav"];
+        let names = [
+            "av_nav",
+            "av_nav_classifier_only",
+            "av_nav_location_only",
+            "av_wan",
+            "av_wan_classifier_only",
+            "av_wan_location_only",
+            "sa2_av_nav",
+            "sa2_av_wan",
+        ];
         for (m, name) in Method::ALL.into_iter().zip(names) {
             assert_eq!(m.name(), name);
             assert_eq!(serde_json::to_string(&m).unwrap(), format!("\"{name}\""));
@@ -618,7 +661,7 @@ mod tests {
             assert_eq!(serde_json::to_string(&f).unwrap(), format!("\"{name}\""));
             assert_eq!(serde_json::from_str::<Family>(&format!("\"{name}\"")).unwrap(), f);
         }
-        assert!(serde_json::from_str::<Method>("\"av_wan\"").is_err());
+        assert!(serde_json::from_str::<Method>("\"av_wan_v2\"").is_err());
         assert!(serde_json::from_str::<Family>("\"Apartment\"").is_err());
     }
 

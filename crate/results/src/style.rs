@@ -33,7 +33,7 @@ pub const AGENT_PATHS: [PathColours; 6] = [
 pub const YOU_PATH: PathColours = ([122, 1, 119], [247, 104, 161]);
 
 /// A method's colours in the figures that compare methods (learning curves, overlays): solid,
-/// then light for bands and late steps. AV-Nav and its ablations are blue, SA² orange.
+/// then light for bands and late steps. AV-Nav, AV-WaN and their ablations are blue, SA² on either orange.
 pub fn method_colours(method: Method) -> PathColours {
     method_colours_const(method)
 }
@@ -41,8 +41,13 @@ pub fn method_colours(method: Method) -> PathColours {
 /// [`method_colours`] in constant expressions.
 pub const fn method_colours_const(method: Method) -> PathColours {
     match method {
-        Method::Sa2AvNav => ([230, 85, 13], [245, 180, 140]),
-        Method::AvNav | Method::AvNavClassifierOnly | Method::AvNavLocationOnly => ([31, 119, 180], [150, 190, 225]),
+        Method::Sa2AvNav | Method::Sa2AvWan => ([230, 85, 13], [245, 180, 140]),
+        Method::AvNav
+        | Method::AvNavClassifierOnly
+        | Method::AvNavLocationOnly
+        | Method::AvWan
+        | Method::AvWanClassifierOnly
+        | Method::AvWanLocationOnly => ([31, 119, 180], [150, 190, 225]),
     }
 }
 
