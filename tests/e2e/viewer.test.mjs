@@ -76,14 +76,17 @@ try {
   }
   await page.setViewportSize(wide);
   check(walked.size === 3, 'both policies and the oracle walked and were drawn', [...walked.keys()].join(', '));
-  const green = await page.evaluate(() => {
+  // The shortest path's colour is the figures' (sasavan_results::style, through wasm).
+  const green = await page.evaluate(async () => {
+    const { taskColours } = await import('./js/map.js');
+    const [r, g, b] = taskColours().shortestPath.match(/\d+/g).map(Number);
     const c = document.getElementById('map');
     const px = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
     let n = 0;
-    for (let i = 0; i < px.length; i += 4) if (Math.abs(px[i] - 44) < 8 && Math.abs(px[i + 1] - 160) < 8 && Math.abs(px[i + 2] - 44) < 8) n++;
-    return n;
+    for (let i = 0; i < px.length; i += 4) if (Math.abs(px[i] - r) < 8 && Math.abs(px[i + 1] - g) < 8 && Math.abs(px[i + 2] - b) < 8) n++;
+    return { n, rgb: [r, g, b] };
   });
-  check(green > 20, 'shortest path drawn in green', `${green} pixels`);
+  check(green.n > 20 && green.rgb.join() === '34,160,70', 'shortest path drawn in the figures\' green', `${green.n} pixels of rgb(${green.rgb})`);
   const panels = await page.evaluate(() => ['depth', 'spec-left', 'compass', 'probs'].map((id) => {
     const c = document.getElementById(id);
     const px = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
