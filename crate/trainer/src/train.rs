@@ -31,7 +31,7 @@ use sasavan_sim::agent::Action;
 use sasavan_sim::env::{AudioGoalEnv, EnvConfig, EpisodeOrder, Observation, StepInfo};
 use sasavan_sim::metrics::{EpisodeMetrics, MetricsSummary};
 use sasavan_sim::rng::Pcg32;
-use sasavan_vec_env::VecEnv;
+use sasavan_vec_env::{SteppableEnv, VecEnv};
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
@@ -131,6 +131,66 @@ pub fn git_commit() -> Option<String> {
     Some(env!("SASAVAN_BUILD_COMMIT")).filter(|c| !c.is_empty()).map(str::to_string)
 }
 
+/// A run's training split and, when it validates, its validation split (seeded as every run
+/// seeds them, so a resumed run reads the same episodes in the same order).
+fn load_data(config: &TrainConfig) -> Result<(Dataset, Option<Dataset>), TrainError> {
+    let train = data::load_split(&config.data, &config.data.train_split, config.run.seed)?;
+    let val = if config.run.validation_interval > 0 {
+        Some(data::load_split(&config.data, &config.data.val_split, config.run.seed.wrapping_add(1))?)
+    } else {
+        None
+    };
+    Ok((train, val))
+}
+
+/// Puts fresh `envs` back where a checkpoint left them, for either trainer: checks that its env
+/// state fits `hidden_size` and the config's env count, then replays each env's resets (the first
+/// seeded as [`VecEnv::reset`] seeds env `i`) and its current episode's actions, decoded by
+/// `action_of`. Returns each env's current observation and info.
+fn replay_envs<E: SteppableEnv>(
+    envs: &mut [E],
+    checkpoint: &Checkpoint,
+    seed: u64,
+    hidden_size: usize,
+    file: &str,
+    action_of: impl Fn(u8) -> Option<E::Action>,
+) -> Result<ResetsOf<E>, TrainError> {
+    let n = envs.len();
+    let resume_err = |reason: String| TrainError::Resume { file: file.to_string(), reason };
+    let header = &checkpoint.header;
+    if header.envs.len() != n || header.masks.len() != n || checkpoint.gru_state.len() != n * hidden_size {
+        return Err(resume_err(format!(
+            "the checkpoint holds state for {} envs, the config has {n}",
+            header.envs.len()
+        )));
+    }
+    let mut observations = Vec::with_capacity(n);
+    let mut infos = Vec::with_capacity(n);
+    for (i, (env, replay)) in envs.iter_mut().zip(&header.envs).enumerate() {
+        if replay.resets == 0 {
+            return Err(resume_err(format!("env {i} has no reset recorded")));
+        }
+        let (mut obs, mut info) = env.reset(Some(seed.wrapping_add(i as u64)));
+        for _ in 1..replay.resets {
+            (obs, info) = env.reset(None);
+        }
+        for &a in &replay.actions {
+            let action = action_of(a).ok_or_else(|| resume_err(format!("env {i}: action id {a}")))?;
+            let r = env.step(action);
+            if r.terminated || r.truncated {
+                return Err(resume_err(format!("env {i}: the replayed episode ended early (different data?)")));
+            }
+            (obs, info) = (r.observation, r.info);
+        }
+        observations.push(obs);
+        infos.push(info);
+    }
+    Ok((observations, infos))
+}
+
+/// Every env's current observation and info, as [`replay_envs`] returns them.
+type ResetsOf<E> = (Vec<<E as SteppableEnv>::Observation>, Vec<<E as SteppableEnv>::Info>);
+
 fn check_observation(shapes: &InputShapes, obs: &Observation) -> Result<(), TrainError> {
     let want_depth = [shapes.depth_height as u32, shapes.depth_width as u32, 1];
     let want_spec = [shapes.spectrogram_freq_bins as u32, shapes.spectrogram_frames as u32, 2];
@@ -157,12 +217,7 @@ impl Trainer {
         resolve_num_classes(&mut config, "(config)")?;
         let device = Device::flex().autodiff();
         let model = build_model(&config, &device)?;
-        let train_data = data::load_split(&config.data, &config.data.train_split, config.run.seed)?;
-        let val_data = if config.run.validation_interval > 0 {
-            Some(data::load_split(&config.data, &config.data.val_split, config.run.seed.wrapping_add(1))?)
-        } else {
-            None
-        };
+        let (train_data, val_data) = load_data(&config)?;
         let mut vec_env = VecEnv::new(make_envs(&config, &train_data)?, config.run.env_threads)?;
         let (observations, infos): (Vec<_>, Vec<_>) = vec_env.reset(Some(config.run.seed))?.into_iter().unzip();
         let n = config.run.num_envs as usize;
@@ -198,45 +253,13 @@ impl Trainer {
         crate::memory::check_fits(&config, file, crate::memory::physical_memory_bytes())?;
         let device = Device::flex().autodiff();
         let model = apply_parameters(build_model(&config, &device)?, &checkpoint.parameters, file)?;
-        let train_data = data::load_split(&config.data, &config.data.train_split, config.run.seed)?;
-        let val_data = if config.run.validation_interval > 0 {
-            Some(data::load_split(&config.data, &config.data.val_split, config.run.seed.wrapping_add(1))?)
-        } else {
-            None
-        };
+        let (train_data, val_data) = load_data(&config)?;
         let n = config.run.num_envs as usize;
         let h = config.model.hidden_size;
-        let resume_err = |reason: String| TrainError::Resume { file: file.to_string(), reason };
         let header = &checkpoint.header;
-        if header.envs.len() != n || header.masks.len() != n || checkpoint.gru_state.len() != n * h {
-            return Err(resume_err(format!(
-                "the checkpoint holds state for {} envs, the config has {n}",
-                header.envs.len()
-            )));
-        }
         let mut envs = make_envs(&config, &train_data)?;
-        let mut observations = Vec::with_capacity(n);
-        let mut infos = Vec::with_capacity(n);
-        for (i, (env, replay)) in envs.iter_mut().zip(&header.envs).enumerate() {
-            if replay.resets == 0 {
-                return Err(resume_err(format!("env {i} has no reset recorded")));
-            }
-            let (mut obs, mut info) = env.reset(Some(config.run.seed.wrapping_add(i as u64)));
-            for _ in 1..replay.resets {
-                (obs, info) = env.reset(None);
-            }
-            for &a in &replay.actions {
-                let action =
-                    Action::from_id(u32::from(a)).ok_or_else(|| resume_err(format!("env {i}: action id {a}")))?;
-                let r = env.step(action);
-                if r.terminated || r.truncated {
-                    return Err(resume_err(format!("env {i}: the replayed episode ended early (different data?)")));
-                }
-                (obs, info) = (r.observation, r.info);
-            }
-            observations.push(obs);
-            infos.push(info);
-        }
+        let (observations, infos) =
+            replay_envs(&mut envs, &checkpoint, config.run.seed, h, file, |a| Action::from_id(u32::from(a)))?;
         let vec_env = VecEnv::new(envs, config.run.env_threads)?;
         let shapes = input_shapes(&config);
         Ok(Trainer {

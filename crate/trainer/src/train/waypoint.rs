@@ -11,11 +11,11 @@
 //! current episode, and the waypoint env (planner RNG included) is a deterministic function of
 //! its seed and those inputs.
 
-use super::{resolve_num_classes, Learner};
+use super::{load_data, replay_envs, resolve_num_classes, Learner};
 use crate::av_wan::{build_av_wan, map_config, waypoint_shapes, AvWanNet, WaypointShapes, NUM_WAYPOINTS};
 use crate::checkpoint::{apply_parameters, Checkpoint, CheckpointHeader, EnvReplay, TrainProgress, FORMAT_VERSION};
 use crate::config::TrainConfig;
-use crate::data::{self, Dataset};
+use crate::data::Dataset;
 use crate::error::TrainError;
 use crate::eval::{EvalEpisode, EvalReport};
 use crate::layers::{tensor2, tensor4, to_vec};
@@ -168,35 +168,10 @@ impl WaypointTrainer {
         let (train_data, val_data) = load_data(&config)?;
         let n = config.run.num_envs as usize;
         let h = config.model.hidden_size;
-        let resume_err = |reason: String| TrainError::Resume { file: file.to_string(), reason };
         let header = &checkpoint.header;
-        if header.envs.len() != n || header.masks.len() != n || checkpoint.gru_state.len() != n * h {
-            return Err(resume_err(format!(
-                "the checkpoint holds state for {} envs, the config has {n}",
-                header.envs.len()
-            )));
-        }
         let mut envs = make_envs(&config, &train_data)?;
-        let mut observations = Vec::with_capacity(n);
-        let mut infos = Vec::with_capacity(n);
-        for (i, (env, replay)) in envs.iter_mut().zip(&header.envs).enumerate() {
-            if replay.resets == 0 {
-                return Err(resume_err(format!("env {i} has no reset recorded")));
-            }
-            let (mut obs, mut info) = env.reset(Some(config.run.seed.wrapping_add(i as u64)));
-            for _ in 1..replay.resets {
-                (obs, info) = env.reset(None);
-            }
-            for &a in &replay.actions {
-                let r = env.step(u32::from(a)).map_err(|e| resume_err(format!("env {i}: {e}")))?;
-                if r.terminated || r.truncated {
-                    return Err(resume_err(format!("env {i}: the replayed episode ended early (different data?)")));
-                }
-                (obs, info) = (r.observation, r.info);
-            }
-            observations.push(obs);
-            infos.push(info);
-        }
+        let (observations, infos) =
+            replay_envs(&mut envs, &checkpoint, config.run.seed, h, file, |a| Waypoint::new(u32::from(a)).ok())?;
         let vec_env = VecEnv::new(envs, config.run.env_threads)?;
         let shapes = waypoint_shapes(&config)?;
         Ok(WaypointTrainer {
@@ -432,16 +407,6 @@ impl WaypointTrainer {
         finished.sort_by_key(|e| e.episode_index);
         Ok(EvalReport::from_records("burn".into(), data.source.clone(), deterministic, finished))
     }
-}
-
-fn load_data(config: &TrainConfig) -> Result<(Dataset, Option<Dataset>), TrainError> {
-    let train = data::load_split(&config.data, &config.data.train_split, config.run.seed)?;
-    let val = if config.run.validation_interval > 0 {
-        Some(data::load_split(&config.data, &config.data.val_split, config.run.seed.wrapping_add(1))?)
-    } else {
-        None
-    };
-    Ok((train, val))
 }
 
 impl Learner for WaypointTrainer {
