@@ -32,7 +32,7 @@ HELD_OUT_FAMILIES = ["voice", "water", "nature_crowd"]
 STARTED_UNSHARDED = {"av_nav_v2", "sa2_av_nav_v2"}
 
 
-def config(name, method, family, seed, entropy, note, depth_cnn="reference", hold_out=True):
+def config(name, method, family, seed, entropy, note, depth_cnn="reference", hold_out=True, num_updates=4000):
     classifier, location = HEADS[method]
     unsharded = name in STARTED_UNSHARDED or not hold_out
     update_shards = 1 if unsharded else 2
@@ -83,7 +83,7 @@ held_out_families = [{quoted}]
 # - the value loss unclipped (reference: clipped to ±clip around the old value, so a value can
 #   move at most 0.1 per update against returns of up to +10);
 # - entropy coefficient {entropy} (reference 0.20);
-# - lr, clip and GRL-λ schedules span num_updates = 4,000 updates (4.8 M env steps), the
+# - lr, clip and GRL-λ schedules span num_updates = {num_updates:,} updates ({num_updates * 1200 / 1e6:.1f} M env steps), the
 #   budget a run is meant to train; stop earlier with --stop-after;
 # - validation on 200 episodes spread over every val scene, every 50 updates{stop_note};
 # - 64×64 depth, 17/32/32-channel CNNs and a 128-wide GRU (the cpu network){", with the spatial depth CNN" if depth_cnn == "spatial" else ""}.{shards_note}
@@ -93,7 +93,7 @@ name = "{name}"
 seed = {seed}
 num_envs = 16
 env_threads = 2
-num_updates = 4000
+num_updates = {num_updates}
 checkpoint_interval = 50
 keep_checkpoints = 10000
 validation_interval = 50
@@ -165,3 +165,13 @@ for method in HEADS:
             name = base if seed == 0 else f"{base}_seed{seed}"
             note = f"{METHOD_NOTE[method]}, {family} family, seed {seed}, recipe v2."
             write(name, config(name, method, family, seed, RECIPE_ENTROPY, note))
+
+# AV-Nav with twice the budget: av_nav_v2 ended at its 4,000-update budget with its best
+# validation at the very last update (still improving, so not converged by the plateau rule),
+# and the issue asks for AV-Nav trained "as long as it takes". Same recipe and seed; only
+# num_updates (so every schedule) doubles, and the plateau rule can end it earlier.
+write("av_nav_v2_long", config(
+    "av_nav_v2_long", "av_nav", "apartment", 0, RECIPE_ENTROPY,
+    f"{METHOD_NOTE['av_nav']}, apartment family, seed 0, recipe v2 with an 8,000-update budget.",
+    num_updates=8000,
+))
