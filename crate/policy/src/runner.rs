@@ -146,6 +146,12 @@ fn panic_text(p: Box<dyn std::any::Any + Send>) -> String {
         .unwrap_or_else(|| "tract panicked".into())
 }
 
+/// Decodes an ONNX file's bytes, e.g. to read its metadata before choosing a runner; `file`
+/// names the model in the error.
+pub fn decode_model(bytes: &[u8], file: &str) -> Result<pb::ModelProto, PolicyError> {
+    decode(bytes, file)
+}
+
 fn decode(bytes: &[u8], file: &str) -> Result<pb::ModelProto, PolicyError> {
     tract_onnx::onnx()
         .proto_model_for_read(&mut &bytes[..])

@@ -4,6 +4,7 @@
 
 use crate::agent::Action;
 use crate::metrics::{EpisodeMetrics, MetricsSummary};
+use crate::waypoint::{Waypoint, WaypointEnd};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -34,6 +35,29 @@ pub struct EvalEpisode {
     /// The goal (sound source) on the floor, `[x, z]`.
     #[serde(default)]
     pub goal_position: [f32; 2],
+    /// AV-WaN's decisions, in order, each covering a run of `steps`; empty for primitive-action
+    /// policies (and absent from their files).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub waypoints: Vec<EvalWaypoint>,
+}
+
+/// One waypoint decision of an evaluated AV-WaN episode (spec §4.3).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EvalWaypoint {
+    /// The chosen waypoint, 0..81 row-major over the 9 × 9 lattice drawn facing up (40 = STOP).
+    pub waypoint: Waypoint,
+    /// Its first primitive step's index in the episode's `steps`.
+    pub first_step: u32,
+    /// How many primitive steps the planner took for it (1..=10).
+    pub primitive_steps: u32,
+    pub end: WaypointEnd,
+    /// The sum of its primitive rewards.
+    pub reward: f32,
+    /// The location predictor's `[sin yaw, cos yaw, sin pitch]` at the decision (zeros without a
+    /// predictor); its steps in `steps` carry the same value.
+    pub location_predicted: [f32; 3],
+    /// The true `[sin yaw, cos yaw, sin pitch]` at the decision.
+    pub location_target: [f32; 3],
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -4,9 +4,14 @@
 //!
 //! Actions are sampled from the policy as the AV-Nav reference evaluates (spec §5), or taken
 //! greedily with `deterministic`. Each episode draws from its own RNG stream (seed, episode
-//! index), so results do not depend on how many episodes run side by side.
+//! index), so results do not depend on how many episodes run side by side. AV-WaN's waypoint
+//! policies have their own loop, [`waypoint`]; [`load_policy`] tells the two kinds apart.
 
+pub mod waypoint;
+
+use crate::av_wan::build_av_wan;
 use crate::checkpoint::{apply_parameters, Checkpoint};
+use crate::config::Backbone;
 use crate::data::{self, Dataset, EvalBank, EvalSounds, SoundChoice};
 use crate::error::{io_err, TrainError};
 use crate::layers::{tensor2, tensor4, to_vec};
@@ -16,12 +21,14 @@ use crate::ppo::{log_softmax_row, sample_categorical};
 use crate::TrainConfig;
 use burn::module::Module;
 use burn::tensor::Device;
-use sasavan_policy::{ModelCard, PolicyRunner, MODEL_CARD_METADATA_KEY};
+use sasavan_policy::contract::INPUT_GEOMETRIC_MAP;
+use sasavan_policy::{pb, ModelCard, PolicyRunner, WaypointPolicyRunner, MODEL_CARD_METADATA_KEY};
 use sasavan_sim::agent::Action;
 use sasavan_sim::env::{AudioGoalEnv, EnvConfig, EpisodeOrder, Observation, StepInfo};
 use sasavan_sim::metrics::{EpisodeMetrics, MetricsSummary};
 use sasavan_sim::rng::Pcg32;
 use std::path::{Path, PathBuf};
+use waypoint::{BurnWaypointPolicy, OnnxWaypointPolicy, WaypointBatchPolicy};
 
 /// What a batched policy returns for one step.
 pub struct BatchOutput {
@@ -102,7 +109,7 @@ impl BatchPolicy for OnnxPolicy {
     }
 }
 
-pub use sasavan_sim::report::{CategoryMetrics, EvalEpisode, EvalReport, EvalStep};
+pub use sasavan_sim::report::{CategoryMetrics, EvalEpisode, EvalReport, EvalStep, EvalWaypoint};
 
 /// The report as a table: overall, baselines, then one row per sound category.
 pub fn format_report(report: &EvalReport) -> String {
@@ -161,6 +168,21 @@ struct Running {
     steps: Vec<EvalStep>,
 }
 
+/// The episode counter both evaluations draw on stderr (hidden unless `options` asks for it).
+fn progress_bar(options: &EvalOptions, episodes: usize) -> indicatif::ProgressBar {
+    let bar = if options.progress_bar {
+        indicatif::ProgressBar::new(episodes as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("eval [{bar:30}] {pos}/{len} episodes {msg} ETA {eta}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    bar
+}
+
 pub(crate) fn position(env: &AudioGoalEnv, info: &StepInfo) -> [f32; 2] {
     let p = env.current_scene().nav.position(info.pose.node);
     [p.x, p.y]
@@ -204,16 +226,7 @@ pub fn evaluate(
         slots.push(Slot { env, active: None });
     }
     let hidden = policy.hidden_size();
-    let bar = if options.progress_bar {
-        indicatif::ProgressBar::new(indices.len() as u64)
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("eval [{bar:30}] {pos}/{len} episodes {msg} ETA {eta}")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-            .progress_chars("=> "),
-    );
+    let bar = progress_bar(options, indices.len());
     let mut running = MetricsSummary::default();
     let mut states = vec![0.0f32; parallel * hidden];
     let mut queue = indices.iter().copied();
@@ -292,6 +305,7 @@ pub fn evaluate(
                     steps: std::mem::take(&mut r.steps),
                     final_position: position(&slot.env, &result.info),
                     goal_position: ep.goals.first().map_or([0.0; 2], |g| [g.position[0], g.position[2]]),
+                    waypoints: Vec::new(),
                 });
                 slot.active = None;
                 if let Some(i) = queue.next() {
@@ -329,24 +343,89 @@ pub fn evaluate_builtin(
     Ok(sasavan_sim::agents::mean_metrics(records.iter().map(|(_, r)| r)).1)
 }
 
+/// A loaded policy of either action space: AV-Nav's four primitive actions or AV-WaN's 81
+/// waypoints.
+pub enum LoadedPolicy {
+    Primitive(Box<dyn BatchPolicy>),
+    Waypoint(Box<dyn WaypointBatchPolicy>),
+}
+
+impl LoadedPolicy {
+    pub fn name(&self) -> String {
+        match self {
+            LoadedPolicy::Primitive(p) => p.name(),
+            LoadedPolicy::Waypoint(p) => p.name(),
+        }
+    }
+
+    /// Evaluates the policy on episodes `indices` of `data`, in `config`'s env (and, for a
+    /// waypoint policy, its maps).
+    pub fn evaluate(
+        &mut self,
+        data: &Dataset,
+        config: &TrainConfig,
+        indices: &[u32],
+        options: &EvalOptions,
+    ) -> Result<EvalReport, TrainError> {
+        match self {
+            LoadedPolicy::Primitive(p) => {
+                evaluate(p.as_mut(), data, &config.env, indices, options).map_err(TrainError::Eval)
+            }
+            LoadedPolicy::Waypoint(p) => {
+                let maps = crate::av_wan::map_config(config)?;
+                waypoint::evaluate_waypoints(p.as_mut(), data, &config.env, &maps, indices, options)
+                    .map_err(TrainError::Eval)
+            }
+        }
+    }
+}
+
+/// Whether the policy file `file` is AV-WaN's: its model card's config says
+/// `backbone = "av_wan"`, or, without a card that parses, its graph takes the geometric map.
+fn onnx_is_waypoint_policy(proto: &pb::ModelProto, card_config: Option<&TrainConfig>) -> bool {
+    match card_config {
+        Some(config) => config.model.backbone == Backbone::AvWan,
+        None => proto.graph.as_ref().is_some_and(|g| g.input.iter().any(|v| v.name == INPUT_GEOMETRIC_MAP)),
+    }
+}
+
 /// A policy file to evaluate: an exported `.onnx` (run by tract, as the viewer runs it) or a
 /// training checkpoint (run by burn), with the training config it carries: the checkpoint's, or
-/// the ONNX model card's when it has one that parses.
-pub fn load_policy(path: &Path) -> Result<(Box<dyn BatchPolicy>, Option<TrainConfig>), TrainError> {
+/// the ONNX model card's when it has one that parses. AV-WaN files (a checkpoint whose config has
+/// `backbone = "av_wan"`, an ONNX file whose card says so or whose graph takes the maps) load as
+/// waypoint policies and must satisfy the waypoint contract.
+pub fn load_policy(path: &Path) -> Result<(LoadedPolicy, Option<TrainConfig>), TrainError> {
     let file = path.display().to_string();
     if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("onnx")) {
         let bytes = std::fs::read(path).map_err(|e| io_err(path, e))?;
-        let runner = PolicyRunner::from_bytes(&bytes, &file)?;
-        let config = runner
-            .metadata(MODEL_CARD_METADATA_KEY)
-            .and_then(|text| ModelCard::from_json(text, &file).ok())
+        let proto = sasavan_policy::decode_model(&bytes, &file)?;
+        let config = proto
+            .metadata_props
+            .iter()
+            .find(|p| p.key == MODEL_CARD_METADATA_KEY)
+            .and_then(|p| ModelCard::from_json(&p.value, &file).ok())
             .and_then(|card| serde_json::from_value::<TrainConfig>(card.config).ok());
-        Ok((Box::new(OnnxPolicy { runner }), config))
+        let policy = if onnx_is_waypoint_policy(&proto, config.as_ref()) {
+            let runner = WaypointPolicyRunner::from_proto(&proto, &file)?;
+            LoadedPolicy::Waypoint(Box::new(OnnxWaypointPolicy { runner }))
+        } else {
+            LoadedPolicy::Primitive(Box::new(OnnxPolicy { runner: PolicyRunner::from_proto(&proto, &file)? }))
+        };
+        Ok((policy, config))
     } else {
         let ckpt = Checkpoint::load(path)?;
         let config = ckpt.header.config.clone();
-        let net = apply_parameters(build_model(&config, &Device::flex())?, &ckpt.parameters, &file)?;
-        Ok((Box::new(BurnPolicy::new(&net)), Some(config)))
+        let policy = match config.model.backbone {
+            Backbone::AvNav => {
+                let net = apply_parameters(build_model(&config, &Device::flex())?, &ckpt.parameters, &file)?;
+                LoadedPolicy::Primitive(Box::new(BurnPolicy::new(&net)))
+            }
+            Backbone::AvWan => {
+                let net = apply_parameters(build_av_wan(&config, &Device::flex())?, &ckpt.parameters, &file)?;
+                LoadedPolicy::Waypoint(Box::new(BurnWaypointPolicy::new(&net)))
+            }
+        };
+        Ok((policy, Some(config)))
     }
 }
 
@@ -371,7 +450,7 @@ pub struct EvalRequest {
 /// Evaluates `policy` as `request` asks, on `config`'s data (episodes a sound folder cannot
 /// serve are skipped, each reported to `log`) and env.
 pub fn evaluate_request(
-    policy: &mut dyn BatchPolicy,
+    policy: &mut LoadedPolicy,
     config: &TrainConfig,
     request: &EvalRequest,
     log: &dyn Log,
@@ -391,7 +470,7 @@ pub fn evaluate_request(
     }
     let count = request.limit.map_or(dataset.episodes.len() as u32, |l| l.min(dataset.episodes.len() as u32));
     let indices: Vec<u32> = (0..count).collect();
-    let mut report = evaluate(policy, &dataset, &config.env, &indices, &request.options).map_err(TrainError::Eval)?;
+    let mut report = policy.evaluate(&dataset, config, &indices, &request.options)?;
     if request.baselines {
         for agent in ["random", "random-oracle-stop"] {
             let m = evaluate_builtin(agent, &dataset, &config.env, &indices, request.options.seed)

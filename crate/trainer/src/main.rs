@@ -66,14 +66,18 @@ enum Command {
     ///
     /// Runs on a committed split (`--split test --sounds unheard` = the SoundSpaces
     /// `test_multiple_unheard` set) or on any episode file and sound folder (`--episodes FILE
-    /// --sounds DIR`). Actions are sampled from the policy as the AV-Nav reference evaluates;
-    /// `--deterministic` takes the greedy action. `--out` writes a JSON report with every
+    /// --sounds DIR`). AV-Nav and AV-WaN policies are both evaluated: an AV-WaN file (a
+    /// checkpoint with backbone = "av_wan", an ONNX file whose model card or graph says so)
+    /// chooses waypoints that the planner walks. Actions are sampled unless --deterministic
+    /// takes the greedy one; the reference evaluates AV-Nav by sampling and AV-WaN greedily,
+    /// so give --deterministic for AV-WaN figures. `--out` writes a JSON report with every
     /// episode's trajectory (positions, headings, actions, rewards, the location predictor's
-    /// output and its target per step) for the viewer and for plots.
+    /// output and its target per primitive step; for AV-WaN also each chosen waypoint) for the
+    /// viewer and for plots.
     #[command(verbatim_doc_comment)]
     Eval {
         /// The policy: an exported .onnx file (run by tract, like the viewer) or a training
-        /// checkpoint (.ckpt, run by burn).
+        /// checkpoint (.ckpt, run by burn), AV-Nav or AV-WaN.
         #[arg(long, visible_alias = "checkpoint", visible_alias = "onnx")]
         model: PathBuf,
         /// Config for the data and env (default: the checkpoint's, or the ONNX model card's).
@@ -106,7 +110,8 @@ enum Command {
         /// Evaluate only the first N episodes.
         #[arg(long)]
         limit: Option<u32>,
-        /// Greedy actions instead of sampling (the reference samples for AV-Nav).
+        /// Greedy actions (or waypoints) instead of sampling: the reference samples for AV-Nav
+        /// and takes AV-WaN's waypoints greedily.
         #[arg(long)]
         deterministic: bool,
         #[arg(long, default_value_t = 0)]
@@ -371,7 +376,7 @@ fn main() -> Result<()> {
                     progress_bar: true,
                 },
             };
-            let report = eval::evaluate_request(policy.as_mut(), &cfg, &request, &log)?;
+            let report = eval::evaluate_request(&mut policy, &cfg, &request, &log)?;
             if let Some(out) = &out {
                 write_atomic(out, &serde_json::to_vec_pretty(&report)?)?;
             }

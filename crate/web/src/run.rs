@@ -228,6 +228,7 @@ impl Run {
             steps: self.records.clone(),
             final_position: [p.x, p.y],
             goal_position,
+            waypoints: Vec::new(),
         };
         let mut report = EvalReport::from_records(policy.to_string(), source.to_string(), deterministic, vec![record]);
         report.sounds = sounds.to_string();

@@ -13,7 +13,7 @@
 
 use super::planner::Planner;
 use super::{Waypoint, WaypointError, MAX_STEPS_PER_WAYPOINT, WAYPOINT_SIDE};
-use crate::agent::Action;
+use crate::agent::{Action, Pose};
 use crate::audio::library::SoundLibrary;
 use crate::depth::DepthConfig;
 use crate::env::{AudioGoalEnv, EnvConfig, Observation, RewardConfig, StepInfo, StepResult, Tensor};
@@ -100,7 +100,18 @@ pub struct WaypointExecution {
     pub primitive_actions: Vec<Action>,
     /// The primitive rewards, in order; the waypoint's reward is their sum.
     pub primitive_rewards: Vec<f32>,
+    /// Where each primitive step left the agent, in order: with the pose the waypoint started
+    /// from, the per-step trajectory an evaluation records (the maps alone cannot give it back).
+    pub primitive_arrivals: Vec<PrimitiveArrival>,
     pub end: WaypointEnd,
+}
+
+/// The agent after one primitive step of a waypoint.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PrimitiveArrival {
+    pub pose: Pose,
+    /// The location predictor's target at `pose` ([`StepInfo::location_target`]).
+    pub location_target: [f32; 3],
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -189,8 +200,11 @@ impl WaypointEnv {
         self.start_episode(obs, info)
     }
 
-    /// Starts episode `index` of the inner env.
+    /// Starts episode `index` of the inner env, with the planner's RNG re-seeded from `index`: the
+    /// episode plays out the same whatever the env ran before, as the primitive env's does (an
+    /// evaluation's results then do not depend on which episodes share an env).
     pub fn reset_to(&mut self, index: u32) -> (WaypointObservation, WaypointInfo) {
+        self.rng = Pcg32::new(u64::from(index), WAYPOINT_RNG_STREAM);
         let (obs, info) = self.env.reset_to(index);
         self.start_episode(obs, info)
     }
@@ -221,6 +235,7 @@ impl WaypointEnv {
         let target = self.pose.cell_at(forward, right, self.mapper.config().stride() as i32);
         let mut actions = Vec::with_capacity(MAX_STEPS_PER_WAYPOINT as usize);
         let mut rewards = Vec::with_capacity(MAX_STEPS_PER_WAYPOINT as usize);
+        let mut arrivals = Vec::with_capacity(MAX_STEPS_PER_WAYPOINT as usize);
         let mut end = WaypointEnd::StepBudget;
         let mut last: Option<StepResult> = None;
         for step in 0..MAX_STEPS_PER_WAYPOINT {
@@ -237,6 +252,7 @@ impl WaypointEnv {
             let result = self.env.step(action);
             actions.push(action);
             rewards.push(result.reward);
+            arrivals.push(PrimitiveArrival { pose: result.info.pose, location_target: result.info.location_target });
             if result.info.collision {
                 self.planner.cut_edge(self.planner.node_of(self.pose.cell), self.pose.heading);
             } else {
@@ -273,6 +289,7 @@ impl WaypointEnv {
                     target,
                     primitive_actions: actions,
                     primitive_rewards: rewards,
+                    primitive_arrivals: arrivals,
                     end,
                 }),
             },

@@ -10,8 +10,8 @@ pub mod env;
 pub mod planner;
 
 pub use env::{
-    WaypointEnd, WaypointEnv, WaypointEnvConfig, WaypointExecution, WaypointInfo, WaypointObservation,
-    WaypointStepResult,
+    PrimitiveArrival, WaypointEnd, WaypointEnv, WaypointEnvConfig, WaypointExecution, WaypointInfo,
+    WaypointObservation, WaypointStepResult,
 };
 pub use planner::Planner;
 

@@ -17,7 +17,8 @@ use crate::checkpoint::{apply_parameters, Checkpoint, CheckpointHeader, EnvRepla
 use crate::config::TrainConfig;
 use crate::data::{self, Dataset};
 use crate::error::TrainError;
-use crate::eval::{EvalEpisode, EvalReport};
+use crate::eval::waypoint::{evaluate_waypoints, BurnWaypointPolicy};
+use crate::eval::{EvalOptions, EvalReport};
 use crate::layers::{tensor2, tensor4, to_vec};
 use crate::optim::{named_parameters, Adam};
 use crate::ppo::{log_softmax_row, ppo_update, sample_categorical, RolloutStorage, UpdateStats};
@@ -114,11 +115,6 @@ fn batch_tensors(
         tensor4(flat(&|o| &o.acoustic_map.data), [n, a, a, 1], device),
         tensor2(flat(&|o| &o.action_map.data), [n, NUM_WAYPOINTS], device),
     )
-}
-
-/// The greedy waypoint of one row of masked logits (ties to the lower index).
-fn argmax(logits: &[f32]) -> u32 {
-    (0..logits.len()).fold(0, |best, a| if logits[a] > logits[best] { a } else { best }) as u32
 }
 
 impl WaypointTrainer {
@@ -346,91 +342,16 @@ impl WaypointTrainer {
     /// episodes, `run.num_envs` side by side, greedy when `run.deterministic_eval` (the
     /// reference's AV-WaN evaluation), sampled otherwise.
     pub fn evaluate(&self, data: &Dataset, indices: &[u32]) -> Result<EvalReport, TrainError> {
-        let policy = self.model.valid();
-        let device = Device::flex();
-        let deterministic = self.config.run.deterministic_eval;
-        let seed = self.config.run.seed ^ 0x0e7a_1000 ^ self.progress.updates;
-        let parallel = (self.config.run.num_envs as usize).clamp(1, indices.len().max(1));
-        let shapes = waypoint_shapes(&self.config)?;
-        let hs = policy.hidden_size();
-        struct Slot {
-            env: WaypointEnv,
-            running: Option<(u32, WaypointObservation, WaypointInfo, Pcg32)>,
-        }
-        let mut slots = Vec::with_capacity(parallel);
-        for _ in 0..parallel {
-            slots.push(Slot { env: waypoint_env(&self.config, data, EpisodeOrder::Sequential)?, running: None });
-        }
-        let mut queue = indices.iter().copied();
-        let mut states = vec![0.0f32; parallel * hs];
-        let mut finished = Vec::with_capacity(indices.len());
-        let start = |slot: &mut Slot, index: u32, state: &mut [f32]| {
-            let (obs, info) = slot.env.reset_to(index);
-            state.fill(0.0);
-            slot.running = Some((index, obs, info, Pcg32::new(seed, u64::from(index))));
+        let mut policy = BurnWaypointPolicy::new(&self.model);
+        let options = EvalOptions {
+            deterministic: self.config.run.deterministic_eval,
+            seed: self.config.run.seed ^ 0x0e7a_1000 ^ self.progress.updates,
+            parallel: self.config.run.num_envs as usize,
+            keep_trajectories: false,
+            progress_bar: false,
         };
-        for (k, slot) in slots.iter_mut().enumerate() {
-            if let Some(i) = queue.next() {
-                start(slot, i, &mut states[k * hs..(k + 1) * hs]);
-            }
-        }
-        loop {
-            let active: Vec<usize> = (0..parallel).filter(|&k| slots[k].running.is_some()).collect();
-            if active.is_empty() {
-                break;
-            }
-            let obs: Vec<&WaypointObservation> =
-                active.iter().filter_map(|&k| slots[k].running.as_ref().map(|r| &r.1)).collect();
-            let (spec, gm, am, amap) = batch_tensors(&shapes, &obs, &device);
-            let b = active.len();
-            let state: Vec<f32> = active.iter().flat_map(|&k| states[k * hs..(k + 1) * hs].to_vec()).collect();
-            let out = policy.step(
-                spec,
-                gm,
-                am,
-                amap,
-                tensor2(state, [b, hs], &device),
-                tensor2(vec![1.0; b], [b, 1], &device),
-            );
-            let logits = to_vec(out.logits);
-            let next = to_vec(out.features);
-            if let Some(v) = logits.iter().chain(&next).find(|v| !v.is_finite()) {
-                return Err(TrainError::Eval(format!(
-                    "the policy's action logits or recurrent state hold {v}: evaluation stopped"
-                )));
-            }
-            for (j, &k) in active.iter().enumerate() {
-                states[k * hs..(k + 1) * hs].copy_from_slice(&next[j * hs..(j + 1) * hs]);
-                let slot = &mut slots[k];
-                let Some((index, _, _, rng)) = slot.running.as_mut() else { continue };
-                let row = &logits[j * NUM_WAYPOINTS..(j + 1) * NUM_WAYPOINTS];
-                let a = if deterministic { argmax(row) } else { sample_categorical(row, rng).0 };
-                let index = *index;
-                let r = slot.env.step(a).map_err(|e| TrainError::Eval(e.to_string()))?;
-                if let Some(metrics) = r.info.primitive.episode_metrics {
-                    let ep = &data.episodes[index as usize % data.episodes.len()];
-                    finished.push(EvalEpisode {
-                        episode_index: index,
-                        episode_id: ep.episode_id.clone(),
-                        scene_id: ep.scene_id.clone(),
-                        sound: ep.info.sound.clone(),
-                        metrics,
-                        steps: Vec::new(),
-                        final_position: crate::eval::position(slot.env.inner(), &r.info.primitive),
-                        goal_position: ep.goals.first().map_or([0.0; 2], |g| [g.position[0], g.position[2]]),
-                    });
-                    slot.running = None;
-                    if let Some(i) = queue.next() {
-                        start(slot, i, &mut states[k * hs..(k + 1) * hs]);
-                    }
-                } else if let Some(run) = slot.running.as_mut() {
-                    run.1 = r.observation;
-                    run.2 = r.info;
-                }
-            }
-        }
-        finished.sort_by_key(|e| e.episode_index);
-        Ok(EvalReport::from_records("burn".into(), data.source.clone(), deterministic, finished))
+        let maps = map_config(&self.config)?;
+        evaluate_waypoints(&mut policy, data, &self.config.env, &maps, indices, &options).map_err(TrainError::Eval)
     }
 }
 

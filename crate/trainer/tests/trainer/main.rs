@@ -8,3 +8,4 @@ mod model_integrity;
 mod onnx_parity;
 mod real_sound_selection;
 mod resume_is_bit_exact;
+mod waypoint_eval;
