@@ -15,11 +15,14 @@
 //! determines them (the checkpoint's digest, episodes, seeds, budget), so re-running `collect`
 //! as more runs finish evaluates only what is new.
 
+use crate::av_wan::build_av_wan;
 use crate::checkpoint::{apply_parameters, Checkpoint, CheckpointError};
+use crate::config::Backbone;
 use crate::config::ConfigError;
 use crate::data::{self, DataError, Dataset, EvalBank, EvalSounds, SoundChoice};
 use crate::error::TrainError;
-use crate::eval::{self, BatchPolicy, BurnPolicy, EvalEpisode, EvalOptions, OnnxPolicy};
+use crate::eval::waypoint::BurnWaypointPolicy;
+use crate::eval::{self, BurnPolicy, EvalEpisode, EvalOptions, LoadedPolicy};
 use crate::logging::Log;
 use crate::model::build_model;
 use crate::publish;
@@ -27,7 +30,7 @@ use crate::runlog::{read_run_metrics, UpdateRecord};
 use crate::TrainConfig;
 use burn::tensor::Device;
 use sasavan_policy::ModelIndex;
-use sasavan_policy::{ModelCard, ModelCardError, ModelIndexError, PolicyError, PolicyRunner};
+use sasavan_policy::{ModelCard, ModelCardError, ModelIndexError, PolicyError};
 use sasavan_results::{
     compact_path, Bank, BaselineResults, CollectSettings, Consistency, CurvePoint, Evaluations, Hearing, Layout,
     LearningCurves, Method, MethodConsistency, PathRun, PendingRun, RunCurve, RunResults, ShippedModel, SplitResult,
@@ -188,25 +191,32 @@ struct Agent {
 }
 
 impl Agent {
-    fn policy(&self) -> Result<Box<dyn BatchPolicy>> {
+    /// The policy, AV-Nav's or AV-WaN's as its file says ([`eval::load_policy`]).
+    fn policy(&self) -> Result<LoadedPolicy> {
         match &self.source {
-            Source::Onnx(path) => {
-                let file = path.display().to_string();
-                let bytes = std::fs::read(path).map_err(|e| CollectError::io(path, e))?;
-                Ok(Box::new(OnnxPolicy { runner: PolicyRunner::from_bytes(&bytes, &file)? }))
-            }
+            Source::Onnx(path) => Ok(eval::load_policy(path)?.0),
             Source::Checkpoint(path) => {
                 let ckpt = Checkpoint::load(path)?;
-                Ok(Box::new(burn_policy(&ckpt, path)?))
+                burn_policy(&ckpt, path)
             }
         }
     }
 }
 
-fn burn_policy(ckpt: &Checkpoint, path: &Path) -> Result<BurnPolicy> {
+/// The burn network of `ckpt`, AV-Nav's or AV-WaN's as its config's backbone says.
+fn burn_policy(ckpt: &Checkpoint, path: &Path) -> Result<LoadedPolicy> {
     let cfg = &ckpt.header.config;
-    let net = apply_parameters(build_model(cfg, &Device::flex())?, &ckpt.parameters, &path.display().to_string())?;
-    Ok(BurnPolicy::new(&net))
+    let file = path.display().to_string();
+    Ok(match cfg.model.backbone {
+        Backbone::AvNav => {
+            let net = apply_parameters(build_model(cfg, &Device::flex())?, &ckpt.parameters, &file)?;
+            LoadedPolicy::Primitive(Box::new(BurnPolicy::new(&net)))
+        }
+        Backbone::AvWan => {
+            let net = apply_parameters(build_av_wan(cfg, &Device::flex())?, &ckpt.parameters, &file)?;
+            LoadedPolicy::Waypoint(Box::new(BurnWaypointPolicy::new(&net)))
+        }
+    })
 }
 
 /// The models of `models/index.json` with their cards: the doc's listing and, when no run is
@@ -679,17 +689,12 @@ fn evaluate_cells(
             let data = test_data(cfg, hearing, Some(bank), options.log.as_ref())
                 .map_err(CollectError::within(format!("{name}: {} bank, {}", bank.name(), hearing.test_dataset())))?;
             let indices = first(options.episodes, &data);
-            let report = eval::evaluate(
-                &mut policy,
-                &data,
-                &cfg.env,
-                &indices,
-                &eval_options(options.seed, options.parallel, false),
-            )
-            .map_err(|reason| CollectError::Evaluation {
-                what: format!("{name} on {} ({} bank)", hearing.test_dataset(), bank.name()),
-                reason,
-            })?;
+            let report = policy
+                .evaluate(&data, cfg, &indices, &eval_options(options.seed, options.parallel, false))
+                .map_err(|e| CollectError::Evaluation {
+                    what: format!("{name} on {} ({} bank)", hearing.test_dataset(), bank.name()),
+                    reason: e.to_string(),
+                })?;
             progress.advance(
                 u64::from(options.episodes),
                 &format!(
@@ -964,14 +969,9 @@ fn learning_curves(runs: &[Run], options: &CollectOptions) -> Result<LearningCur
             let Some(dataset) = data.as_ref() else { continue };
             let mut policy = burn_policy(&ckpt, file)?;
             let indices = first(options.curve_episodes, dataset);
-            let report = eval::evaluate(
-                &mut policy,
-                dataset,
-                &cfg.env,
-                &indices,
-                &eval_options(options.seed, options.parallel, false),
-            )
-            .map_err(|reason| CollectError::Evaluation { what: file.display().to_string(), reason })?;
+            let report = policy
+                .evaluate(dataset, cfg, &indices, &eval_options(options.seed, options.parallel, false))
+                .map_err(|e| CollectError::Evaluation { what: file.display().to_string(), reason: e.to_string() })?;
             let point = CurvePoint {
                 update: ckpt.header.progress.updates,
                 env_steps: ckpt.header.progress.env_steps,
@@ -1121,16 +1121,11 @@ fn with_sound(data: &Dataset, tasks: &[Episode], sound: &str) -> Dataset {
 }
 
 /// Evaluates `model` on every episode of `data` with action seed `seed`, keeping trajectories.
-fn walk(
-    model: &Agent,
-    policy: &mut dyn BatchPolicy,
-    data: &Dataset,
-    seed: u64,
-    parallel: usize,
-) -> Result<Vec<PathRun>> {
+fn walk(model: &Agent, policy: &mut LoadedPolicy, data: &Dataset, seed: u64, parallel: usize) -> Result<Vec<PathRun>> {
     let indices: Vec<u32> = (0..data.episodes.len() as u32).collect();
-    let report = eval::evaluate(policy, data, &model.config.env, &indices, &eval_options(seed, parallel, true))
-        .map_err(|reason| CollectError::Evaluation { what: model.id.clone(), reason })?;
+    let report = policy
+        .evaluate(data, &model.config, &indices, &eval_options(seed, parallel, true))
+        .map_err(|e| CollectError::Evaluation { what: model.id.clone(), reason: e.to_string() })?;
     Ok(report
         .records
         .iter()
@@ -1187,7 +1182,7 @@ fn trajectories(chosen: &[Agent], options: &CollectOptions) -> Result<Trajectori
         for sound in &sounds {
             four.runs.extend(walk(
                 model,
-                policy.as_mut(),
+                &mut policy,
                 &with_sound(&data, std::slice::from_ref(&task), sound),
                 options.seed,
                 1,
@@ -1195,7 +1190,7 @@ fn trajectories(chosen: &[Agent], options: &CollectOptions) -> Result<Trajectori
         }
         let mut d = data.clone();
         d.episodes = scene_tasks.clone();
-        for (k, run) in walk(model, policy.as_mut(), &d, options.seed, options.parallel)?.into_iter().enumerate() {
+        for (k, run) in walk(model, &mut policy, &d, options.seed, options.parallel)?.into_iter().enumerate() {
             per_scene[k].runs.push(run);
         }
     }
@@ -1256,17 +1251,11 @@ fn consistency(chosen: &[Agent], options: &CollectOptions) -> Result<(Consistenc
         // runs[sound][task]; the first sound's run doubles as the first seed's.
         let mut by_sound: Vec<Vec<PathRun>> = Vec::new();
         for sound in &sounds {
-            by_sound.push(walk(
-                model,
-                policy.as_mut(),
-                &with_sound(&data, &tasks, sound),
-                options.seed,
-                options.parallel,
-            )?);
+            by_sound.push(walk(model, &mut policy, &with_sound(&data, &tasks, sound), options.seed, options.parallel)?);
         }
         let mut by_seed: Vec<Vec<PathRun>> = vec![by_sound[0].clone()];
         for &seed in &seeds[1..] {
-            by_seed.push(walk(model, policy.as_mut(), &with_sound(&data, &tasks, &sounds[0]), seed, options.parallel)?);
+            by_seed.push(walk(model, &mut policy, &with_sound(&data, &tasks, &sounds[0]), seed, options.parallel)?);
         }
         let divergence = |runs: &[Vec<PathRun>], task: usize| -> Option<f64> {
             let paths: Vec<Vec<[f32; 2]>> = runs.iter().map(|r| r[task].path.clone()).collect();
