@@ -10,6 +10,8 @@ use sasavan_trainer::eval::{self, EvalOptions};
 use sasavan_trainer::logging::Log;
 use sasavan_trainer::train::{self, run_training, TrainOptions};
 use sasavan_trainer::{bench, collect, data, probe, publish, study, TrainConfig};
+use sasavan_sim::audio::noise::AudioNoise;
+use sasavan_sim::depth::DepthNoise;
 use sasavan_vec_env::layout;
 use std::path::PathBuf;
 
@@ -122,6 +124,15 @@ enum Command {
         /// Also evaluate the random and random-with-oracle-stop agents on the same episodes.
         #[arg(long)]
         baselines: bool,
+        /// Audio noise (the paper's Table III): white Gaussian noise added to every received
+        /// waveform at this signal-to-noise ratio in dB (e.g. 50, 40, 30, 20), per clip, frozen
+        /// per pose as SoundSpaces' cache freezes it. Default: the model's config (no noise).
+        #[arg(long, value_name = "DB")]
+        snr_db: Option<f32>,
+        /// Depth noise: habitat-sim's Redwood depth noise model (noise multiplier 1.0, as SA²
+        /// uses it), on every depth frame, and so on AV-WaN's maps.
+        #[arg(long)]
+        depth_noise: bool,
         /// Write the report with per-episode trajectories here (JSON).
         #[arg(long, short)]
         out: Option<PathBuf>,
@@ -349,6 +360,8 @@ fn main() -> Result<()> {
             seed,
             parallel,
             baselines,
+            snr_db,
+            depth_noise,
             out,
         } => {
             let (mut policy, card_config) = eval::load_policy(&model)?;
@@ -360,6 +373,13 @@ fn main() -> Result<()> {
             if let Some(f) = family {
                 cfg.data.family = f;
             }
+            if let Some(snr_db) = snr_db {
+                cfg.env.audio.noise = AudioNoise::Snr { snr_db };
+            }
+            if depth_noise {
+                cfg.env.depth.noise = Some(DepthNoise::default());
+            }
+            cfg.validate("(eval options)")?;
             let request = eval::EvalRequest {
                 split,
                 sounds,
