@@ -195,6 +195,13 @@ impl WaypointEnv {
         self.start_episode(obs, info)
     }
 
+    /// Starts episode `index` with the planner's RNG reseeded from `seed`: what an evaluation
+    /// needs so that an episode's result does not depend on the episodes run before it.
+    pub fn reset_to_seeded(&mut self, index: u32, seed: u64) -> (WaypointObservation, WaypointInfo) {
+        self.rng = Pcg32::new(seed, WAYPOINT_RNG_STREAM);
+        self.reset_to(index)
+    }
+
     fn start_episode(&mut self, obs: Observation, info: StepInfo) -> (WaypointObservation, WaypointInfo) {
         let grid_cell = self.env.current_scene().nav.nodes()[info.pose.node.index()].cell;
         self.mapper.reset(grid_cell, info.pose.rotation);

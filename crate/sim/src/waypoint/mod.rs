@@ -1,11 +1,14 @@
 //! AV-WaN's waypoint action space (spec §4.3): a 9 × 9 lattice of waypoints around the agent,
 //! one lattice step apart (0.5 m in the apartment family, 1.0 m in the house family), the
-//! planner that walks to one ([`planner`]) and the waypoint-level env ([`env`](mod@env)).
+//! planner that walks to one ([`planner`]), the waypoint-level env ([`env`](mod@env)) and the
+//! Direction Follower baseline that drives it from a direction-of-arrival estimate
+//! ([`direction_follower`]).
 //!
 //! Waypoint `a` (0..81) is row `a / 9`, column `a % 9` of the egocentric grid drawn with the
 //! agent facing up: `4 − row` lattice steps ahead and `column − 4` to the right. The centre,
 //! [`Waypoint::STOP`] (40), is the agent's own cell and means STOP.
 
+pub mod direction_follower;
 pub mod env;
 pub mod planner;
 
