@@ -15,7 +15,8 @@
 //! is the one error type below the binary and [`logging`] where progress lines go. [`collect`]
 //! evaluates everything the results doc reports (`sasavan-train results collect`). [`study`]
 //! compares the runs of a recipe study from their metrics alone (`sasavan-train study`);
-//! [`probe`] measures what one observation tells (`sasavan-train probe`). No two modules import
+//! [`probe`] measures what one observation tells (`sasavan-train probe`); [`df`] trains the probe's
+//! network as the Direction Follower baseline's direction-of-arrival predictor and evaluates it. No two modules import
 //! each other, directly or through others (ARCHITECTURE.md, "Inside the trainer").
 //!
 //! The binary `sasavan-train` (`train`, `eval`, `export`, `bench`, `results collect`) is what `sasavan train`,
@@ -28,6 +29,7 @@ pub mod checkpoint;
 pub mod collect;
 pub mod config;
 pub mod data;
+pub mod df;
 pub mod error;
 pub mod eval;
 pub mod geometry;

@@ -1,6 +1,6 @@
 //! `sasavan-train`: train, evaluate, export and benchmark the AV-Nav / SA² policy. Only the command
 //! line lives here: each command parses its arguments, calls the library (`train`, `eval`,
-//! `publish`, `collect`, `probe`, `study`, `bench`) and prints what it returns; the library's
+//! `publish`, `collect`, `probe`, `df`, `study`, `bench`) and prints what it returns; the library's
 //! progress lines come to [`StderrLog`].
 
 use anyhow::{bail, Context, Result};
@@ -9,7 +9,7 @@ use sasavan_trainer::checkpoint::write_atomic;
 use sasavan_trainer::eval::{self, EvalOptions};
 use sasavan_trainer::logging::Log;
 use sasavan_trainer::train::{self, run_training, TrainOptions};
-use sasavan_trainer::{bench, collect, data, probe, publish, study, TrainConfig};
+use sasavan_trainer::{bench, collect, data, df, probe, publish, study, TrainConfig};
 use sasavan_vec_env::layout;
 use std::path::PathBuf;
 
@@ -74,8 +74,13 @@ enum Command {
     Eval {
         /// The policy: an exported .onnx file (run by tract, like the viewer) or a training
         /// checkpoint (.ckpt, run by burn).
-        #[arg(long, visible_alias = "checkpoint", visible_alias = "onnx")]
-        model: PathBuf,
+        #[arg(long, visible_alias = "checkpoint", visible_alias = "onnx", required_unless_present = "df")]
+        model: Option<PathBuf>,
+        /// Evaluate the Direction Follower baseline instead of a policy: a folder written by
+        /// `df train` (or its direction_follower.json), or `oracle` for its privileged upper bound
+        /// (true direction and distance, STOP on the goal; needs --config).
+        #[arg(long, conflicts_with = "model")]
+        df: Option<String>,
         /// Config for the data and env (default: the checkpoint's, or the ONNX model card's).
         #[arg(long)]
         config: Option<PathBuf>,
@@ -199,6 +204,9 @@ enum Command {
         #[arg(long, default_value_t = 0)]
         seed: u64,
     },
+    /// The Direction Follower baseline (paper Table I): train its direction-of-arrival predictor.
+    #[command(subcommand)]
+    Df(DfCommand),
     /// Env steps/s of full PPO training for the cpu, paper and av_wan_cpu presets, GFLOP/s, 512³ matmul.
     Bench {
         /// Timed updates per preset (after one warm-up update).
@@ -214,6 +222,47 @@ enum Command {
         /// config's committed episodes and sounds, as a real run: cold caches at new episodes).
         #[arg(long, value_enum, default_value_t = bench::BenchData::Generated)]
         data: bench::BenchData,
+    },
+}
+
+#[derive(Subcommand)]
+enum DfCommand {
+    /// Train the DoA predictor, choose its stop threshold on validation, write the DF folder.
+    ///
+    /// Walks --train-episodes episodes of the config's training split as `probe` does (shortest
+    /// path with random detours, lingering on the goal) and trains the config's audio CNN with
+    /// the probe's head (on-goal logit, sin/cos of the source's yaw, ln(1 + hops)) on them. Scores
+    /// it on walks of --val-episodes episodes of the config's validation split (direction error
+    /// in degrees, on-goal AUC), then runs the Direction Follower on the first
+    /// --threshold-episodes validation episodes once per stop-threshold candidate (STOP when the
+    /// on-goal probability exceeds it) and keeps the one with the best SR, then SPL. Test splits
+    /// are never used. Writes <out>/doa.ckpt and <out>/direction_follower.json (the card: K, the
+    /// stop rule and threshold, every trial, the validation scores) and prints the card.
+    /// Evaluate with `sasavan-train eval --df <out> --split test --sounds heard`.
+    #[command(verbatim_doc_comment)]
+    Train {
+        /// The config whose data, env and audio CNN the DF uses (e.g. configs/df_apartment.toml).
+        #[arg(long)]
+        config: PathBuf,
+        /// The DF folder to write.
+        #[arg(long, short)]
+        out: PathBuf,
+        /// Training episodes walked (from the first).
+        #[arg(long, default_value_t = 150)]
+        train_episodes: u32,
+        /// Validation episodes walked to score the predictor.
+        #[arg(long, default_value_t = 40)]
+        val_episodes: u32,
+        #[arg(long, default_value_t = 4)]
+        epochs: u32,
+        /// Validation episodes each stop-threshold candidate is run on.
+        #[arg(long, default_value_t = 30)]
+        threshold_episodes: u32,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Episodes run side by side while choosing the threshold.
+        #[arg(long, default_value_t = 2)]
+        parallel: usize,
     },
 }
 
@@ -332,6 +381,7 @@ fn main() -> Result<()> {
         }
         Command::Eval {
             model,
+            df,
             config,
             family,
             split,
@@ -346,15 +396,6 @@ fn main() -> Result<()> {
             baselines,
             out,
         } => {
-            let (mut policy, card_config) = eval::load_policy(&model)?;
-            let mut cfg = match &config {
-                Some(p) => TrainConfig::from_file(p)?,
-                None => card_config
-                    .with_context(|| format!("{} carries no training config; give --config", model.display()))?,
-            };
-            if let Some(f) = family {
-                cfg.data.family = f;
-            }
             let request = eval::EvalRequest {
                 split,
                 sounds,
@@ -371,7 +412,23 @@ fn main() -> Result<()> {
                     progress_bar: true,
                 },
             };
-            let report = eval::evaluate_request(policy.as_mut(), &cfg, &request, &log)?;
+            let report = match (&model, &df) {
+                (_, Some(df)) => df::evaluate_request(df, config.as_deref(), family, &request, &log)?,
+                (Some(model), None) => {
+                    let (mut policy, card_config) = eval::load_policy(model)?;
+                    let mut cfg = match &config {
+                        Some(p) => TrainConfig::from_file(p)?,
+                        None => card_config.with_context(|| {
+                            format!("{} carries no training config; give --config", model.display())
+                        })?,
+                    };
+                    if let Some(f) = family {
+                        cfg.data.family = f;
+                    }
+                    eval::evaluate_request(policy.as_mut(), &cfg, &request, &log)?
+                }
+                (None, None) => bail!("give --model or --df"),
+            };
             if let Some(out) = &out {
                 write_atomic(out, &serde_json::to_vec_pretty(&report)?)?;
             }
@@ -468,6 +525,30 @@ fn main() -> Result<()> {
             let request = probe::ProbeRequest { config, train_episodes, eval_episodes, eval_split, epochs, seed };
             let report = probe::run(&request, &log)?;
             say!("{}", serde_json::to_string(&report)?);
+        }
+        Command::Df(DfCommand::Train {
+            config,
+            out,
+            train_episodes,
+            val_episodes,
+            epochs,
+            threshold_episodes,
+            seed,
+            parallel,
+        }) => {
+            let request = df::DfTrainRequest {
+                config,
+                out,
+                train_episodes,
+                val_episodes,
+                epochs,
+                threshold_episodes,
+                seed,
+                parallel,
+                progress_bar: true,
+            };
+            let card = df::train(&request, &log)?;
+            say!("{}", serde_json::to_string(&card)?);
         }
         Command::Study { run, figure, out } => {
             let runs = run

@@ -28,7 +28,7 @@ use burn::tensor::{Device, Tensor};
 use sasavan_sim::agent::Action;
 use sasavan_sim::env::{AudioGoalEnv, EnvConfig, EpisodeOrder};
 use sasavan_sim::rng::Pcg32;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
 /// One observation and what the probe should read from it.
@@ -116,7 +116,7 @@ impl ProbeNet {
 }
 
 /// How well the probe reads each quantity on held-out observations, with the chance level.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ProbeReport {
     pub train_samples: usize,
     pub eval_samples: usize,
@@ -138,18 +138,23 @@ fn batch_tensor(samples: &[&ProbeSample], shape: [usize; 3], device: &Device) ->
     tensor4(data, [samples.len(), shape[0], shape[1], shape[2]], device)
 }
 
-/// Trains the probe on `train` for `epochs` epochs (minibatches of 128, Adam 1e-3) and scores
-/// it on `eval`.
-pub fn train_and_score(
+/// The probe's input shape `[freq bins, frames, 2]` for `config`.
+pub fn spectrogram_shape(config: &TrainConfig) -> [usize; 3] {
+    let shapes = input_shapes(config);
+    [shapes.spectrogram_freq_bins, shapes.spectrogram_frames, 2]
+}
+
+/// Trains the probe on `train` for `epochs` epochs (minibatches of 128, Adam 1e-3) and returns
+/// its inference copy; `on_batch(done, total)` is called after each minibatch (progress bars).
+pub fn train_probe(
     config: &TrainConfig,
     train: &[ProbeSample],
-    eval: &[ProbeSample],
     epochs: u32,
     seed: u64,
-) -> Result<ProbeReport, String> {
+    mut on_batch: impl FnMut(usize, usize),
+) -> Result<ProbeNet, String> {
     let device = Device::flex().autodiff();
-    let shapes = input_shapes(config);
-    let shape = [shapes.spectrogram_freq_bins, shapes.spectrogram_frames, 2];
+    let shape = spectrogram_shape(config);
     let mut net = ProbeNet::new(config, seed, &device)?;
     let mut adam = Adam::new(1e-8);
     let mut rng = Pcg32::new(seed, 0x9b10);
@@ -157,6 +162,8 @@ pub fn train_and_score(
     let positives = train.iter().filter(|s| s.on_goal).count().max(1) as f32;
     let pos_weight = (train.len() as f32 - positives) / positives;
     let batch = 128;
+    let total = train.len().div_ceil(batch) * epochs as usize;
+    let mut done = 0;
     for _ in 0..epochs {
         let order = crate::ppo::permutation(train.len(), &mut rng);
         for chunk in order.chunks(batch) {
@@ -178,20 +185,48 @@ pub fn train_and_score(
             let loss = bce.mean() + yaw_err.mean() + dist_err.mean();
             let grads = loss.backward();
             (net, _) = adam.step(net, &grads, 1e-3, 1.0);
+            done += 1;
+            on_batch(done, total);
         }
     }
-    let net = net.valid();
+    Ok(net.valid())
+}
+
+/// The probe's 4 outputs for each sample (on-goal logit, sin yaw, cos yaw, ln(1 + hops)), in
+/// batches of 256 on the inference device.
+pub fn predict(net: &ProbeNet, config: &TrainConfig, samples: &[ProbeSample]) -> Vec<[f32; 4]> {
+    let shape = spectrogram_shape(config);
     let eval_device = Device::flex();
-    let mut outputs: Vec<[f32; 4]> = Vec::with_capacity(eval.len());
-    for chunk in eval.chunks(256) {
+    let mut outputs: Vec<[f32; 4]> = Vec::with_capacity(samples.len());
+    for chunk in samples.chunks(256) {
         let samples: Vec<&ProbeSample> = chunk.iter().collect();
-        let out = to_vec(net.forward(batch_tensor(&samples, shape, &eval_device)));
-        outputs.extend(out.chunks(4).map(|c| [c[0], c[1], c[2], c[3]]));
+        outputs.extend(predict_batch(net, &batch_tensor(&samples, shape, &eval_device)));
     }
+    outputs
+}
+
+/// The probe's 4 outputs for a batch `[B, freq, frames, 2]` of spectrograms.
+pub fn predict_batch(net: &ProbeNet, spectrograms: &Tensor<4>) -> Vec<[f32; 4]> {
+    let out = to_vec(net.forward(spectrograms.clone()));
+    out.chunks(4).map(|c| [c[0], c[1], c[2], c[3]]).collect()
+}
+
+/// Trains the probe on `train` for `epochs` epochs (minibatches of 128, Adam 1e-3) and scores
+/// it on `eval`.
+pub fn train_and_score(
+    config: &TrainConfig,
+    train: &[ProbeSample],
+    eval: &[ProbeSample],
+    epochs: u32,
+    seed: u64,
+) -> Result<ProbeReport, String> {
+    let net = train_probe(config, train, epochs, seed, |_, _| {})?;
+    let outputs = predict(&net, config, eval);
     Ok(score(eval, &outputs, train.len(), epochs))
 }
 
-fn score(eval: &[ProbeSample], outputs: &[[f32; 4]], train_samples: usize, epochs: u32) -> ProbeReport {
+/// Scores the probe's `outputs` (one per `eval` sample, as [`predict`] returns them).
+pub fn score(eval: &[ProbeSample], outputs: &[[f32; 4]], train_samples: usize, epochs: u32) -> ProbeReport {
     let near: Vec<(bool, f32)> =
         eval.iter().zip(outputs).filter(|(s, _)| s.hops <= 1).map(|(s, o)| (s.on_goal, o[0])).collect();
     let goal_poses = near.iter().filter(|(g, _)| *g).count();

@@ -3,6 +3,7 @@
 
 mod av_wan_training;
 mod closed_stdout;
+mod direction_follower;
 mod learning_beats_random;
 mod model_integrity;
 mod onnx_parity;
