@@ -11,7 +11,7 @@ use sasavan_sim::env::{Observation, StepInfo};
 use sasavan_sim::scene_gen::Family;
 use sasavan_sim::waypoint::direction_follower::{
     DirectionEstimate, DirectionFollower, DirectionFollowerConfig, DirectionFollowerError, DirectionPredictor,
-    OraclePredictor,
+    OraclePredictor, WithOracleStop,
 };
 use sasavan_sim::waypoint::{WaypointEnv, WaypointEnvConfig};
 
@@ -88,4 +88,27 @@ fn a_non_finite_estimate_is_an_error_naming_the_predictor_and_episode() {
     assert!(matches!(error, DirectionFollowerError::NonFinite { episode: 1, .. }), "{error:?}");
     let text = error.to_string();
     assert!(text.contains("broken") && text.contains("episode 1") && text.contains("NaN"), "{text}");
+}
+
+struct AlwaysStop;
+
+impl DirectionPredictor for AlwaysStop {
+    fn name(&self) -> String {
+        "always-stop".into()
+    }
+    fn predict(&mut self, _: &Observation, _: &StepInfo) -> Result<DirectionEstimate, String> {
+        Ok(DirectionEstimate { yaw: [0.0, 1.0], distance_m: None, stop: true })
+    }
+}
+
+#[test]
+fn the_oracle_stop_diagnostic_replaces_only_the_stop_signal() {
+    let mut env = apartment_env();
+    let alone = follower().run_episode(&mut env, &mut AlwaysStop, 0, 0).expect("runs");
+    assert_eq!(alone.metrics.na, 1.0, "STOP at the first decision");
+    assert_eq!(alone.metrics.success, 0.0);
+    let mut wrapped = WithOracleStop { inner: AlwaysStop, success_distance_m: 0.2 };
+    assert_eq!(wrapped.name(), "always-stop+oracle-stop");
+    let walked = follower().run_episode(&mut env, &mut wrapped, 0, 0).expect("runs");
+    assert!(walked.metrics.na > 1.0, "the oracle does not stop off the goal");
 }

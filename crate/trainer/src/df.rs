@@ -34,7 +34,7 @@ use sasavan_sim::env::{AudioGoalEnv, EnvConfig, EpisodeOrder, Observation, StepI
 use sasavan_sim::rng::Pcg32;
 use sasavan_sim::scene_gen::Family;
 use sasavan_sim::waypoint::direction_follower::{
-    DirectionEstimate, DirectionFollower, DirectionFollowerConfig, DirectionPredictor, OraclePredictor,
+    DirectionEstimate, DirectionFollower, DirectionFollowerConfig, DirectionPredictor, OraclePredictor, WithOracleStop,
 };
 use sasavan_sim::waypoint::WaypointEnv;
 use serde::{Deserialize, Serialize};
@@ -260,6 +260,19 @@ pub fn evaluate_request(
     request: &EvalRequest,
     log: &dyn Log,
 ) -> Result<EvalReport, TrainError> {
+    evaluate_request_with(df, config, family, false, request, log)
+}
+
+/// [`evaluate_request`]; with `oracle_stop`, the DoA model's direction and distance but the
+/// oracle's STOP ([`WithOracleStop`], a diagnostic of the stop signal's share of the failures).
+pub fn evaluate_request_with(
+    df: &str,
+    config: Option<&Path>,
+    family: Option<String>,
+    oracle_stop: bool,
+    request: &EvalRequest,
+    log: &dyn Log,
+) -> Result<EvalReport, TrainError> {
     let model = if df == ORACLE { None } else { Some(load(Path::new(df))?) };
     let mut cfg = match (config, &model) {
         (Some(p), _) => TrainConfig::from_file(p)?,
@@ -288,6 +301,13 @@ pub fn evaluate_request(
     let count = request.limit.map_or(dataset.episodes.len() as u32, |l| l.min(dataset.episodes.len() as u32));
     let indices: Vec<u32> = (0..count).collect();
     let mut report = match &model {
+        Some(m) if oracle_stop => {
+            let mut inner = m.predictor.clone();
+            inner.lattice_m = follower.config.lattice_m;
+            let predictor = WithOracleStop { inner, success_distance_m: cfg.env.success_distance_m };
+            let name = predictor.name();
+            evaluate(|| predictor.clone(), &name, &cfg, follower, &dataset, &indices, &request.options)
+        }
         Some(m) => {
             let mut predictor = m.predictor.clone();
             predictor.lattice_m = follower.config.lattice_m;

@@ -81,6 +81,10 @@ enum Command {
         /// (true direction and distance, STOP on the goal; needs --config).
         #[arg(long, conflicts_with = "model")]
         df: Option<String>,
+        /// With --df <folder>: a diagnostic with the DoA model's direction but the oracle's STOP
+        /// (privileged), to tell the stop signal's share of the failures.
+        #[arg(long, requires = "df")]
+        df_oracle_stop: bool,
         /// Config for the data and env (default: the checkpoint's, or the ONNX model card's).
         #[arg(long)]
         config: Option<PathBuf>,
@@ -248,15 +252,15 @@ enum DfCommand {
         #[arg(long, short)]
         out: PathBuf,
         /// Training episodes walked (from the first).
-        #[arg(long, default_value_t = 150)]
+        #[arg(long, default_value_t = 200)]
         train_episodes: u32,
         /// Validation episodes walked to score the predictor.
-        #[arg(long, default_value_t = 40)]
+        #[arg(long, default_value_t = 60)]
         val_episodes: u32,
-        #[arg(long, default_value_t = 4)]
+        #[arg(long, default_value_t = 6)]
         epochs: u32,
         /// Validation episodes each stop-threshold candidate is run on.
-        #[arg(long, default_value_t = 30)]
+        #[arg(long, default_value_t = 50)]
         threshold_episodes: u32,
         #[arg(long, default_value_t = 0)]
         seed: u64,
@@ -382,6 +386,7 @@ fn main() -> Result<()> {
         Command::Eval {
             model,
             df,
+            df_oracle_stop,
             config,
             family,
             split,
@@ -413,7 +418,9 @@ fn main() -> Result<()> {
                 },
             };
             let report = match (&model, &df) {
-                (_, Some(df)) => df::evaluate_request(df, config.as_deref(), family, &request, &log)?,
+                (_, Some(df)) => {
+                    df::evaluate_request_with(df, config.as_deref(), family, df_oracle_stop, &request, &log)?
+                }
                 (Some(model), None) => {
                     let (mut policy, card_config) = eval::load_policy(model)?;
                     let mut cfg = match &config {

@@ -77,6 +77,24 @@ impl DirectionPredictor for OraclePredictor {
     }
 }
 
+/// A diagnostic: `inner`'s direction and distance with the oracle's STOP (privileged), to tell
+/// how much of a predictor's shortfall is its stop signal rather than its direction.
+#[derive(Clone, Debug)]
+pub struct WithOracleStop<P> {
+    pub inner: P,
+    pub success_distance_m: f32,
+}
+
+impl<P: DirectionPredictor> DirectionPredictor for WithOracleStop<P> {
+    fn name(&self) -> String {
+        format!("{}+oracle-stop", self.inner.name())
+    }
+    fn predict(&mut self, observation: &Observation, info: &StepInfo) -> Result<DirectionEstimate, String> {
+        let estimate = self.inner.predict(observation, info)?;
+        Ok(DirectionEstimate { stop: info.distance_to_goal_m < self.success_distance_m, ..estimate })
+    }
+}
+
 /// K and the lattice it is laid on.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
