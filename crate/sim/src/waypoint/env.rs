@@ -204,7 +204,13 @@ impl WaypointEnv {
     /// episode plays out the same whatever the env ran before, as the primitive env's does (an
     /// evaluation's results then do not depend on which episodes share an env).
     pub fn reset_to(&mut self, index: u32) -> (WaypointObservation, WaypointInfo) {
-        self.rng = Pcg32::new(u64::from(index), WAYPOINT_RNG_STREAM);
+        self.reset_to_seeded(index, u64::from(index))
+    }
+
+    /// Starts episode `index` with the planner's RNG reseeded from `seed`: what an evaluation
+    /// needs so that an episode's result does not depend on the episodes run before it.
+    pub fn reset_to_seeded(&mut self, index: u32, seed: u64) -> (WaypointObservation, WaypointInfo) {
+        self.rng = Pcg32::new(seed, WAYPOINT_RNG_STREAM);
         let (obs, info) = self.env.reset_to(index);
         self.start_episode(obs, info)
     }
