@@ -1,5 +1,6 @@
 //! The AV-WaN actor-critic (spec §4.1): an audio CNN on the spectrogram, a CNN on the
-//! egocentric geometric map `gm` and one on the acoustic map `am`, concatenated
+//! egocentric geometric map `gm` (max-pooled first when `model.geometric_map_pool` > 1, a CPU
+//! deviation) and one on the acoustic map `am`, concatenated
 //! `[audio, gm, am]` into the single-layer GRU ([`FusedGru`]), whose output feeds a masked actor
 //! over the 81 waypoints and a critic, plus the optional SA² heads ([`crate::sa2`]: the
 //! classifier behind the GRL on the audio embedding, the location predictor on the GRU output,
@@ -13,7 +14,7 @@
 
 use crate::config::{Backbone, ConfigError, EncoderStyle, ModelConfig, TrainConfig};
 use crate::geometry::{audio_convs, geometric_map_convs, ConvGeometry, ACOUSTIC_MAP_CONVS};
-use crate::layers::{new_linear, LinearInit};
+use crate::layers::{new_linear, tensor4, to_vec, LinearInit};
 use crate::model::{split_steps, ConvEncoder, FusedGru, Patches, PolicyForward, ShapeError};
 use crate::sa2::{AudioClassifier, LocationPredictor};
 use burn::module::Module;
@@ -139,6 +140,33 @@ pub struct AvWanNet {
     pub location_predictor: Option<LocationPredictor>,
     #[module(skip)]
     pub shapes: WaypointShapes,
+    /// `model.geometric_map_pool`: the geometric map is max-pooled k × k before its CNN, which
+    /// was built for the pooled side ([`Self::geometric_map_encoder_side`]).
+    #[module(skip)]
+    pub geometric_map_pool: usize,
+}
+
+/// Max-pools channels-last maps `[B, S, S, C]` (flat, row-major) over k × k windows with
+/// stride k: `[B, S/k, S/k, C]`. Max, so that a single obstacle cell marks its pooled cell.
+/// `side` must be a multiple of `k` (the config checks `model.geometric_map_pool`).
+pub fn max_pool_maps(data: &[f32], side: usize, channels: usize, k: usize) -> Vec<f32> {
+    let pooled = side / k;
+    let image_len = side * side * channels;
+    let batch = data.len().checked_div(image_len).unwrap_or(0);
+    let mut out = vec![f32::NEG_INFINITY; batch * pooled * pooled * channels];
+    let row_out = pooled * channels;
+    for (image, out_image) in data.chunks_exact(image_len).zip(out.chunks_exact_mut(pooled * row_out)) {
+        for (y, row) in image.chunks_exact(side * channels).enumerate() {
+            let out_row = &mut out_image[(y / k) * row_out..(y / k + 1) * row_out];
+            for (x, cell) in row.chunks_exact(channels).enumerate() {
+                let target = &mut out_row[(x / k) * channels..(x / k + 1) * channels];
+                for (o, &v) in target.iter_mut().zip(cell) {
+                    *o = o.max(v);
+                }
+            }
+        }
+    }
+    out
 }
 
 impl AvWanNet {
@@ -170,7 +198,8 @@ impl AvWanNet {
             device,
         )
         .ok_or(ShapeError::InputTooSmall { what: "spectrogram", h: sf, w: st })?;
-        let g = shapes.geometric_map_side;
+        let pool = config.geometric_map_pool.max(1);
+        let g = shapes.geometric_map_side / pool;
         let geometric_map_encoder = ConvEncoder::new(
             &mut rng,
             GEOMETRIC_MAP_CHANNELS,
@@ -212,7 +241,26 @@ impl AvWanNet {
             classifier,
             location_predictor,
             shapes,
+            geometric_map_pool: pool,
         })
+    }
+
+    /// The side of the map the geometric-map CNN sees: the input's, over the pooling factor.
+    pub fn geometric_map_encoder_side(&self) -> usize {
+        self.shapes.geometric_map_side / self.geometric_map_pool
+    }
+
+    /// `gm` `[B, S, S, 2]` as the geometric-map CNN takes it: max-pooled k × k when
+    /// `model.geometric_map_pool` is k > 1 (on the host, before the im2col patches, so that
+    /// those shrink k²-fold), unchanged at 1.
+    pub fn pooled_geometric_map(&self, geometric_map: Tensor<4>) -> Tensor<4> {
+        let k = self.geometric_map_pool;
+        if k <= 1 {
+            return geometric_map;
+        }
+        let [b, s, _, c] = geometric_map.dims();
+        let device = geometric_map.device();
+        tensor4(max_pool_maps(&to_vec(geometric_map), s, c, k), [b, s / k, s / k, c], &device)
     }
 
     pub fn hidden_size(&self) -> usize {
@@ -229,8 +277,9 @@ impl AvWanNet {
             + self.critic.num_params()
     }
 
-    /// The encoders' first-convolution patches: `spectrogram` `[B, F, T, 2]`, `gm` `[B, S, S, 2]`,
-    /// `am` `[B, 20, 20, 1]` (the observations' own layouts), and the action maps `[B, 81]`.
+    /// The encoders' first-convolution patches: `spectrogram` `[B, F, T, 2]`, `gm` `[B, S, S, 2]`
+    /// (the full map: it is pooled here, [`Self::pooled_geometric_map`]), `am` `[B, 20, 20, 1]`
+    /// (the observations' own layouts), and the action maps `[B, 81]`.
     pub fn observation_patches(
         &self,
         spectrogram: Tensor<4>,
@@ -240,7 +289,7 @@ impl AvWanNet {
     ) -> WaypointPatches {
         WaypointPatches {
             spectrogram: self.audio_encoder.input_patches(spectrogram),
-            geometric_map: self.geometric_map_encoder.input_patches(geometric_map),
+            geometric_map: self.geometric_map_encoder.input_patches(self.pooled_geometric_map(geometric_map)),
             acoustic_map: self.acoustic_map_encoder.input_patches(acoustic_map),
             action_map,
         }
@@ -276,7 +325,7 @@ impl AvWanNet {
             || self.audio_encoder.forward(spectrogram),
             || {
                 rayon::join(
-                    || self.geometric_map_encoder.forward(geometric_map),
+                    || self.geometric_map_encoder.forward(self.pooled_geometric_map(geometric_map)),
                     || self.acoustic_map_encoder.forward(acoustic_map),
                 )
             },
@@ -330,7 +379,7 @@ impl AvWanNet {
             + conv_macs(
                 &self.geometric_map_encoder,
                 GEOMETRIC_MAP_CHANNELS,
-                (s.geometric_map_side, s.geometric_map_side),
+                (self.geometric_map_encoder_side(), self.geometric_map_encoder_side()),
             )
             + conv_macs(&self.acoustic_map_encoder, 1, (s.acoustic_map_side, s.acoustic_map_side))
             + 3.0 * hs * (3.0 * hs + hs)
@@ -350,7 +399,7 @@ const _: () = assert!(WAYPOINT_SIDE as usize * WAYPOINT_SIDE as usize == NUM_WAY
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::layers::{tensor2, tensor4, to_vec};
+    use crate::layers::tensor2;
 
     fn shapes(gm: usize, frames: usize) -> WaypointShapes {
         WaypointShapes {
@@ -398,6 +447,76 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("f.toml") && e.contains("data.family"), "{e}");
+    }
+
+    /// Max-pooling keeps an isolated obstacle cell: one occupied cell of a 200 × 200 map marks
+    /// exactly its 2 × 2 block's cell of the 100 × 100 map, at full value (a mean would give a
+    /// quarter), in its own channel only; every window's maximum is taken, the last row and
+    /// column included.
+    #[test]
+    fn max_pooling_keeps_an_isolated_obstacle_cell() {
+        let (side, k) = (200, 2);
+        let mut map = vec![0.0f32; 2 * side * side * 2];
+        let cell = |image: usize, y: usize, x: usize, c: usize| ((image * side + y) * side + x) * 2 + c;
+        map[cell(0, 37, 151, 0)] = 1.0;
+        map[cell(1, 199, 199, 1)] = 1.0;
+        let pooled = max_pool_maps(&map, side, 2, k);
+        let p = side / k;
+        assert_eq!(pooled.len(), 2 * p * p * 2);
+        let pooled_cell = |image: usize, y: usize, x: usize, c: usize| ((image * p + y) * p + x) * 2 + c;
+        assert_eq!(pooled[pooled_cell(0, 18, 75, 0)], 1.0);
+        assert_eq!(pooled[pooled_cell(1, 99, 99, 1)], 1.0);
+        assert_eq!(pooled.iter().sum::<f32>(), 2.0, "one pooled cell per obstacle, nothing else");
+        assert_eq!(pooled[pooled_cell(0, 18, 75, 1)], 0.0);
+    }
+
+    /// With `geometric_map_pool = 2` the network's geometric-map CNN is built for the pooled
+    /// 100 × 100 map (100 → 24 → 11 → 9) and fed the full map pooled, in a step and in the
+    /// patches alike: moving an obstacle within its 2 × 2 block changes nothing, moving it to the
+    /// next block changes the outputs.
+    #[test]
+    fn a_pooled_network_sees_the_map_through_its_max_pool() {
+        let device = Device::flex();
+        let config = ModelConfig { geometric_map_pool: 2, ..ModelConfig::av_wan_cpu() };
+        let s = shapes(200, 26);
+        let net = AvWanNet::new(&config, s, false, false, 3, &device).unwrap();
+        assert_eq!(net.geometric_map_encoder_side(), 100);
+        assert_eq!(net.geometric_map_encoder.flat_len, 32 * 9 * 9);
+        let unpooled = AvWanNet::new(&ModelConfig::av_wan_cpu(), s, false, false, 3, &device).unwrap();
+        assert_eq!(unpooled.geometric_map_encoder.flat_len, 32 * 21 * 21);
+        let t4 = |v: Vec<f32>, shape: [usize; 4]| tensor4(v, shape, &device);
+        let value_with_obstacle_at = |y: usize, x: usize| {
+            let mut gm = vec![0.0; s.geometric_map_len()];
+            gm[(y * 200 + x) * 2] = 1.0;
+            let out = net.step(
+                t4(vec![0.5; s.spectrogram_len()], [1, 65, 26, 2]),
+                t4(gm.clone(), [1, 200, 200, 2]),
+                t4(vec![0.0; s.acoustic_map_len()], [1, 20, 20, 1]),
+                tensor2(vec![1.0; NUM_WAYPOINTS], [1, NUM_WAYPOINTS], &device),
+                tensor2(vec![0.0; 128], [1, 128], &device),
+                tensor2(vec![1.0], [1, 1], &device),
+            );
+            let patches = net.observation_patches(
+                t4(vec![0.5; s.spectrogram_len()], [1, 65, 26, 2]),
+                t4(gm, [1, 200, 200, 2]),
+                t4(vec![0.0; s.acoustic_map_len()], [1, 20, 20, 1]),
+                tensor2(vec![1.0; NUM_WAYPOINTS], [1, NUM_WAYPOINTS], &device),
+            );
+            assert_eq!(patches.geometric_map.out_hw, (24, 24));
+            let seq = net.evaluate_sequence(
+                patches,
+                tensor2(vec![0.0; 128], [1, 128], &device),
+                tensor2(vec![1.0], [1, 1], &device),
+                1,
+                1,
+            );
+            let (step, seq) = (to_vec(out.features), to_vec(seq.features));
+            assert!(step.iter().zip(&seq).all(|(a, b)| (a - b).abs() <= 1e-5), "step and patches disagree");
+            step
+        };
+        let base = value_with_obstacle_at(100, 100);
+        assert_eq!(value_with_obstacle_at(101, 101), base, "the same 2 × 2 block");
+        assert_ne!(value_with_obstacle_at(102, 100), base, "the next block");
     }
 
     /// A step gives 81 logits, a value and the next state per env; the waypoints the action map

@@ -193,6 +193,17 @@ fn is_paper_map_channels(c: &[usize; 3]) -> bool {
     *c == PAPER_MAP_CHANNELS
 }
 
+/// The reference feeds the geometric map to its CNN as it is: no pooling.
+pub const REFERENCE_GEOMETRIC_MAP_POOL: usize = 1;
+
+fn reference_geometric_map_pool() -> usize {
+    REFERENCE_GEOMETRIC_MAP_POOL
+}
+
+fn is_reference_geometric_map_pool(k: &usize) -> bool {
+    *k == REFERENCE_GEOMETRIC_MAP_POOL
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ModelConfig {
@@ -209,6 +220,15 @@ pub struct ModelConfig {
     /// while it has the paper's value.
     #[serde(default = "paper_map_channels", skip_serializing_if = "is_paper_map_channels")]
     pub map_channels: [usize; 3],
+    /// AV-WaN: max-pool the geometric map k × k (stride k) before its CNN, whose geometry is
+    /// then chosen for the pooled side ([`crate::geometry::geometric_map_convs`]). Max, not
+    /// mean, so that one obstacle cell still marks its pooled cell. 1 (the reference, and the
+    /// default): no pooling. A deviation meant for CPU training: at 2 the apartment's 200 × 200
+    /// map becomes 100 × 100 (CNN 100 → 24 → 11 → 9), as AV-Nav's cpu preset halves its depth
+    /// side. The exported graph pools too (an ONNX `MaxPool`), so it still takes the full map.
+    /// Unused by AV-Nav, and left out of a serialised config while it is 1.
+    #[serde(default = "reference_geometric_map_pool", skip_serializing_if = "is_reference_geometric_map_pool")]
+    pub geometric_map_pool: usize,
     /// Width of each encoder's output and the GRU hidden size (paper: 512).
     pub hidden_size: usize,
     pub encoder_style: EncoderStyle,
@@ -232,6 +252,7 @@ impl ModelConfig {
             depth_channels: [32, 64, 64],
             audio_channels: [32, 64, 64],
             map_channels: PAPER_MAP_CHANNELS,
+            geometric_map_pool: REFERENCE_GEOMETRIC_MAP_POOL,
             hidden_size: 512,
             encoder_style: EncoderStyle::AvNav,
             depth_cnn: DepthCnn::Reference,
@@ -521,10 +542,34 @@ impl TrainConfig {
                 ),
             );
         }
+        if m.geometric_map_pool == 0 {
+            return bad("model.geometric_map_pool", "0 must be at least 1 (1: no pooling)".into());
+        }
         if m.backbone == Backbone::AvWan {
             // The maps' sizes and lattice are the family's (spec §4.2).
-            if let Err(e) = self.data.family.parse::<sasavan_sim::scene_gen::Family>() {
-                return bad("data.family", format!("{e}; AV-WaN's maps are sized per family"));
+            let family = match self.data.family.parse::<sasavan_sim::scene_gen::Family>() {
+                Ok(family) => family,
+                Err(e) => return bad("data.family", format!("{e}; AV-WaN's maps are sized per family")),
+            };
+            let side = sasavan_sim::maps::MapConfig::for_family(family).egocentric_cells as usize;
+            let k = m.geometric_map_pool;
+            if !side.is_multiple_of(k) {
+                return bad(
+                    "model.geometric_map_pool",
+                    format!("{k} must divide the {} family's geometric-map side, {side}", self.data.family),
+                );
+            }
+            let pooled = side / k;
+            if crate::geometry::conv_stack_output(pooled, pooled, &crate::geometry::geometric_map_convs(pooled))
+                .is_none()
+            {
+                return bad(
+                    "model.geometric_map_pool",
+                    format!(
+                        "{k} pools the {side} × {side} geometric map to {pooled} × {pooled}, too small for its \
+                         CNN (k8 s4, k4 s2, k3 s1 needs at least 36 × 36)"
+                    ),
+                );
             }
         }
         if self.data.source == DataSource::Generated && self.data.generated_episodes_per_scene == 0 {
@@ -597,6 +642,27 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("ppo.num_mini_batch"), "{e}");
+    }
+
+    /// `model.geometric_map_pool` must be at least 1, divide the family's map side and leave a
+    /// map the CNN still runs on: the apartment's 200 cells pool by 2, 4 or 5 (to 40), not by 3
+    /// (no divisor) or 8 (25 cells, under the CNN's 36).
+    #[test]
+    fn geometric_map_pool_must_divide_the_map_and_leave_a_cnn_output() {
+        let wan = |k: usize| {
+            format!("[model]\nbackbone = \"av_wan\"\ngeometric_map_pool = {k}\n[data]\nfamily = \"apartment\"\n")
+        };
+        for k in [1, 2, 4, 5] {
+            let config = TrainConfig::from_toml_str(&wan(k), "pool.toml").unwrap_or_else(|e| panic!("{k}: {e}"));
+            assert_eq!(config.model.geometric_map_pool, k);
+        }
+        for (k, why) in [(0, "at least 1"), (3, "must divide"), (8, "too small")] {
+            let e = TrainConfig::from_toml_str(&wan(k), "pool.toml").unwrap_err().to_string();
+            assert!(e.contains("pool.toml") && e.contains("model.geometric_map_pool") && e.contains(why), "{k}: {e}");
+        }
+        // The default is the reference's unpooled map, and a config at 1 serialises as before.
+        assert_eq!(TrainConfig::default().model.geometric_map_pool, 1);
+        assert!(!TrainConfig::default().to_toml().contains("geometric_map_pool"));
     }
 
     /// Sizes past [`limits`] are refused by the field alone, before any memory estimate: a

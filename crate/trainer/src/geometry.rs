@@ -123,6 +123,13 @@ mod tests {
         // AV-WaN (spec §4.1).
         assert_eq!(conv_stack_output(200, 200, &geometric_map_convs(200)), Some((21, 21)));
         assert_eq!(conv_stack_output(400, 400, &geometric_map_convs(400)), Some((9, 9)));
+        // The pooled maps (`model.geometric_map_pool = 2`): apartment 100 → 24 → 11 → 9, house
+        // 200 → 21 (the small-map stack, chosen by the pooled side); 36 is the smallest side
+        // the small-map stack runs on.
+        assert_eq!(conv_stack_output(100, 100, &geometric_map_convs(100)), Some((9, 9)));
+        assert_eq!(conv_stack_output(200, 200, &geometric_map_convs(200)), Some((21, 21)));
+        assert_eq!(conv_stack_output(36, 36, &geometric_map_convs(36)), Some((1, 1)));
+        assert_eq!(conv_stack_output(35, 35, &geometric_map_convs(35)), None);
         assert_eq!(conv_stack_output(20, 20, &ACOUSTIC_MAP_CONVS), Some((4, 4)));
     }
 }

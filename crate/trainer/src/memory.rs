@@ -22,7 +22,8 @@
 //!
 //! AV-WaN (`model.backbone = "av_wan"`) stores no depth in its rollout but the maps: D is then
 //! the geometric map, the acoustic map and the action map (S·S·2 + 20·20 + 81 values), and its
-//! encoders are the audio CNN and the two map CNNs, with a GRU over 3 H inputs.
+//! encoders are the audio CNN and the two map CNNs (the geometric map's on the map pooled by
+//! `model.geometric_map_pool`), with a GRU over 3 H inputs.
 
 use crate::config::{Backbone, ConfigError, TrainConfig};
 use crate::geometry::{audio_convs, depth_convs, geometric_map_convs, ConvGeometry, ACOUSTIC_MAP_CONVS};
@@ -138,7 +139,9 @@ pub fn estimate(config: &TrainConfig) -> MemoryEstimate {
     let (d, image, gru_inputs, actions) = match (m.backbone, crate::av_wan::waypoint_shapes(config)) {
         (Backbone::AvWan, Ok(w)) => {
             let (g, a) = (w.geometric_map_side, w.acoustic_map_side);
-            let gm = encoder(2, (g, g), m.map_channels, geometric_map_convs(g), h);
+            // The rollout stores the full map; the CNN sees it pooled (`model.geometric_map_pool`).
+            let p = g / m.geometric_map_pool.max(1);
+            let gm = encoder(2, (p, p), m.map_channels, geometric_map_convs(p), h);
             let am = encoder(1, (a, a), m.map_channels, ACOUSTIC_MAP_CONVS, h);
             let maps = (w.geometric_map_len() + w.acoustic_map_len() + w.action_map_len()) as f64;
             let image =

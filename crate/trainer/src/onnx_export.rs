@@ -122,7 +122,17 @@ impl GraphBuilder {
     }
 
     fn encoder(&mut self, prefix: &str, input_nhwc: &str, enc: &ConvEncoder) -> String {
+        self.pooled_encoder(prefix, input_nhwc, 1, enc)
+    }
+
+    /// [`Self::encoder`] after a `pool` × `pool` max-pool of stride `pool` (none at 1), as
+    /// [`AvWanNet::pooled_geometric_map`] pools the geometric map.
+    fn pooled_encoder(&mut self, prefix: &str, input_nhwc: &str, pool: usize, enc: &ConvEncoder) -> String {
         let mut x = self.node("Transpose", &[input_nhwc], None, vec![attr_ints("perm", &[0, 3, 1, 2])]);
+        if pool > 1 {
+            let k = [pool as i64; 2];
+            x = self.node("MaxPool", &[&x], None, vec![attr_ints("kernel_shape", &k), attr_ints("strides", &k)]);
+        }
         let last = enc.convs.len() - 1;
         for (i, conv) in enc.convs.iter().enumerate() {
             let dims = conv.weight.dims();
@@ -308,8 +318,8 @@ pub fn waypoint_policy_dims(model: &AvWanNet, num_classes: usize) -> WaypointPol
     }
 }
 
-/// [`export_policy`] for AV-WaN ([`WaypointPolicyDims`]): the three encoders concatenated
-/// `[audio, gm, am]` into the GRU, and the actor's 81 logits masked by the `action_map` input as
+/// [`export_policy`] for AV-WaN ([`WaypointPolicyDims`]): the three encoders (the geometric
+/// map's behind a `MaxPool` when the model pools it) concatenated `[audio, gm, am]` into the GRU, and the actor's 81 logits masked by the `action_map` input as
 /// [`crate::av_wan::masked_logits`] does: `logits + (action_map − 1) · 10⁹`.
 pub fn export_waypoint_policy(model: &AvWanNet, num_classes: usize, card: Option<&ModelCard>) -> pb::ModelProto {
     let model = model.valid();
@@ -318,8 +328,13 @@ pub fn export_waypoint_policy(model: &AvWanNet, num_classes: usize, card: Option
     let dims = waypoint_policy_dims(&model, num_classes);
     let mut g = GraphBuilder::default();
     let audio = g.encoder("audio_encoder", contract::INPUT_SPECTROGRAM, &model.audio_encoder.effective());
-    let gm =
-        g.encoder("geometric_map_encoder", contract::INPUT_GEOMETRIC_MAP, &model.geometric_map_encoder.effective());
+    // The graph takes the full map the simulator produces and pools it itself.
+    let gm = g.pooled_encoder(
+        "geometric_map_encoder",
+        contract::INPUT_GEOMETRIC_MAP,
+        model.geometric_map_pool,
+        &model.geometric_map_encoder.effective(),
+    );
     let am = g.encoder("acoustic_map_encoder", contract::INPUT_ACOUSTIC_MAP, &model.acoustic_map_encoder.effective());
     let fused = g.node("Concat", &[&audio, &gm, &am], None, vec![attr_int("axis", 1)]);
     let features = gru_step(&mut g, &model.gru, &fused, 3 * h);

@@ -182,6 +182,18 @@ fn burn_policy_wrapper_and_model_card_metadata_survive_export() {
 /// computes what burn computes (masked logits included) within 1e-4.
 #[test]
 fn exported_av_wan_policy_matches_burn_on_random_inputs_and_a_rollout() {
+    check_av_wan_parity(1);
+}
+
+/// The same with `model.geometric_map_pool = 2`: the exported graph still takes the full
+/// 200 × 200 map and max-pools it itself (an ONNX `MaxPool`), as burn pools it before the CNN.
+/// The maps are sparse obstacles, so that each pooling window's maximum matters.
+#[test]
+fn exported_pooled_av_wan_policy_takes_the_full_map_and_matches_burn() {
+    check_av_wan_parity(2);
+}
+
+fn check_av_wan_parity(geometric_map_pool: usize) {
     use sasavan_policy::WaypointPolicyRunner;
     use sasavan_trainer::av_wan::{AvWanNet, WaypointShapes, NUM_WAYPOINTS};
     use sasavan_trainer::onnx_export::export_waypoint_policy_bytes;
@@ -192,7 +204,12 @@ fn exported_av_wan_policy_matches_burn_on_random_inputs_and_a_rollout() {
         spectrogram_freq_bins: 65,
         spectrogram_frames: 26,
     };
-    let config = ModelConfig { num_classes: 11, encoder_style: EncoderStyle::Sa2, ..ModelConfig::av_wan_cpu() };
+    let config = ModelConfig {
+        num_classes: 11,
+        encoder_style: EncoderStyle::Sa2,
+        geometric_map_pool,
+        ..ModelConfig::av_wan_cpu()
+    };
     let mut model = perturbed_wan(AvWanNet::new(&config, shapes, true, true, 13, &device).unwrap(), 5);
     model.audio_encoder.spectral_norm = true;
     if let Some(c) = model.classifier.as_mut() {
@@ -200,6 +217,7 @@ fn exported_av_wan_policy_matches_burn_on_random_inputs_and_a_rollout() {
     }
     let bytes = export_waypoint_policy_bytes(&model, 11, None);
     let mut runner = WaypointPolicyRunner::from_bytes(&bytes, "wan.onnx").expect("the export satisfies the contract");
+    assert_eq!(runner.dims().geometric_map_side, 200, "the graph takes the simulator's full map");
     assert!(PolicyRunner::from_bytes(&bytes, "wan.onnx").is_err(), "an AV-WaN file is not an AV-Nav policy");
     let (batch, h) = (3, model.hidden_size());
     let mut rng = Pcg32::new(21, 0);
@@ -208,8 +226,12 @@ fn exported_av_wan_policy_matches_burn_on_random_inputs_and_a_rollout() {
     let mut worst = 0.0f32;
     for step in 0..10 {
         let spec = random(&mut rng, batch * shapes.spectrogram_len(), 4.0);
-        let gm: Vec<f32> =
-            random(&mut rng, batch * shapes.geometric_map_len(), 1.0).iter().map(|x| x.round()).collect();
+        // Half the cells occupied unpooled; one in ten pooled, so that most windows hold a mix.
+        let occupied = if geometric_map_pool > 1 { 0.9 } else { 0.5 };
+        let gm: Vec<f32> = random(&mut rng, batch * shapes.geometric_map_len(), 1.0)
+            .iter()
+            .map(|&x| if x >= occupied { 1.0 } else { 0.0 })
+            .collect();
         let am = random(&mut rng, batch * shapes.acoustic_map_len(), 0.1);
         let action_map: Vec<f32> =
             random(&mut rng, batch * NUM_WAYPOINTS, 1.0).iter().map(|&x| if x < 0.2 { 0.0 } else { 1.0 }).collect();
@@ -252,7 +274,7 @@ fn exported_av_wan_policy_matches_burn_on_random_inputs_and_a_rollout() {
         burn_state = state;
         onnx_state = o.gru_state;
     }
-    println!("av_wan cpu preset: max abs diff {worst:e}");
+    println!("av_wan cpu preset, geometric_map_pool {geometric_map_pool}: max abs diff {worst:e}");
 }
 
 fn perturbed_wan(model: sasavan_trainer::av_wan::AvWanNet, seed: u64) -> sasavan_trainer::av_wan::AvWanNet {
