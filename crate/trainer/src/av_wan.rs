@@ -287,9 +287,21 @@ impl AvWanNet {
         acoustic_map: Tensor<4>,
         action_map: Tensor<2>,
     ) -> WaypointPatches {
+        self.pooled_observation_patches(spectrogram, self.pooled_geometric_map(geometric_map), acoustic_map, action_map)
+    }
+
+    /// [`Self::observation_patches`] of a geometric map already pooled (`[B, S/k, S/k, 2]`, as
+    /// a rollout stores it).
+    pub fn pooled_observation_patches(
+        &self,
+        spectrogram: Tensor<4>,
+        pooled_geometric_map: Tensor<4>,
+        acoustic_map: Tensor<4>,
+        action_map: Tensor<2>,
+    ) -> WaypointPatches {
         WaypointPatches {
             spectrogram: self.audio_encoder.input_patches(spectrogram),
-            geometric_map: self.geometric_map_encoder.input_patches(self.pooled_geometric_map(geometric_map)),
+            geometric_map: self.geometric_map_encoder.input_patches(pooled_geometric_map),
             acoustic_map: self.acoustic_map_encoder.input_patches(acoustic_map),
             action_map,
         }

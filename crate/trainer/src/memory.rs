@@ -21,7 +21,8 @@
 //! about 2.9 GB against a measured peak RSS of about 2.4 GB; for the paper preset about 4 GB.
 //!
 //! AV-WaN (`model.backbone = "av_wan"`) stores no depth in its rollout but the maps: D is then
-//! the geometric map, the acoustic map and the action map (S·S·2 + 20·20 + 81 values), and its
+//! the geometric map (as stored: pooled by k = `model.geometric_map_pool`), the acoustic map and
+//! the action map ((S/k)·(S/k)·2 + 20·20 + 81 values), and its
 //! encoders are the audio CNN and the two map CNNs (the geometric map's on the map pooled by
 //! `model.geometric_map_pool`), with a GRU over 3 H inputs.
 
@@ -143,7 +144,9 @@ pub fn estimate(config: &TrainConfig) -> MemoryEstimate {
             let p = g / m.geometric_map_pool.max(1);
             let gm = encoder(2, (p, p), m.map_channels, geometric_map_convs(p), h);
             let am = encoder(1, (a, a), m.map_channels, ACOUSTIC_MAP_CONVS, h);
-            let maps = (w.geometric_map_len() + w.acoustic_map_len() + w.action_map_len()) as f64;
+            let maps = (w.geometric_map_len() / (m.geometric_map_pool.max(1).pow(2))
+                + w.acoustic_map_len()
+                + w.action_map_len()) as f64;
             let image =
                 Part { parameters: gm.parameters + am.parameters, activations: gm.activations + am.activations };
             (maps, image, 3.0, crate::av_wan::NUM_WAYPOINTS)

@@ -47,13 +47,46 @@ pub struct RolloutStorage {
 
 /// AV-WaN's map observations of a rollout, step-major as the rest of [`RolloutStorage`].
 pub struct MapRollout {
+    /// The observations' sizes (the full geometric map's side included).
     pub shapes: WaypointShapes,
-    /// `[T·N, S, S, 2]`.
+    /// `model.geometric_map_pool` (k): [`Self::geometric_maps`] holds the maps pooled.
+    pub geometric_map_pool: usize,
+    /// `[T·N, S/k, S/k, 2]`: the maps as the geometric-map CNN takes them
+    /// ([`crate::av_wan::max_pool_maps`]), pooled once when stored, so that the update's
+    /// minibatches (rebuilt every epoch) gather and keep a k²-th of the full maps.
     pub geometric_maps: Vec<f32>,
     /// `[T·N, 20, 20, 1]`.
     pub acoustic_maps: Vec<f32>,
     /// `[T·N, 81]`: the waypoints the step could choose.
     pub action_maps: Vec<f32>,
+}
+
+impl MapRollout {
+    fn pooled_len(shapes: &WaypointShapes, pool: usize) -> usize {
+        shapes.geometric_map_len() / (pool * pool)
+    }
+
+    /// Values of one stored (pooled) geometric map.
+    pub fn stored_geometric_map_len(&self) -> usize {
+        Self::pooled_len(&self.shapes, self.geometric_map_pool)
+    }
+
+    /// Stores sample `i`'s full geometric map `[S, S, 2]`, pooled.
+    pub fn store_geometric_map(&mut self, i: usize, full: &[f32]) {
+        let len = self.stored_geometric_map_len();
+        let slot = &mut self.geometric_maps[i * len..(i + 1) * len];
+        if self.geometric_map_pool <= 1 {
+            slot.copy_from_slice(full);
+        } else {
+            let pooled = crate::av_wan::max_pool_maps(
+                full,
+                self.shapes.geometric_map_side,
+                crate::av_wan::GEOMETRIC_MAP_CHANNELS,
+                self.geometric_map_pool,
+            );
+            slot.copy_from_slice(&pooled);
+        }
+    }
 }
 
 impl RolloutStorage {
@@ -80,8 +113,15 @@ impl RolloutStorage {
         }
     }
 
-    /// AV-WaN's rollout: the spectrograms here, no depth, and the maps in [`Self::maps`].
-    pub fn with_maps(steps: usize, envs: usize, shapes: WaypointShapes, hidden_size: usize) -> Self {
+    /// AV-WaN's rollout: the spectrograms here, no depth, and the maps in [`Self::maps`], the
+    /// geometric ones pooled by `geometric_map_pool` (≥ 1, dividing the map's side).
+    pub fn with_maps(
+        steps: usize,
+        envs: usize,
+        shapes: WaypointShapes,
+        geometric_map_pool: usize,
+        hidden_size: usize,
+    ) -> Self {
         let n = steps * envs;
         let primitive = InputShapes {
             depth_height: 0,
@@ -92,7 +132,8 @@ impl RolloutStorage {
         RolloutStorage {
             maps: Some(MapRollout {
                 shapes,
-                geometric_maps: vec![0.0; n * shapes.geometric_map_len()],
+                geometric_map_pool,
+                geometric_maps: vec![0.0; n * MapRollout::pooled_len(&shapes, geometric_map_pool)],
                 acoustic_maps: vec![0.0; n * shapes.acoustic_map_len()],
                 action_maps: vec![0.0; n * shapes.action_map_len()],
             }),
@@ -254,21 +295,23 @@ impl PpoPolicy for AvNavNet {
 
 impl PpoPolicy for AvWanNet {
     type Patches = WaypointPatches;
-    /// Panics if `s` holds no maps (a rollout not made by [`RolloutStorage::with_maps`]): a bug.
+    /// Panics if `s` holds no maps (a rollout not made by [`RolloutStorage::with_maps`]) or
+    /// maps pooled otherwise than this network pools them: a bug.
     fn rollout_patches(&self, s: &RolloutStorage, pick: &[usize], device: &Device) -> WaypointPatches {
         let (t, n) = (s.steps, s.envs);
         let b = t * pick.len();
         let maps = s.maps.as_ref().expect("an AV-WaN rollout holds maps");
+        assert_eq!(maps.geometric_map_pool, self.geometric_map_pool, "the rollout's maps are pooled as the network's");
         let sh = maps.shapes;
         let g = |data: &[f32], per: usize| gather_envs(data, per, t, n, pick);
-        let (gs, a) = (sh.geometric_map_side, sh.acoustic_map_side);
-        self.observation_patches(
+        let (gs, a) = (self.geometric_map_encoder_side(), sh.acoustic_map_side);
+        self.pooled_observation_patches(
             tensor4(
                 g(&s.spectrogram, sh.spectrogram_len()),
                 [b, sh.spectrogram_freq_bins, sh.spectrogram_frames, 2],
                 device,
             ),
-            tensor4(g(&maps.geometric_maps, sh.geometric_map_len()), [b, gs, gs, 2], device),
+            tensor4(g(&maps.geometric_maps, maps.stored_geometric_map_len()), [b, gs, gs, 2], device),
             tensor4(g(&maps.acoustic_maps, sh.acoustic_map_len()), [b, a, a, 1], device),
             tensor2(g(&maps.action_maps, sh.action_map_len()), [b, sh.action_map_len()], device),
         )
@@ -576,6 +619,46 @@ mod tests {
     fn storage(steps: usize, envs: usize) -> RolloutStorage {
         let shapes = InputShapes { depth_height: 1, depth_width: 1, spectrogram_freq_bins: 1, spectrogram_frames: 1 };
         RolloutStorage::new(steps, envs, shapes, 1)
+    }
+
+    /// A pooled AV-WaN rollout stores its geometric maps pooled once, and a minibatch's patches
+    /// from it are exactly the patches of the full maps the network pools itself (what acting
+    /// and validation see).
+    #[test]
+    fn a_pooled_rollout_gives_the_patches_of_the_full_maps() {
+        let device = Device::flex();
+        let config = crate::config::ModelConfig { geometric_map_pool: 2, ..crate::config::ModelConfig::av_wan_cpu() };
+        let shapes = WaypointShapes {
+            geometric_map_side: 200,
+            acoustic_map_side: 20,
+            spectrogram_freq_bins: 65,
+            spectrogram_frames: 26,
+        };
+        let net = AvWanNet::new(&config, shapes, false, false, 1, &device).unwrap();
+        let (steps, envs) = (2, 3);
+        let mut s = RolloutStorage::with_maps(steps, envs, shapes, 2, 128);
+        let maps = s.maps.as_mut().unwrap();
+        assert_eq!(maps.geometric_maps.len(), steps * envs * 100 * 100 * 2);
+        let mut rng = sasavan_sim::rng::Pcg32::new(4, 4);
+        let full: Vec<Vec<f32>> = (0..steps * envs)
+            .map(|_| (0..shapes.geometric_map_len()).map(|_| f32::from(rng.next_f32() > 0.95)).collect())
+            .collect();
+        for (i, map) in full.iter().enumerate() {
+            maps.store_geometric_map(i, map);
+        }
+        let pick = [2, 0];
+        let from_rollout = net.rollout_patches(&s, &pick, &device);
+        let picked: Vec<f32> = (0..steps).flat_map(|t| pick.map(|e| full[t * envs + e].clone()).concat()).collect();
+        let b = steps * pick.len();
+        let direct = net.observation_patches(
+            tensor4(vec![0.0; b * shapes.spectrogram_len()], [b, 65, 26, 2], &device),
+            tensor4(picked, [b, 200, 200, 2], &device),
+            tensor4(vec![0.0; b * shapes.acoustic_map_len()], [b, 20, 20, 1], &device),
+            tensor2(vec![0.0; b * 81], [b, 81], &device),
+        );
+        assert_eq!(from_rollout.geometric_map.out_hw, (24, 24));
+        let values = |p: &crate::model::Patches| crate::layers::to_vec(p.cols.clone());
+        assert_eq!(values(&from_rollout.geometric_map), values(&direct.geometric_map));
     }
 
     #[test]

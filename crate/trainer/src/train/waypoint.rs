@@ -147,7 +147,7 @@ impl WaypointTrainer {
             masks: vec![0.0; n],
             gru_state: vec![0.0; n * h],
             window: VecDeque::new(),
-            storage: RolloutStorage::with_maps(config.ppo.num_steps, n, shapes, h),
+            storage: RolloutStorage::with_maps(config.ppo.num_steps, n, shapes, config.model.geometric_map_pool, h),
             diagnostics: RolloutDiagnostics::default(),
             device,
             model,
@@ -210,7 +210,7 @@ impl WaypointTrainer {
             masks: header.masks.clone(),
             gru_state: checkpoint.gru_state.clone(),
             window: header.window.iter().copied().collect(),
-            storage: RolloutStorage::with_maps(config.ppo.num_steps, n, shapes, h),
+            storage: RolloutStorage::with_maps(config.ppo.num_steps, n, shapes, config.model.geometric_map_pool, h),
             diagnostics: RolloutDiagnostics::default(),
             device,
             model,
@@ -240,8 +240,7 @@ impl WaypointTrainer {
             return Err(TrainError::Env("the AV-WaN rollout has no map buffers".into()));
         };
         let sh = maps.shapes;
-        let (gl, al, ml, sl) =
-            (sh.geometric_map_len(), sh.acoustic_map_len(), sh.action_map_len(), sh.spectrogram_len());
+        let (al, ml, sl) = (sh.acoustic_map_len(), sh.action_map_len(), sh.spectrogram_len());
         for t in 0..self.storage.steps {
             let act_start = Instant::now();
             let base = t * n;
@@ -249,7 +248,7 @@ impl WaypointTrainer {
             for (e, (obs, info)) in self.observations.iter().zip(&self.infos).enumerate() {
                 let i = base + e;
                 self.storage.spectrogram[i * sl..(i + 1) * sl].copy_from_slice(&obs.primitive.spectrogram.data);
-                maps.geometric_maps[i * gl..(i + 1) * gl].copy_from_slice(&obs.geometric_map.data);
+                maps.store_geometric_map(i, &obs.geometric_map.data);
                 maps.acoustic_maps[i * al..(i + 1) * al].copy_from_slice(&obs.acoustic_map.data);
                 maps.action_maps[i * ml..(i + 1) * ml].copy_from_slice(&obs.action_map.data);
                 self.storage.masks[i] = self.masks[e];

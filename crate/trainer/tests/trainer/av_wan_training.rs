@@ -87,3 +87,29 @@ fn an_av_wan_run_resumed_after_a_stop_equals_the_uninterrupted_one_bit_for_bit()
     let _ = std::fs::remove_dir_all(&straight);
     let _ = std::fs::remove_dir_all(&split);
 }
+
+/// A run with `model.geometric_map_pool = 2` trains on the pooled map end to end (rollout,
+/// update, validation, export): its geometric-map Linear is sized for the pooled CNN's 9 × 9
+/// output, its config keeps the field, and the exported policy takes the full 200 × 200 map.
+#[test]
+fn a_pooled_av_wan_run_trains_validates_and_exports_a_full_map_policy() {
+    let out = scratch("wan-pooled");
+    let mut config = smoke();
+    config.model.geometric_map_pool = 2;
+    config.run.num_updates = 2;
+    assert_eq!(run_training(Some(config), &options(&out, false, None)).unwrap().updates, 2);
+    let ckpt = Checkpoint::load(&out.join("latest.ckpt")).unwrap();
+    let linear = ckpt
+        .parameters
+        .iter()
+        .find(|p| p.path.starts_with("geometric_map_encoder.linear.weight"))
+        .expect("the checkpoint holds the geometric-map Linear");
+    let channels = ckpt.header.config.model.map_channels[2];
+    assert_eq!(linear.shape[0], channels * 9 * 9, "{:?}", linear.shape);
+    assert_eq!(ckpt.header.config.model.geometric_map_pool, 2);
+    assert!(read_metrics(&out.join("metrics.jsonl")).unwrap().iter().any(|r| r.val.is_some()), "validation ran");
+    let bytes = std::fs::read(out.join("policy.onnx")).unwrap();
+    let runner = sasavan_policy::WaypointPolicyRunner::from_bytes(&bytes, "policy.onnx").unwrap();
+    assert_eq!(runner.dims().geometric_map_side, 200);
+    let _ = std::fs::remove_dir_all(&out);
+}
