@@ -149,19 +149,31 @@ pub struct AvWanNet {
 /// Max-pools channels-last maps `[B, S, S, C]` (flat, row-major) over k × k windows with
 /// stride k: `[B, S/k, S/k, C]`. Max, so that a single obstacle cell marks its pooled cell.
 /// `side` must be a multiple of `k` (the config checks `model.geometric_map_pool`).
+///
+/// Each output row first takes the elementwise maximum of its k input rows (contiguous, so
+/// it vectorises), then the maximum over each window's k cells of that row.
 pub fn max_pool_maps(data: &[f32], side: usize, channels: usize, k: usize) -> Vec<f32> {
     let pooled = side / k;
-    let image_len = side * side * channels;
-    let batch = data.len().checked_div(image_len).unwrap_or(0);
-    let mut out = vec![f32::NEG_INFINITY; batch * pooled * pooled * channels];
+    let row_len = side * channels;
     let row_out = pooled * channels;
+    let image_len = side * row_len;
+    let batch = data.len().checked_div(image_len).unwrap_or(0);
+    let mut out = vec![0.0f32; batch * pooled * row_out];
+    let mut rows_max = vec![0.0f32; row_len];
     for (image, out_image) in data.chunks_exact(image_len).zip(out.chunks_exact_mut(pooled * row_out)) {
-        for (y, row) in image.chunks_exact(side * channels).enumerate() {
-            let out_row = &mut out_image[(y / k) * row_out..(y / k + 1) * row_out];
-            for (x, cell) in row.chunks_exact(channels).enumerate() {
-                let target = &mut out_row[(x / k) * channels..(x / k + 1) * channels];
-                for (o, &v) in target.iter_mut().zip(cell) {
-                    *o = o.max(v);
+        for (rows, out_row) in image.chunks_exact(k * row_len).zip(out_image.chunks_exact_mut(row_out)) {
+            rows_max.copy_from_slice(&rows[..row_len]);
+            for row in rows[row_len..].chunks_exact(row_len) {
+                for (m, &v) in rows_max.iter_mut().zip(row) {
+                    *m = m.max(v);
+                }
+            }
+            for (out_cell, window) in out_row.chunks_exact_mut(channels).zip(rows_max.chunks_exact(k * channels)) {
+                out_cell.copy_from_slice(&window[..channels]);
+                for cell in window[channels..].chunks_exact(channels) {
+                    for (o, &v) in out_cell.iter_mut().zip(cell) {
+                        *o = o.max(v);
+                    }
                 }
             }
         }
@@ -480,6 +492,27 @@ mod tests {
         assert_eq!(pooled[pooled_cell(1, 99, 99, 1)], 1.0);
         assert_eq!(pooled.iter().sum::<f32>(), 2.0, "one pooled cell per obstacle, nothing else");
         assert_eq!(pooled[pooled_cell(0, 18, 75, 1)], 0.0);
+    }
+
+    /// On arbitrary values every pooled cell is its window's maximum, channel by channel, for
+    /// each factor the apartment's map allows.
+    #[test]
+    fn max_pooling_takes_each_windows_maximum_per_channel() {
+        let mut rng = Pcg32::new(9, 9);
+        let (side, channels, batch) = (20, 2, 3);
+        let data: Vec<f32> = (0..batch * side * side * channels).map(|_| rng.next_f32() - 0.5).collect();
+        for k in [1, 2, 4, 5] {
+            let p = side / k;
+            let pooled = max_pool_maps(&data, side, channels, k);
+            assert_eq!(pooled.len(), batch * p * p * channels);
+            for (i, &got) in pooled.iter().enumerate() {
+                let (b, y, x, c) = (i / (p * p * channels), i / (p * channels) % p, i / channels % p, i % channels);
+                let want = (0..k * k)
+                    .map(|w| data[((b * side + y * k + w / k) * side + x * k + w % k) * channels + c])
+                    .fold(f32::NEG_INFINITY, f32::max);
+                assert_eq!(got, want, "k {k}, image {b}, cell ({y}, {x}), channel {c}");
+            }
+        }
     }
 
     /// With `geometric_map_pool = 2` the network's geometric-map CNN is built for the pooled
