@@ -345,11 +345,26 @@ impl AvWanNet {
         h: Tensor<2>,
         mask: Tensor<2>,
     ) -> PolicyForward {
+        let pooled = self.pooled_geometric_map(geometric_map);
+        self.step_pooled(spectrogram, pooled, acoustic_map, action_map, h, mask)
+    }
+
+    /// [`Self::step`] on a geometric map already pooled (`[N, S/k, S/k, 2]`, as a rollout
+    /// stores it).
+    pub fn step_pooled(
+        &self,
+        spectrogram: Tensor<4>,
+        pooled_geometric_map: Tensor<4>,
+        acoustic_map: Tensor<4>,
+        action_map: Tensor<2>,
+        h: Tensor<2>,
+        mask: Tensor<2>,
+    ) -> PolicyForward {
         let (audio, (gm, am)) = rayon::join(
             || self.audio_encoder.forward(spectrogram),
             || {
                 rayon::join(
-                    || self.geometric_map_encoder.forward(self.pooled_geometric_map(geometric_map)),
+                    || self.geometric_map_encoder.forward(pooled_geometric_map),
                     || self.acoustic_map_encoder.forward(acoustic_map),
                 )
             },

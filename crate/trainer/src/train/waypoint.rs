@@ -99,18 +99,30 @@ fn batch_tensors(
     obs: &[&WaypointObservation],
     device: &Device,
 ) -> (Tensor<4>, Tensor<4>, Tensor<4>, Tensor<2>) {
+    let g = shapes.geometric_map_side;
+    let gm: Vec<f32> = obs.iter().flat_map(|o| o.geometric_map.data.iter().copied()).collect();
+    let (spec, am, amap) = tensors_but_geometric_map(shapes, obs, device);
+    (spec, tensor4(gm, [obs.len(), g, g, 2], device), am, amap)
+}
+
+/// [`batch_tensors`] without the geometric map (which a rollout step takes pooled from the
+/// storage): the spectrograms, acoustic maps and action maps.
+fn tensors_but_geometric_map(
+    shapes: &WaypointShapes,
+    obs: &[&WaypointObservation],
+    device: &Device,
+) -> (Tensor<4>, Tensor<4>, Tensor<2>) {
     let n = obs.len();
     let flat = |f: &dyn Fn(&WaypointObservation) -> &[f32]| -> Vec<f32> {
         obs.iter().flat_map(|o| f(o).iter().copied()).collect()
     };
-    let (g, a) = (shapes.geometric_map_side, shapes.acoustic_map_side);
+    let a = shapes.acoustic_map_side;
     (
         tensor4(
             flat(&|o| &o.primitive.spectrogram.data),
             [n, shapes.spectrogram_freq_bins, shapes.spectrogram_frames, 2],
             device,
         ),
-        tensor4(flat(&|o| &o.geometric_map.data), [n, g, g, 2], device),
         tensor4(flat(&|o| &o.acoustic_map.data), [n, a, a, 1], device),
         tensor2(flat(&|o| &o.action_map.data), [n, NUM_WAYPOINTS], device),
     )
@@ -255,9 +267,14 @@ impl WaypointTrainer {
                 self.storage.class_ids[i] = info.primitive.sound_class_id.map_or(-1, |c| c as i32);
                 self.storage.location_targets[i * 3..i * 3 + 3].copy_from_slice(&info.primitive.location_target);
             }
-            let (spec, gm, am, amap) = batch_tensors(&sh, &self.observations.iter().collect::<Vec<_>>(), &device);
+            // The step's maps were just stored pooled, side by side (the storage is step-major):
+            // the network takes them from there instead of pooling the observations again.
+            let (spec, am, amap) =
+                tensors_but_geometric_map(&sh, &self.observations.iter().collect::<Vec<_>>(), &device);
+            let (gl, ps) = (maps.stored_geometric_map_len(), policy.geometric_map_encoder_side());
+            let gm = tensor4(maps.geometric_maps[base * gl..(base + n) * gl].to_vec(), [n, ps, ps, 2], &device);
             let mask = tensor2(self.masks.clone(), [n, 1], &device);
-            let out = policy.step(spec, gm, am, amap, h, mask);
+            let out = policy.step_pooled(spec, gm, am, amap, h, mask);
             let logits = to_vec(out.logits);
             let values = to_vec(out.value);
             h = out.features;
