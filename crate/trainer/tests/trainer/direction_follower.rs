@@ -58,7 +58,7 @@ fn a_briefly_trained_direction_follower_runs_through_eval_whatever_the_paralleli
     assert!(one.records.iter().all(|r| !r.steps.is_empty() && r.steps.len() as f32 == r.metrics.na));
     let three = df::evaluate_request(&folder, None, None, &request(3), &Quiet).expect("evaluates");
     assert_eq!(one.records, three.records, "episodes run side by side change nothing");
-    let diagnostic = df::evaluate_request_with(&folder, None, None, true, &request(2), &Quiet).expect("runs");
+    let diagnostic = df::evaluate_request_with(&folder, None, &|_| Ok(()), true, &request(2), &Quiet).expect("runs");
     assert!(diagnostic.policy.ends_with("+oracle-stop"), "{}", diagnostic.policy);
     let oracle =
         df::evaluate_request(df::ORACLE, Some(&smoke_config()), None, &request(2), &Quiet).expect("the oracle runs");
