@@ -50,6 +50,41 @@ fn is_zero(v: &u32) -> bool {
     *v == 0
 }
 
+/// Tallies a rollout's STOP diagnostics as its actions are sampled, for both trainers (AV-Nav's
+/// STOP action, AV-WaN's centre waypoint).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct StopTally {
+    diagnostics: RolloutDiagnostics,
+    stop_prob_sum: f64,
+    stop_prob_on_goal_sum: f64,
+}
+
+impl StopTally {
+    /// One sampled `action` from the action `logits` (`stop` is STOP's index), taken where the
+    /// agent stands `on_goal` or not.
+    pub fn record(&mut self, logits: &[f32], stop: usize, action: usize, on_goal: bool) {
+        let stop_prob = f64::from(crate::ppo::log_softmax_row(logits)[stop]).exp();
+        let stopped = action == stop;
+        let d = &mut self.diagnostics;
+        self.stop_prob_sum += stop_prob;
+        d.stops += u32::from(stopped);
+        if on_goal {
+            d.goal_steps += 1;
+            self.stop_prob_on_goal_sum += stop_prob;
+            d.stops_on_goal += u32::from(stopped);
+            d.goal_steps_without_stop += u32::from(!stopped);
+        }
+    }
+
+    /// The diagnostics of a rollout of `decisions` sampled actions in all.
+    pub fn finish(self, decisions: usize) -> RolloutDiagnostics {
+        let mut d = self.diagnostics;
+        d.stop_prob = (self.stop_prob_sum / decisions.max(1) as f64) as f32;
+        d.stop_prob_on_goal = (self.stop_prob_on_goal_sum / f64::from(d.goal_steps.max(1))) as f32;
+        d
+    }
+}
+
 /// One line of `metrics.jsonl`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct UpdateRecord {

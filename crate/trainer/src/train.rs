@@ -22,7 +22,8 @@ use crate::model::{build_model, input_shapes, AvNavNet, InputShapes};
 use crate::optim::{named_parameters, Adam};
 use crate::ppo::{ppo_update, sample_categorical, RolloutStorage, UpdateStats, UpdateTimes};
 use crate::runlog::{
-    append_record, read_metrics, truncate_metrics, PhaseTimes, RolloutDiagnostics, UpdateRecord, METRICS_FILE,
+    append_record, read_metrics, truncate_metrics, PhaseTimes, RolloutDiagnostics, StopTally, UpdateRecord,
+    METRICS_FILE,
 };
 use burn::module::Module;
 use burn::tensor::Device;
@@ -188,6 +189,37 @@ fn replay_envs<E: SteppableEnv>(
     Ok((observations, infos))
 }
 
+/// What both trainers keep per env as its steps return: the replay log a checkpoint resumes
+/// from (resets and the current episode's actions), the mask, and the finished episodes' count
+/// and metric window.
+struct EnvLedger<'a> {
+    replay: &'a mut EnvReplay,
+    mask: &'a mut f32,
+    progress: &'a mut TrainProgress,
+    window: &'a mut VecDeque<EpisodeMetrics>,
+}
+
+impl EnvLedger<'_> {
+    /// One step that took `action_id` and ended the episode (`done`, with its `metrics`) or not;
+    /// the window keeps the last `window_len` episodes.
+    fn record(self, done: bool, action_id: u8, metrics: Option<EpisodeMetrics>, window_len: usize) {
+        *self.mask = if done { 0.0 } else { 1.0 };
+        if done {
+            self.replay.resets += 1;
+            self.replay.actions.clear();
+            self.progress.episodes += 1;
+            if let Some(m) = metrics {
+                self.window.push_back(m);
+                while self.window.len() > window_len.max(1) {
+                    self.window.pop_front();
+                }
+            }
+        } else {
+            self.replay.actions.push(action_id);
+        }
+    }
+}
+
 /// Every env's current observation and info, as [`replay_envs`] returns them.
 type ResetsOf<E> = (Vec<<E as SteppableEnv>::Observation>, Vec<<E as SteppableEnv>::Info>);
 
@@ -328,8 +360,7 @@ impl Trainer {
         let mut h = tensor2(self.gru_state.clone(), [n, hs], &device);
         let mut actions = vec![Action::Stop; n];
         let success_distance_m = self.config.env.success_distance_m;
-        let mut diag = RolloutDiagnostics::default();
-        let (mut stop_prob_sum, mut stop_prob_on_goal_sum) = (0.0f64, 0.0f64);
+        let mut tally = StopTally::default();
         for t in 0..self.storage.steps {
             let act_start = Instant::now();
             let base = t * n;
@@ -359,17 +390,8 @@ impl Trainer {
             for e in 0..n {
                 let row = &logits[e * 4..(e + 1) * 4];
                 let (a, log_p) = sample_categorical(row, &mut self.rng);
-                let stop_prob = f64::from(crate::ppo::log_softmax_row(row)[usize::from(Action::Stop.id())]).exp();
                 let on_goal = self.infos[e].distance_to_goal_m < success_distance_m;
-                let stopped = a == u32::from(Action::Stop.id());
-                stop_prob_sum += stop_prob;
-                diag.stops += u32::from(stopped);
-                if on_goal {
-                    diag.goal_steps += 1;
-                    stop_prob_on_goal_sum += stop_prob;
-                    diag.stops_on_goal += u32::from(stopped);
-                    diag.goal_steps_without_stop += u32::from(!stopped);
-                }
+                tally.record(row, usize::from(Action::Stop.id()), a as usize, on_goal);
                 let i = base + e;
                 self.storage.actions[i] = a;
                 self.storage.log_probs[i] = log_p;
@@ -383,20 +405,14 @@ impl Trainer {
             for (e, r) in results.into_iter().enumerate() {
                 self.storage.rewards[base + e] = r.reward;
                 let done = r.terminated || r.truncated;
-                self.masks[e] = if done { 0.0 } else { 1.0 };
-                if done {
-                    self.replay[e].resets += 1;
-                    self.replay[e].actions.clear();
-                    self.progress.episodes += 1;
-                    if let Some(m) = r.final_info.as_ref().and_then(|i| i.episode_metrics) {
-                        self.window.push_back(m);
-                        while self.window.len() > window.max(1) {
-                            self.window.pop_front();
-                        }
-                    }
-                } else {
-                    self.replay[e].actions.push(actions[e].id());
-                }
+                let metrics = r.final_info.as_ref().and_then(|i| i.episode_metrics);
+                let ledger = EnvLedger {
+                    replay: &mut self.replay[e],
+                    mask: &mut self.masks[e],
+                    progress: &mut self.progress,
+                    window: &mut self.window,
+                };
+                ledger.record(done, actions[e].id(), metrics, window);
                 self.observations[e] = r.observation;
                 self.infos[e] = r.info;
             }
@@ -413,9 +429,7 @@ impl Trainer {
             tensor2(self.masks.clone(), [n, 1], &device),
         );
         let next_value = to_vec(out.value);
-        diag.stop_prob = (stop_prob_sum / (self.storage.steps * n).max(1) as f64) as f32;
-        diag.stop_prob_on_goal = (stop_prob_on_goal_sum / f64::from(diag.goal_steps.max(1))) as f32;
-        self.diagnostics = diag;
+        self.diagnostics = tally.finish(self.storage.steps * n);
         self.storage.next_masks.copy_from_slice(&self.masks);
         self.storage.compute_returns(&next_value, self.config.ppo.gamma, self.config.ppo.gae_lambda);
         times.act_s += act_start.elapsed().as_secs_f64();

@@ -276,7 +276,7 @@ fn record_waypoint(
 mod tests {
     use super::*;
     use crate::agent::{Rotation, EAR_HEIGHT_M};
-    use crate::location_target::LocationTargetMode;
+    use crate::location_target::{location_target, LocationTargetMode};
     use glam::{Vec2, Vec3};
 
     fn yaw_of(source: (f32, f32)) -> [f32; 2] {

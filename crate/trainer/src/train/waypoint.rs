@@ -11,7 +11,7 @@
 //! current episode, and the waypoint env (planner RNG included) is a deterministic function of
 //! its seed and those inputs.
 
-use super::{load_data, replay_envs, resolve_num_classes, Learner};
+use super::{load_data, replay_envs, resolve_num_classes, EnvLedger, Learner};
 use crate::av_wan::{build_av_wan, map_config, waypoint_shapes, AvWanNet, WaypointShapes, NUM_WAYPOINTS};
 use crate::checkpoint::{apply_parameters, Checkpoint, CheckpointHeader, EnvReplay, TrainProgress, FORMAT_VERSION};
 use crate::config::TrainConfig;
@@ -21,8 +21,8 @@ use crate::eval::waypoint::{evaluate_waypoints, BurnWaypointPolicy};
 use crate::eval::{EvalOptions, EvalReport};
 use crate::layers::{tensor2, tensor4, to_vec};
 use crate::optim::{named_parameters, Adam};
-use crate::ppo::{log_softmax_row, ppo_update, sample_categorical, RolloutStorage, UpdateStats};
-use crate::runlog::{PhaseTimes, RolloutDiagnostics};
+use crate::ppo::{ppo_update, sample_categorical, RolloutStorage, UpdateStats};
+use crate::runlog::{PhaseTimes, RolloutDiagnostics, StopTally};
 use burn::module::Module;
 use burn::tensor::{Device, Tensor};
 use sasavan_sim::env::{AudioGoalEnv, EnvConfig, EpisodeOrder};
@@ -217,8 +217,8 @@ impl WaypointTrainer {
         let mut actions = vec![Waypoint::STOP; n];
         let success_distance_m = self.config.env.success_distance_m;
         let stop = Waypoint::STOP.index() as usize;
-        let mut diag = RolloutDiagnostics::default();
-        let (mut stop_prob_sum, mut stop_prob_on_goal_sum) = (0.0f64, 0.0f64);
+        let mut tally = StopTally::default();
+        let mut primitive_steps = 0u32;
         let Some(maps) = self.storage.maps.as_mut() else {
             return Err(TrainError::Env("the AV-WaN rollout has no map buffers".into()));
         };
@@ -252,17 +252,8 @@ impl WaypointTrainer {
             for e in 0..n {
                 let row = &logits[e * NUM_WAYPOINTS..(e + 1) * NUM_WAYPOINTS];
                 let (a, log_p) = sample_categorical(row, &mut self.rng);
-                let stop_prob = f64::from(log_softmax_row(row)[stop]).exp();
                 let on_goal = self.infos[e].primitive.distance_to_goal_m < success_distance_m;
-                let stopped = a as usize == stop;
-                stop_prob_sum += stop_prob;
-                diag.stops += u32::from(stopped);
-                if on_goal {
-                    diag.goal_steps += 1;
-                    stop_prob_on_goal_sum += stop_prob;
-                    diag.stops_on_goal += u32::from(stopped);
-                    diag.goal_steps_without_stop += u32::from(!stopped);
-                }
+                tally.record(row, stop, a as usize, on_goal);
                 let i = base + e;
                 self.storage.actions[i] = a;
                 self.storage.log_probs[i] = log_p;
@@ -275,23 +266,17 @@ impl WaypointTrainer {
             times.env_s += env_start.elapsed().as_secs_f64();
             for (e, r) in results.into_iter().enumerate() {
                 self.storage.rewards[base + e] = r.reward;
-                diag.primitive_steps += primitive_steps_of(&r.info, r.final_info.as_ref());
+                primitive_steps += primitive_steps_of(&r.info, r.final_info.as_ref());
                 let done = r.terminated || r.truncated;
-                self.masks[e] = if done { 0.0 } else { 1.0 };
-                if done {
-                    self.replay[e].resets += 1;
-                    self.replay[e].actions.clear();
-                    self.progress.episodes += 1;
-                    if let Some(m) = r.final_info.as_ref().and_then(|i| i.primitive.episode_metrics) {
-                        self.window.push_back(m);
-                        while self.window.len() > window.max(1) {
-                            self.window.pop_front();
-                        }
-                    }
-                } else {
-                    // Waypoint ids are below 81, so they fit the checkpoint's u8 action ids.
-                    self.replay[e].actions.push(actions[e].index() as u8);
-                }
+                let metrics = r.final_info.as_ref().and_then(|i| i.primitive.episode_metrics);
+                let ledger = EnvLedger {
+                    replay: &mut self.replay[e],
+                    mask: &mut self.masks[e],
+                    progress: &mut self.progress,
+                    window: &mut self.window,
+                };
+                // Waypoint ids are below 81, so they fit the checkpoint's u8 action ids.
+                ledger.record(done, actions[e].index() as u8, metrics, window);
                 self.observations[e] = r.observation;
                 self.infos[e] = r.info;
             }
@@ -301,9 +286,7 @@ impl WaypointTrainer {
         let (spec, gm, am, amap) = batch_tensors(&sh, &self.observations.iter().collect::<Vec<_>>(), &device);
         let out = policy.step(spec, gm, am, amap, h, tensor2(self.masks.clone(), [n, 1], &device));
         let next_value = to_vec(out.value);
-        diag.stop_prob = (stop_prob_sum / (self.storage.steps * n).max(1) as f64) as f32;
-        diag.stop_prob_on_goal = (stop_prob_on_goal_sum / f64::from(diag.goal_steps.max(1))) as f32;
-        self.diagnostics = diag;
+        self.diagnostics = RolloutDiagnostics { primitive_steps, ..tally.finish(self.storage.steps * n) };
         self.storage.next_masks.copy_from_slice(&self.masks);
         self.storage.compute_returns(&next_value, self.config.ppo.gamma, self.config.ppo.gae_lambda);
         times.act_s += act_start.elapsed().as_secs_f64();
