@@ -220,6 +220,18 @@ impl EnvLedger<'_> {
     }
 }
 
+/// How both trainers run a validation after `updates` updates: greedy or sampled as the config
+/// says, on an RNG stream of its own per validation, `num_envs` episodes side by side, quietly.
+fn validation_options(config: &TrainConfig, updates: u64) -> EvalOptions {
+    EvalOptions {
+        deterministic: config.run.deterministic_eval,
+        seed: config.run.seed ^ 0x0e7a_1000 ^ updates,
+        parallel: config.run.num_envs as usize,
+        keep_trajectories: false,
+        progress_bar: false,
+    }
+}
+
 /// Every env's current observation and info, as [`replay_envs`] returns them.
 type ResetsOf<E> = (Vec<<E as SteppableEnv>::Observation>, Vec<<E as SteppableEnv>::Info>);
 
@@ -469,13 +481,7 @@ impl Trainer {
         let run = &self.config.run;
         let indices = validation_indices(val.episodes.len(), run.validation_episodes, run.validation_spread);
         let mut policy = BurnPolicy::new(&self.model);
-        let options = EvalOptions {
-            deterministic: self.config.run.deterministic_eval,
-            seed: self.config.run.seed ^ 0x0e7a_1000 ^ self.progress.updates,
-            parallel: self.config.run.num_envs as usize,
-            keep_trajectories: false,
-            progress_bar: false,
-        };
+        let options = validation_options(&self.config, self.progress.updates);
         eval::evaluate(&mut policy, val, &self.config.env, &indices, &options).map(Some).map_err(TrainError::Eval)
     }
 }

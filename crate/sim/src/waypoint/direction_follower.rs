@@ -26,10 +26,10 @@
 //! Deterministic: the only randomness is the planner's, reseeded per episode
 //! ([`DirectionFollower::run_episode`]), so results do not depend on which episodes ran before.
 
-use super::{Waypoint, WaypointEnv, WAYPOINT_SIDE};
+use super::{record_waypoint, Waypoint, WaypointEnv, WAYPOINT_SIDE};
 use crate::env::{Observation, StepInfo};
 use crate::maps::MapConfig;
-use crate::report::{EvalEpisode, EvalStep, EvalWaypoint};
+use crate::report::EvalEpisode;
 use crate::scene_gen::Family;
 use serde::{Deserialize, Serialize};
 
@@ -184,7 +184,8 @@ impl DirectionFollower {
             let waypoint = self.decide(&estimate, &observation.action_map.data);
             let start = (info.primitive.pose, info.primitive.location_target);
             let result = env.step_waypoint(waypoint);
-            record_waypoint(env, start, &result, waypoint, estimate.yaw, &mut steps, &mut waypoints);
+            let location_predicted = [estimate.yaw[0], estimate.yaw[1], 0.0];
+            record_waypoint(env, start, &result, waypoint, location_predicted, &mut steps, &mut waypoints);
             if let Some(metrics) = result.info.primitive.episode_metrics {
                 let inner = env.inner();
                 let ep = &inner.episodes()[index as usize % inner.episodes().len()].episode;
@@ -234,44 +235,6 @@ pub fn waypoint_towards(yaw: [f32; 2], steps: i32) -> Waypoint {
 
 /// Appends one [`EvalStep`] per primitive action of `execution`, replaying the poses from
 /// `start` on the scene's navigation graph (the inner env's own move rule).
-fn record_waypoint(
-    env: &WaypointEnv,
-    start: (crate::agent::Pose, [f32; 3]),
-    result: &super::WaypointStepResult,
-    waypoint: Waypoint,
-    estimate: [f32; 2],
-    steps: &mut Vec<EvalStep>,
-    waypoints: &mut Vec<EvalWaypoint>,
-) {
-    let Some(execution) = &result.info.execution else { return };
-    let nav = &env.inner().current_scene().nav;
-    let location_predicted = [estimate[0], estimate[1], 0.0];
-    let first_step = steps.len() as u32;
-    let (mut pose, mut location_target) = start;
-    let taken = execution.primitive_actions.iter().zip(&execution.primitive_rewards).zip(&execution.primitive_arrivals);
-    for ((&action, &reward), arrival) in taken {
-        let p = nav.position(pose.node);
-        steps.push(EvalStep {
-            position: [p.x, p.y],
-            rotation_deg: pose.rotation.degrees(),
-            action,
-            reward,
-            location_predicted,
-            location_target,
-        });
-        (pose, location_target) = (arrival.pose, arrival.location_target);
-    }
-    waypoints.push(EvalWaypoint {
-        waypoint,
-        first_step,
-        primitive_steps: execution.primitive_actions.len() as u32,
-        end: execution.end,
-        reward: result.reward,
-        location_predicted,
-        location_target: start.1,
-    });
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -19,6 +19,7 @@ use crate::depth::DepthConfig;
 use crate::env::{AudioGoalEnv, EnvConfig, Observation, RewardConfig, StepInfo, StepResult, Tensor};
 use crate::episode::Episode;
 use crate::maps::{MapCell, MapConfig, MapPose, Mapper, OBSTACLE};
+use crate::report::{EvalStep, EvalWaypoint};
 use crate::rng::Pcg32;
 use crate::scene::Scene;
 use crate::scene_gen::Family;
@@ -338,3 +339,45 @@ impl WaypointEnv {
 
 /// PCG stream of the planner's RNG (the inner env's is its own).
 const WAYPOINT_RNG_STREAM: u64 = 0x3a7e_0a0b;
+
+/// Appends what one waypoint decision did to an evaluation record: each primitive step it took
+/// (pose before the step, action, reward, `location_predicted` of the decision, the true target
+/// at that pose) to `steps`, and the decision itself to `waypoints`. `start` is the pose and
+/// location target before the decision. Every waypoint evaluation (the AV-WaN policies', the
+/// Direction Follower's) records through it.
+pub fn record_waypoint(
+    env: &WaypointEnv,
+    start: (Pose, [f32; 3]),
+    result: &WaypointStepResult,
+    waypoint: Waypoint,
+    location_predicted: [f32; 3],
+    steps: &mut Vec<EvalStep>,
+    waypoints: &mut Vec<EvalWaypoint>,
+) {
+    let Some(execution) = &result.info.execution else { return };
+    let nav = &env.inner().current_scene().nav;
+    let first_step = steps.len() as u32;
+    let (mut pose, mut location_target) = start;
+    let taken = execution.primitive_actions.iter().zip(&execution.primitive_rewards).zip(&execution.primitive_arrivals);
+    for ((&action, &reward), arrival) in taken {
+        let p = nav.position(pose.node);
+        steps.push(EvalStep {
+            position: [p.x, p.y],
+            rotation_deg: pose.rotation.degrees(),
+            action,
+            reward,
+            location_predicted,
+            location_target,
+        });
+        (pose, location_target) = (arrival.pose, arrival.location_target);
+    }
+    waypoints.push(EvalWaypoint {
+        waypoint,
+        first_step,
+        primitive_steps: execution.primitive_actions.len() as u32,
+        end: execution.end,
+        reward: result.reward,
+        location_predicted,
+        location_target: start.1,
+    });
+}

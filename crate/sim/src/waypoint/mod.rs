@@ -13,7 +13,7 @@ pub mod env;
 pub mod planner;
 
 pub use env::{
-    PrimitiveArrival, WaypointEnd, WaypointEnv, WaypointEnvConfig, WaypointExecution, WaypointInfo,
+    record_waypoint, PrimitiveArrival, WaypointEnd, WaypointEnv, WaypointEnvConfig, WaypointExecution, WaypointInfo,
     WaypointObservation, WaypointStepResult,
 };
 pub use planner::Planner;

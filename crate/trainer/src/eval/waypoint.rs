@@ -21,7 +21,7 @@ use sasavan_sim::env::{AudioGoalEnv, EnvConfig, EpisodeOrder, Tensor};
 use sasavan_sim::maps::MapConfig;
 use sasavan_sim::metrics::MetricsSummary;
 use sasavan_sim::rng::Pcg32;
-use sasavan_sim::waypoint::{Waypoint, WaypointEnv, WaypointInfo, WaypointObservation};
+use sasavan_sim::waypoint::{record_waypoint, Waypoint, WaypointEnv, WaypointInfo, WaypointObservation};
 
 /// One decision's inputs for a batch of B envs, flat row-major in the contract's layouts
 /// (`sasavan_policy::WaypointPolicyDims`).
@@ -274,31 +274,16 @@ pub fn evaluate_waypoints(
             if options.keep_trajectories {
                 let mut location_predicted = [0.0; 3];
                 location_predicted.copy_from_slice(&out.location[b * 3..(b + 1) * 3]);
-                if let Some(x) = &result.info.execution {
-                    let first_step = r.steps.len() as u32;
-                    let (mut pose, mut location_target) = (pose_before, target_before);
-                    let taken = x.primitive_actions.iter().zip(&x.primitive_rewards).zip(&x.primitive_arrivals);
-                    for ((&action, &reward), arrival) in taken {
-                        r.steps.push(EvalStep {
-                            position: floor_position(&slot.env, &pose),
-                            rotation_deg: pose.rotation.degrees(),
-                            action,
-                            reward,
-                            location_predicted,
-                            location_target,
-                        });
-                        (pose, location_target) = (arrival.pose, arrival.location_target);
-                    }
-                    r.waypoints.push(EvalWaypoint {
-                        waypoint,
-                        first_step,
-                        primitive_steps: x.primitive_actions.len() as u32,
-                        end: x.end,
-                        reward: result.reward,
-                        location_predicted,
-                        location_target: target_before,
-                    });
-                }
+                let start = (pose_before, target_before);
+                record_waypoint(
+                    &slot.env,
+                    start,
+                    &result,
+                    waypoint,
+                    location_predicted,
+                    &mut r.steps,
+                    &mut r.waypoints,
+                );
             }
             if let Some(metrics) = result.info.primitive.episode_metrics {
                 running.add(&metrics);

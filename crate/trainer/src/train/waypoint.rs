@@ -11,14 +11,14 @@
 //! current episode, and the waypoint env (planner RNG included) is a deterministic function of
 //! its seed and those inputs.
 
-use super::{load_data, replay_envs, resolve_num_classes, EnvLedger, Learner};
+use super::{load_data, replay_envs, resolve_num_classes, validation_options, EnvLedger, Learner};
 use crate::av_wan::{build_av_wan, map_config, waypoint_shapes, AvWanNet, WaypointShapes, NUM_WAYPOINTS};
 use crate::checkpoint::{apply_parameters, Checkpoint, CheckpointHeader, EnvReplay, TrainProgress, FORMAT_VERSION};
 use crate::config::TrainConfig;
 use crate::data::Dataset;
 use crate::error::TrainError;
 use crate::eval::waypoint::{evaluate_waypoints, BurnWaypointPolicy};
-use crate::eval::{EvalOptions, EvalReport};
+use crate::eval::EvalReport;
 use crate::layers::{tensor2, tensor4, to_vec};
 use crate::optim::{named_parameters, Adam};
 use crate::ppo::{ppo_update, sample_categorical, RolloutStorage, UpdateStats};
@@ -317,13 +317,7 @@ impl WaypointTrainer {
     /// reference's AV-WaN evaluation), sampled otherwise.
     pub fn evaluate(&self, data: &Dataset, indices: &[u32]) -> Result<EvalReport, TrainError> {
         let mut policy = BurnWaypointPolicy::new(&self.model);
-        let options = EvalOptions {
-            deterministic: self.config.run.deterministic_eval,
-            seed: self.config.run.seed ^ 0x0e7a_1000 ^ self.progress.updates,
-            parallel: self.config.run.num_envs as usize,
-            keep_trajectories: false,
-            progress_bar: false,
-        };
+        let options = validation_options(&self.config, self.progress.updates);
         let maps = map_config(&self.config)?;
         evaluate_waypoints(&mut policy, data, &self.config.env, &maps, indices, &options).map_err(TrainError::Eval)
     }
