@@ -15,6 +15,8 @@
 #                     alone leaves a core partly idle)
 #          --runs DIR run folders (default runs/)
 #          --bin PATH the trainer (default target/release/sasavan-train, built if absent)
+#          --cli PATH the sasavan CLI, which fetches the real sound pack when it is missing
+#                     (default target/release/sasavan, built if absent)
 # Arguments: config files, or text files listing one config per line (# comments allowed),
 # trained in the order given.
 set -euo pipefail
@@ -23,13 +25,15 @@ cd "$(dirname "${BASH_SOURCE[0]}")/../.."
 lanes=2
 runs=runs
 bin=target/release/sasavan-train
+cli=target/release/sasavan
 items=()
 while (($#)); do
     case "$1" in
         --lanes) lanes="$2"; shift 2 ;;
         --runs) runs="$2"; shift 2 ;;
         --bin) bin="$2"; shift 2 ;;
-        -h|--help) sed -n '2,21p' "$0"; exit 0 ;;
+        --cli) cli="$2"; shift 2 ;;
+        -h|--help) sed -n '2,23p' "$0"; exit 0 ;;
         *.toml) items+=("$1"); shift ;;
         *) while read -r line; do
                line="${line%%#*}"; line="${line//[[:space:]]/}"
@@ -41,6 +45,12 @@ done
 for c in "${items[@]}"; do [[ -f "$c" ]] || { echo "queue.sh: config not found: $c" >&2; exit 2; }; done
 [[ -x "$bin" ]] || cargo build --release -p sasavan-trainer
 mkdir -p "$runs"
+# The recipe trains on both sound banks: on a fresh machine, fetch the real pack first (once, from
+# Debian's packages; a no-op when it is there), or every run would fail at its start.
+if grep -qE '^sounds *= *"(both|real)"' "${items[@]}"; then
+    [[ -x "$cli" ]] || cargo build --release -p sasavan-cli
+    "$cli" sounds fetch
+fi
 
 train_one() {
     local config="$1" runs="$2" bin="$3"
@@ -61,10 +71,12 @@ train_one() {
     local how=(--config "$config")
     [[ -f "$out/latest.ckpt" ]] && how=(--resume)
     echo "$(date -Is) $name: ${how[0]#--} → $out" | tee -a "$log"
-    if "$bin" train "${how[@]}" --out "$out" >>"$log" 2>&1; then
+    local status=0
+    "$bin" train "${how[@]}" --out "$out" >>"$log" 2>&1 || status=$?
+    if ((status == 0)); then
         echo "$(date -Is) $name: ended" | tee -a "$log"
     else
-        echo "$(date -Is) $name: FAILED (exit $?), see $log" | tee -a "$log"
+        echo "$(date -Is) $name: FAILED (exit $status), see $log" | tee -a "$log"
     fi
 }
 export -f train_one
