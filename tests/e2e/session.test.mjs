@@ -7,6 +7,8 @@
 //     pose, STOP shows the simulator's SR / SPL / SNA (the oracle's actions by hand score 1),
 //     your path stays beside the agents'; also in a scene loaded from a file;
 //   - shareable link: the URL reopened in a new tab gives exactly the same trajectories;
+//   - sensor noise (the paper's Table III): the SNR control and the depth-noise switch change
+//     every agent's observations, the link holds them, switching them off restores the clean ones;
 //   - timeline: scrubbing back shows what map, panels and table showed live at that step; ← →.
 import { clickMapNode, e2eSetup, launch, openViewer, pathPixels, runsOnScreen, sidewaysOverflow } from './browser.mjs';
 import path from 'node:path';
@@ -187,6 +189,31 @@ try {
   const placedSame = Object.keys(placedHere).length >= 3 && Object.keys(placedHere).every((k) => JSON.stringify(placedHere[k]) === JSON.stringify(placedThere[k]));
   check(/&start=\d+\.\d&goal=\d+/.test(placedLink) && placedSame, 'a link to a task placed on the map reproduces its trajectories too', `${placedLink.split('#')[1]}; ${Object.entries(placedHere).map(([k, r]) => `${k}: ${r.step} steps`).join(', ')}`);
   await other.close();
+
+  // ------------------------------------------------------------ sensor noise (Table III)
+  const observed = (p) => p.evaluate(() => Object.fromEntries(window.sasavan.runs.map((r) => [r.agent.key,
+    { spectrogram: Array.from(r.run.spectrogram()), depth: Array.from(r.run.depth()), noise: r.frame.noise }])));
+  const clean = await observed(page);
+  await page.selectOption('#snr', '20');
+  await page.check('#depth-noise');
+  await page.waitForFunction(() => window.sasavan.runs.length > 0 && window.sasavan.runs.every((r) => r.frame.noise === '20 dB + depth noise'), null, { timeout: 30000 });
+  const noisy = await observed(page);
+  const agentsOn = Object.keys(clean);
+  const changed = agentsOn.filter((k) => noisy[k] && JSON.stringify(noisy[k].spectrogram) !== JSON.stringify(clean[k].spectrogram) && JSON.stringify(noisy[k].depth) !== JSON.stringify(clean[k].depth));
+  check(agentsOn.length >= 3 && changed.length === agentsOn.length, 'audio noise (20 dB) and depth noise reach every agent on screen: each one\'s spectrogram and depth change', `${changed.length} of ${agentsOn.length} changed: ${agentsOn.join(', ')}`);
+  await page.waitForTimeout(500); // the link follows within 300 ms
+  const noisyLink = page.url();
+  const third = await b.page.context().newPage();
+  await openViewer(third, noisyLink);
+  const noisyThere = await observed(third);
+  const controls = await third.evaluate(() => [document.getElementById('snr').value, document.getElementById('depth-noise').checked].join(' '));
+  check(/&snr=20&dnoise=1/.test(noisyLink) && controls === '20 true' && agentsOn.every((k) => JSON.stringify(noisyThere[k]) === JSON.stringify(noisy[k])), 'the link holds the noise: reopened, it shows the same noisy observations', `${noisyLink.split('#')[1]}; controls there: ${controls}`);
+  await third.close();
+  await page.selectOption('#snr', '');
+  await page.uncheck('#depth-noise');
+  await page.waitForFunction(() => window.sasavan.runs.every((r) => r.frame.noise === 'clean'), null, { timeout: 30000 });
+  const cleanAgain = await observed(page);
+  check(agentsOn.every((k) => JSON.stringify(cleanAgain[k]) === JSON.stringify(clean[k])), 'noise off: every agent observes exactly what it did before', agentsOn.join(', '));
 
   // ------------------------------------------------------------ timeline
   await page.selectOption('#scene', scenes[0]);

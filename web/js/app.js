@@ -261,11 +261,23 @@ async function loadModelsIndex(family) {
 
 function familyMatches(agent, family) { return agent.family === null || agent.family === family; }
 
+/**
+ * Resolved once the first frame (the map and task) is on screen, or its loading failed. The
+ * policies' files download beside the map's, but are built only after it has been painted, so
+ * the first frame does not wait for tract.
+ */
+let markFirstFrame;
+const firstFramePainted = new Promise((resolve) => {
+  markFirstFrame = () => requestAnimationFrame(() => setTimeout(resolve, 0));
+});
+
 /** Fetches and builds an index agent's policy once; later calls share the first. */
 function ensurePolicy(agent) {
   if (agent.policy || agent.kind !== 'policy') return Promise.resolve(agent);
   if (!agent.loading) {
     agent.loading = fetchBytes(agent.key).then(async (bytes) => {
+      // Building a policy (tract) holds the page's one thread for a while: the map goes first.
+      await firstFramePainted;
       const loaded = await loadPolicy(bytes, agent.key, agent.label, agent.cardText);
       state.datasets.delete(agent.key); // the policy keeps what it needs
       Object.assign(agent, { policy: loaded.policy, info: loaded.info });
@@ -403,7 +415,19 @@ function clearRuns() {
   renderRunTable();
 }
 
+/** The noise controls: {snr: dB or undefined, depth: bool}. */
+function noiseSetting() {
+  const v = $('snr').value;
+  return { snr: v === '' ? undefined : Number(v), depth: $('depth-noise').checked };
+}
+/** Puts the noise controls into `world`, so the next run made from it observes them. */
+function applyNoise(world) {
+  const n = noiseSetting();
+  world.set_noise(n.snr, n.depth);
+}
+
 function makeRun(agent, world, episode, sound) {
+  applyNoise(world);
   const greedy = $('greedy').checked;
   // Each agent samples from its own stream, so two policies never share their random draws.
   const seed = BigInt(Math.max(0, Math.floor(Number($('seed').value) || 0)) + agent.slot);
@@ -425,7 +449,10 @@ function startRuns() {
   state.stepCount = 0;
   state.viewStep = null;
   drawAll();
-  if (state.timings.firstFrameMs === null) state.timings.firstFrameMs = performance.now();
+  if (state.timings.firstFrameMs === null) {
+    state.timings.firstFrameMs = performance.now();
+    markFirstFrame();
+  }
 }
 
 /** One step of every agent still running; returns whether any is still running after it. */
@@ -491,6 +518,7 @@ function startWalk() {
   if (!state.task) throw new Error('pick or place an episode first');
   endWalk();
   const sound = walkSound();
+  applyNoise(state.world);
   const run = wasm.Run.by_hand(state.world, state.task.index, sound || undefined);
   run.keep_history();
   const r = { agent: YOU, run, frame: JSON.parse(run.frame_json()), trajectory: run.trajectory(), slot: YOU_SLOT, sound, actions: '' };
@@ -586,6 +614,7 @@ function currentView() {
     sound: $('sound').value,
     agents: state.agents.filter((a) => a.checked).map((a) => a.key),
     seed: Math.max(0, Math.floor(Number($('seed').value) || 0)), greedy: $('greedy').checked,
+    snr: noiseSetting().snr, depthNoise: noiseSetting().depth,
     tab: state.tab || 'single', step: state.stepCount || 0, at: state.viewStep,
     you: youRun()?.actions || '',
   };
@@ -873,6 +902,8 @@ $('sound').onchange = guarded(async () => {
 });
 $('greedy').onchange = guarded(async () => { if (state.task) startRuns(); });
 $('seed').onchange = guarded(async () => { if (state.task) startRuns(); });
+$('snr').onchange = guarded(async () => { if (state.task) startRuns(); updateLink(); });
+$('depth-noise').onchange = guarded(async () => { if (state.task) startRuns(); updateLink(); });
 
 // ---------------------------------------------------------------- tabs
 for (const b of document.querySelectorAll('.tabs button')) {
@@ -1166,6 +1197,11 @@ async function main() {
   if (link?.split && [...$('split').options].some((o) => o.value === link.split)) $('split').value = link.split;
   if (link?.seed != null) $('seed').value = link.seed;
   if (link) $('greedy').checked = link.greedy;
+  if (link?.snr != null) {
+    if ([...$('snr').options].some((o) => o.value === String(link.snr))) $('snr').value = String(link.snr);
+    else showError(`link: snr=${link.snr} is not one of the page's audio noise levels (50, 40, 30, 20 dB)`);
+  }
+  if (link) $('depth-noise').checked = link.depthNoise;
   const policiesLoading = loadModelsIndex($('family').value);
   const builtins = [
     { key: 'shortest-path', label: 'Oracle (shortest path)', kind: 'builtin', checked: false },
@@ -1178,7 +1214,11 @@ async function main() {
   if (state.pack.error) showError(state.pack.note);
   $('pack-note').textContent = state.pack.note;
   if (state.pack.available) { state.sounds = JSON.parse(state.bank.sounds_json()); fillSounds(); }
-  await loadDataset(link?.scene); // draws the first frame
+  try {
+    await loadDataset(link?.scene); // draws the first frame
+  } finally {
+    markFirstFrame(); // also when the map failed: the policies still load
+  }
   const policies = await policiesLoading;
   state.timings.policiesLoadedMs = performance.now();
   builtins[0].checked = !policies.some((a) => a.checked);

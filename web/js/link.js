@@ -4,14 +4,15 @@
 // options of the page.
 //
 //   #family=apartment&split=test_heard&scene=apartment-test-02&ep=3&sound=…&agents=k1,k2
-//    &seed=1&greedy=0&tab=single&step=12&at=5&you=LFFRS
+//    &seed=1&greedy=0&snr=30&dnoise=1&tab=single&step=12&at=5&you=LFFRS
 //
 // `step` is how far the runs went; `at`, when the timeline is scrubbed back, the step shown.
 // A placed task is `start=<node>.<quarter turns>&goal=<node>&height=<m>` instead of `ep`; `you`
-// is your walk, one letter an action (F forward, L / R turn, S stop).
+// is your walk, one letter an action (F forward, L / R turn, S stop). `snr` (audio noise in dB) and
+// `dnoise=1` (depth noise) are the sensor noise every agent observes; absent means none.
 
 /** The hash for `view`: {family, split, scene, episode | placed: {startNode, quarterTurns,
- * goalNode, heightM}, sound, agents: [key], seed, greedy, tab, step, at, you}. */
+ * goalNode, heightM}, sound, agents: [key], seed, greedy, snr, depthNoise, tab, step, at, you}. */
 export function writeLink(view) {
   const p = new URLSearchParams();
   p.set('family', view.family);
@@ -28,6 +29,8 @@ export function writeLink(view) {
   p.set('agents', view.agents.join(','));
   p.set('seed', String(view.seed));
   p.set('greedy', view.greedy ? '1' : '0');
+  if (view.snr != null) p.set('snr', String(view.snr));
+  if (view.depthNoise) p.set('dnoise', '1');
   p.set('tab', view.tab);
   p.set('step', String(view.step));
   if (view.at != null) p.set('at', String(view.at));
@@ -58,6 +61,8 @@ export function readLink(hash) {
     agents: p.has('agents') ? p.get('agents').split(',').filter(Boolean) : undefined,
     seed: int('seed'),
     greedy: p.get('greedy') === '1',
+    snr: int('snr'),
+    depthNoise: p.get('dnoise') === '1',
     tab: p.get('tab') ?? undefined,
     step: int('step') ?? 0,
     at: int('at'),

@@ -120,6 +120,67 @@ impl Default for EnvConfig {
     }
 }
 
+/// A sensor-noise condition of the paper's Table III: white noise on the received audio at an
+/// SNR, Redwood depth noise, or both. The trainer's `eval --snr-db/--depth-noise`, the noise
+/// table and the viewer's noise controls all apply a condition through [`SensorNoise::apply`],
+/// so "30 dB + depth noise" means the same observations everywhere.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SensorNoise {
+    /// Audio SNR in dB; `None` keeps the config's own audio noise (none, by default).
+    pub snr_db: Option<f32>,
+    /// Redwood depth noise (habitat-sim's model, noise multiplier 1.0, as SA² uses it).
+    pub depth_noise: bool,
+}
+
+impl SensorNoise {
+    /// No added noise: `apply` changes nothing.
+    pub const CLEAN: SensorNoise = SensorNoise { snr_db: None, depth_noise: false };
+
+    /// A condition; an SNR that is not a finite number of dB is an error.
+    pub fn new(snr_db: Option<f32>, depth_noise: bool) -> Result<SensorNoise, crate::audio::noise::NoiseError> {
+        if let Some(snr_db) = snr_db {
+            AudioNoise::Snr { snr_db }.validate()?;
+        }
+        Ok(SensorNoise { snr_db, depth_noise })
+    }
+
+    /// Puts this condition into `config`: the audio noise at `snr_db` (frozen per pose, from
+    /// the config's `noise_seed`) and the default Redwood depth noise.
+    pub fn apply(&self, config: &mut EnvConfig) {
+        if let Some(snr_db) = self.snr_db {
+            config.audio.noise = AudioNoise::Snr { snr_db };
+        }
+        if self.depth_noise {
+            config.depth.noise = Some(crate::depth::DepthNoise::default());
+        }
+    }
+
+    /// The condition `config` is in: its SNR when its audio noise is [`AudioNoise::Snr`], and
+    /// whether it has depth noise (what a report records of the env it was evaluated in).
+    pub fn of_config(config: &EnvConfig) -> SensorNoise {
+        let snr_db = match config.audio.noise {
+            AudioNoise::Snr { snr_db } => Some(snr_db),
+            _ => None,
+        };
+        SensorNoise { snr_db, depth_noise: config.depth.noise.is_some() }
+    }
+
+    /// How the condition reads in tables and on the page: `clean`, `30 dB`,
+    /// `clean + depth noise`, `30 dB + depth noise`.
+    pub fn label(&self) -> String {
+        let audio = match self.snr_db {
+            Some(db) => format!("{db} dB"),
+            None => "clean".to_string(),
+        };
+        if self.depth_noise {
+            format!("{audio} + depth noise")
+        } else {
+            audio
+        }
+    }
+}
+
 /// A dense f32 tensor, shared without copying (observations come from caches).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Tensor {

@@ -75,6 +75,10 @@ pub struct EvalReport {
     #[serde(default)]
     pub sounds: String,
     pub deterministic: bool,
+    /// The sensor noise the episodes ran under (Table III); clean when absent (reports written
+    /// before it was recorded).
+    #[serde(default)]
+    pub noise: crate::env::SensorNoise,
     pub episodes: u32,
     /// Means over all episodes (SR = `success`, SPL, SoftSPL, SNA, DTG = `distance_to_goal`).
     pub mean: EpisodeMetrics,
@@ -100,6 +104,7 @@ impl EvalReport {
             policy,
             source,
             sounds: String::new(),
+            noise: crate::env::SensorNoise::CLEAN,
             baselines: BTreeMap::new(),
             deterministic,
             episodes: summary.episodes,

@@ -181,3 +181,28 @@ fn audio_cache_stats_count_renders_reuses_and_hits() {
     let s = env.audio_cache_stats();
     assert_eq!((s.spectrogram_misses, s.rir_renders, s.rir_reuses, s.spectrogram_hits), (2, 1, 1, 1));
 }
+
+#[test]
+fn a_sensor_noise_condition_applied_to_a_config_reads_back_as_itself() {
+    use sasavan_sim::audio::noise::AudioNoise;
+    use sasavan_sim::env::SensorNoise;
+    for (snr_db, depth_noise, label) in [
+        (None, false, "clean"),
+        (Some(30.0), false, "30 dB"),
+        (None, true, "clean + depth noise"),
+        (Some(20.0), true, "20 dB + depth noise"),
+    ] {
+        let noise = SensorNoise::new(snr_db, depth_noise).expect("a finite SNR");
+        let mut config = EnvConfig::default();
+        noise.apply(&mut config);
+        assert_eq!(SensorNoise::of_config(&config), noise, "{label}");
+        assert_eq!(noise.label(), label);
+        assert_eq!(config.depth.noise.is_some(), depth_noise, "{label}");
+        assert_eq!(config.audio.noise == AudioNoise::None, snr_db.is_none(), "{label}");
+    }
+    assert!(SensorNoise::new(Some(f32::NAN), false).is_err(), "a NaN SNR is refused");
+    assert!(SensorNoise::new(Some(f32::INFINITY), true).is_err(), "an infinite SNR is refused");
+    let mut config = EnvConfig::default();
+    SensorNoise::CLEAN.apply(&mut config);
+    assert_eq!(config, EnvConfig::default(), "clean changes nothing");
+}

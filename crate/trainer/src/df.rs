@@ -333,6 +333,7 @@ pub fn evaluate_request_with(
         }
     }
     report.sounds = request.sounds.clone();
+    report.noise = sasavan_sim::env::SensorNoise::of_config(&cfg.env);
     Ok(report)
 }
 

@@ -479,5 +479,6 @@ pub fn evaluate_request(
         }
     }
     report.sounds = request.sounds.clone();
+    report.noise = sasavan_sim::env::SensorNoise::of_config(&config.env);
     Ok(report)
 }

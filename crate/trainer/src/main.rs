@@ -5,8 +5,7 @@
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
-use sasavan_sim::audio::noise::AudioNoise;
-use sasavan_sim::depth::DepthNoise;
+use sasavan_sim::env::SensorNoise;
 use sasavan_trainer::checkpoint::write_atomic;
 use sasavan_trainer::eval::{self, EvalOptions};
 use sasavan_trainer::logging::Log;
@@ -420,16 +419,12 @@ fn main() -> Result<()> {
             out,
         } => {
             // --family and the noise options apply to the model's (or --config's) env alike.
+            let noise = SensorNoise::new(snr_db, depth_noise).context("--snr-db")?;
             let adjust = |cfg: &mut TrainConfig| -> Result<(), sasavan_trainer::TrainError> {
                 if let Some(f) = &family {
                     cfg.data.family = f.clone();
                 }
-                if let Some(snr_db) = snr_db {
-                    cfg.env.audio.noise = AudioNoise::Snr { snr_db };
-                }
-                if depth_noise {
-                    cfg.env.depth.noise = Some(DepthNoise::default());
-                }
+                noise.apply(&mut cfg.env);
                 Ok(cfg.validate("(eval options)")?)
             };
             let request = eval::EvalRequest {

@@ -9,7 +9,7 @@ use crate::world::World;
 use crate::{js_error, timing};
 use sasavan_policy::PolicyRunner;
 use sasavan_sim::agents::{builtin_agent, Agent};
-use sasavan_sim::env::{AudioGoalEnv, EnvConfig, Observation, StepInfo};
+use sasavan_sim::env::{AudioGoalEnv, EnvConfig, Observation, SensorNoise, StepInfo};
 use sasavan_sim::metrics::EpisodeMetrics;
 use sasavan_sim::report::{EvalEpisode, EvalReport, EvalStep};
 use sasavan_sim::rng::Pcg32;
@@ -126,9 +126,10 @@ impl Run {
         world: &World,
         episode: u32,
         sound: Option<String>,
-        config: EnvConfig,
+        mut config: EnvConfig,
         driver: Driver,
     ) -> Result<Run, JsError> {
+        world.noise.get().apply(&mut config);
         let mut ep = world.episode(episode)?.episode.clone();
         if let Some(name) = sound.filter(|s| !s.is_empty()) {
             if ep.info.sound.as_deref() != Some(name.as_str()) {
@@ -232,6 +233,7 @@ impl Run {
         };
         let mut report = EvalReport::from_records(policy.to_string(), source.to_string(), deterministic, vec![record]);
         report.sounds = sounds.to_string();
+        report.noise = SensorNoise::of_config(self.env.config());
         Ok(report)
     }
 
@@ -443,6 +445,7 @@ impl Run {
             "collision": self.info.collision,
             "distance_to_goal_m": self.info.distance_to_goal_m,
             "metrics": self.metrics,
+            "noise": SensorNoise::of_config(self.env.config()).label(),
             "done": self.metrics.is_some(),
             "policy_ms": d.policy_ms,
             "env_ms": self.env_ms,
@@ -525,6 +528,32 @@ mod tests {
             run.frame_at(last).unwrap_or_default(),
             "past the end: the end"
         );
+    }
+
+    #[test]
+    fn the_worlds_noise_reaches_every_run_made_after_it_and_its_report() {
+        let (world, episode) = crate::test_world::with_placed_episode();
+        let observed = |world: &World| {
+            let run = Run::with_agent(world, episode, None, "shortest-path", 1).unwrap_or_else(|_| panic!("run"));
+            (run.spectrogram(), run.depth(), run)
+        };
+        let (clean_spec, clean_depth, _) = observed(&world);
+        world.noise.set(SensorNoise { snr_db: Some(20.0), depth_noise: false });
+        let (spec, depth, _) = observed(&world);
+        assert_ne!(spec, clean_spec, "20 dB audio noise changes the spectrogram");
+        assert_eq!(depth, clean_depth, "audio noise alone leaves depth alone");
+        world.noise.set(SensorNoise { snr_db: Some(20.0), depth_noise: true });
+        let (noisy_spec, noisy_depth, mut run) = observed(&world);
+        assert_eq!(noisy_spec, spec, "the noise is frozen per pose: the same 20 dB spectrogram again");
+        assert_ne!(noisy_depth, clean_depth, "depth noise changes the depth frame");
+        while !run.done() {
+            run.step().unwrap_or_else(|_| panic!("steps"));
+        }
+        let report = run.report("Oracle", "placed", "heard", true).expect("exports");
+        assert_eq!(report.noise, SensorNoise { snr_db: Some(20.0), depth_noise: true }, "the report says so");
+        world.noise.set(SensorNoise::CLEAN);
+        let (spec, depth, _) = observed(&world);
+        assert_eq!((spec, depth), (clean_spec, clean_depth), "back to clean: the clean observations, bit for bit");
     }
 
     #[test]

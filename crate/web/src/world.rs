@@ -5,12 +5,13 @@ use crate::audio;
 use crate::js_error;
 use crate::sounds::Sounds;
 use sasavan_sim::acoustics::{AcousticConfig, AcousticRenderer};
+use sasavan_sim::env::SensorNoise;
 use sasavan_sim::episode::{min_actions, resolve_episode, Episode, EpisodeDataset, EpisodeInfo, Goal, ResolvedEpisode};
 use sasavan_sim::nav::UNREACHABLE;
 use sasavan_sim::scene::SolidSource;
 use sasavan_sim::{NodeId, Pose, Rotation, Scene};
 use serde_json::json;
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 use std::sync::Arc;
 use wasm_bindgen::prelude::*;
 
@@ -26,6 +27,8 @@ pub struct World {
     pub(crate) sounds: Sounds,
     /// The renderer for [`World::binaural`], kept per sample rate.
     renderer: RefCell<Option<(u32, AcousticRenderer)>>,
+    /// The sensor noise every run made from this world observes ([`World::set_noise`]).
+    pub(crate) noise: Cell<SensorNoise>,
 }
 
 #[wasm_bindgen]
@@ -42,7 +45,22 @@ impl World {
             file: file.to_string(),
             sounds: sounds.clone(),
             renderer: RefCell::new(None),
+            noise: Cell::new(SensorNoise::CLEAN),
         })
+    }
+
+    /// The sensor noise of every run made from now on (the paper's Table III conditions, the
+    /// same [`SensorNoise`] as `sasavan-train eval --snr-db/--depth-noise`): white noise on the
+    /// received audio at `snr_db` (none when absent) and Redwood depth noise. Runs already
+    /// made keep what they had. An SNR that is not a finite number is an error.
+    pub fn set_noise(&self, snr_db: Option<f32>, depth_noise: bool) -> Result<(), JsError> {
+        self.noise.set(SensorNoise::new(snr_db, depth_noise).map_err(js_error)?);
+        Ok(())
+    }
+
+    /// The current noise condition as read in tables: `clean`, `30 dB + depth noise`, ...
+    pub fn noise_label(&self) -> String {
+        self.noise.get().label()
     }
 
     pub fn name(&self) -> String {
