@@ -533,19 +533,22 @@ mod tests {
     #[test]
     fn the_worlds_noise_reaches_every_run_made_after_it_and_its_report() {
         let (world, episode) = crate::test_world::with_placed_episode();
+        let sound = world.sounds.library().entries()[0].name.clone();
         let observed = |world: &World| {
-            let run = Run::with_agent(world, episode, None, "shortest-path", 1).unwrap_or_else(|_| panic!("run"));
+            let run = Run::with_agent(world, episode, Some(sound.clone()), "shortest-path", 1)
+                .unwrap_or_else(|_| panic!("run"));
             (run.spectrogram(), run.depth(), run)
         };
         let (clean_spec, clean_depth, _) = observed(&world);
+        assert!(clean_spec.iter().any(|&v| v > 0.0), "the source is heard");
         world.noise.set(SensorNoise { snr_db: Some(20.0), depth_noise: false });
         let (spec, depth, _) = observed(&world);
-        assert_ne!(spec, clean_spec, "20 dB audio noise changes the spectrogram");
-        assert_eq!(depth, clean_depth, "audio noise alone leaves depth alone");
+        assert!(spec != clean_spec, "20 dB audio noise changes the spectrogram");
+        assert!(depth == clean_depth, "audio noise alone leaves depth alone");
         world.noise.set(SensorNoise { snr_db: Some(20.0), depth_noise: true });
         let (noisy_spec, noisy_depth, mut run) = observed(&world);
-        assert_eq!(noisy_spec, spec, "the noise is frozen per pose: the same 20 dB spectrogram again");
-        assert_ne!(noisy_depth, clean_depth, "depth noise changes the depth frame");
+        assert!(noisy_spec == spec, "the noise is frozen per pose: the same 20 dB spectrogram again");
+        assert!(noisy_depth != clean_depth, "depth noise changes the depth frame");
         while !run.done() {
             run.step().unwrap_or_else(|_| panic!("steps"));
         }
@@ -553,7 +556,7 @@ mod tests {
         assert_eq!(report.noise, SensorNoise { snr_db: Some(20.0), depth_noise: true }, "the report says so");
         world.noise.set(SensorNoise::CLEAN);
         let (spec, depth, _) = observed(&world);
-        assert_eq!((spec, depth), (clean_spec, clean_depth), "back to clean: the clean observations, bit for bit");
+        assert!(spec == clean_spec && depth == clean_depth, "back to clean: the clean observations, bit for bit");
     }
 
     #[test]
