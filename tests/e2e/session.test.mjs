@@ -192,14 +192,17 @@ try {
 
   // ------------------------------------------------------------ sensor noise (Table III)
   const observed = (p) => p.evaluate(() => Object.fromEntries(window.sasavan.runs.map((r) => [r.agent.key,
-    { spectrogram: Array.from(r.run.spectrogram()), depth: Array.from(r.run.depth()), noise: r.frame.noise }])));
+    { step: r.frame.step, spectrogram: Array.from(r.run.spectrogram()), depth: Array.from(r.run.depth()), noise: r.frame.noise }])));
+  // A change of either control restarts the runs, so compare everything at the start pose.
+  await page.dispatchEvent('#snr', 'change'); // still "none": restarts the runs, clean
+  await page.waitForFunction(() => window.sasavan.runs.length > 0 && window.sasavan.runs.every((r) => r.frame.step === 0 && r.frame.noise === 'clean'), null, { timeout: 30000 });
   const clean = await observed(page);
   await page.selectOption('#snr', '20');
   await page.check('#depth-noise');
   await page.waitForFunction(() => window.sasavan.runs.length > 0 && window.sasavan.runs.every((r) => r.frame.noise === '20 dB + depth noise'), null, { timeout: 30000 });
   const noisy = await observed(page);
   const agentsOn = Object.keys(clean);
-  const changed = agentsOn.filter((k) => noisy[k] && JSON.stringify(noisy[k].spectrogram) !== JSON.stringify(clean[k].spectrogram) && JSON.stringify(noisy[k].depth) !== JSON.stringify(clean[k].depth));
+  const changed = agentsOn.filter((k) => noisy[k]?.step === 0 && JSON.stringify(noisy[k].spectrogram) !== JSON.stringify(clean[k].spectrogram) && JSON.stringify(noisy[k].depth) !== JSON.stringify(clean[k].depth));
   check(agentsOn.length >= 3 && changed.length === agentsOn.length, 'audio noise (20 dB) and depth noise reach every agent on screen: each one\'s spectrogram and depth change', `${changed.length} of ${agentsOn.length} changed: ${agentsOn.join(', ')}`);
   await page.waitForTimeout(500); // the link follows within 300 ms
   const noisyLink = page.url();
