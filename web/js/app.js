@@ -261,23 +261,11 @@ async function loadModelsIndex(family) {
 
 function familyMatches(agent, family) { return agent.family === null || agent.family === family; }
 
-/**
- * Resolved once the first frame (the map and task) is on screen, or its loading failed. The
- * policies' files download beside the map's, but are built only after it has been painted, so
- * the first frame does not wait for tract.
- */
-let markFirstFrame;
-const firstFramePainted = new Promise((resolve) => {
-  markFirstFrame = () => requestAnimationFrame(() => setTimeout(resolve, 0));
-});
-
 /** Fetches and builds an index agent's policy once; later calls share the first. */
 function ensurePolicy(agent) {
   if (agent.policy || agent.kind !== 'policy') return Promise.resolve(agent);
   if (!agent.loading) {
     agent.loading = fetchBytes(agent.key).then(async (bytes) => {
-      // Building a policy (tract) holds the page's one thread for a while: the map goes first.
-      await firstFramePainted;
       const loaded = await loadPolicy(bytes, agent.key, agent.label, agent.cardText);
       state.datasets.delete(agent.key); // the policy keeps what it needs
       Object.assign(agent, { policy: loaded.policy, info: loaded.info });
@@ -449,10 +437,7 @@ function startRuns() {
   state.stepCount = 0;
   state.viewStep = null;
   drawAll();
-  if (state.timings.firstFrameMs === null) {
-    state.timings.firstFrameMs = performance.now();
-    markFirstFrame();
-  }
+  if (state.timings.firstFrameMs === null) state.timings.firstFrameMs = performance.now();
 }
 
 /** One step of every agent still running; returns whether any is still running after it. */
@@ -1214,11 +1199,7 @@ async function main() {
   if (state.pack.error) showError(state.pack.note);
   $('pack-note').textContent = state.pack.note;
   if (state.pack.available) { state.sounds = JSON.parse(state.bank.sounds_json()); fillSounds(); }
-  try {
-    await loadDataset(link?.scene); // draws the first frame
-  } finally {
-    markFirstFrame(); // also when the map failed: the policies still load
-  }
+  await loadDataset(link?.scene); // draws the first frame
   const policies = await policiesLoading;
   state.timings.policiesLoadedMs = performance.now();
   builtins[0].checked = !policies.some((a) => a.checked);
