@@ -57,6 +57,8 @@ try {
   const ua = await page.evaluate(() => navigator.userAgent);
   console.log(`browser: ${ua}`);
   console.log(`cold start to first frame (map and task): ${(load.cold_start_to_first_frame_ms / 1000).toFixed(2)} s (goal ≤ 1.5 s); every agent at its start: ${(load.agents_ready_ms / 1000).toFixed(2)} s; wasm instantiate ${load.wasm_init_ms.toFixed(0)} ms`);
+  let prev = 0;
+  console.log(`cold start phases (ms since navigation, +time of the phase): ${load.cold_start_phases_ms.map(([phase, at]) => { const s = `${phase} ${at} (+${at - prev})`; prev = at; return s; }).join(', ')}`);
   console.log(`total transfer: ${(load.total_transfer_bytes / 1e6).toFixed(2)} MB (goal ≤ 8 MB); after opening the 3D tab (${with3d.backend ?? 'unavailable'}): ${(with3d.bytes / 1e6).toFixed(2)} MB`);
   console.log(`env step, oracle walking (new pose every step): ${perPolicy.env_walking_ms_median.toFixed(2)} ms median, ${perPolicy.env_walking_ms_mean.toFixed(2)} ms mean over ${perPolicy.env_walking_steps} steps`);
   for (const p of perPolicy.policies) {
@@ -66,6 +68,7 @@ try {
     bench: 'viewer', models,
     cold_start_to_first_frame_ms: load.cold_start_to_first_frame_ms,
     cold_start_to_agents_ready_ms: load.agents_ready_ms,
+    cold_start_phases_ms: load.cold_start_phases_ms,
     wasm_init_ms: load.wasm_init_ms,
     total_transfer_bytes: load.total_transfer_bytes,
     total_transfer_with_3d_tab_bytes: with3d.bytes,

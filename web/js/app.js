@@ -35,7 +35,7 @@ const state = {
   worlds: new Map(),     // scene id -> World (batch evaluation)
   datasets: new Map(),   // path -> Uint8Array
   placing: null,         // null | 'start' | {startNode}
-  timings: { policy: [], env: [], firstFrameMs: null, wasmInitMs: null, modelLoadMs: [] },
+  timings: { policy: [], env: [], firstFrameMs: null, wasmInitMs: null, modelLoadMs: [], marks: [] },
   batchStop: false,
 };
 window.sasavan = state; // for the e2e tests and the console
@@ -304,6 +304,7 @@ async function loadDataset(scene) {
   const family = $('family').value, split = $('split').value;
   const bytes = await fetchBytes(datasetPath(family, split));
   const scenes = JSON.parse(wasm.dataset_scenes_json(bytes, datasetPath(family, split)));
+  mark('episode dataset');
   const sel = $('scene');
   sel.innerHTML = '';
   for (const s of scenes) {
@@ -319,6 +320,7 @@ async function loadScene() {
   const path = scenePath(family, split, scene);
   const world = new wasm.World(await fetchBytes(path), path, state.bank);
   world.load_episodes(await fetchBytes(datasetPath(family, split)), datasetPath(family, split));
+  mark('scene and its episodes');
   await setWorld(world);
 }
 
@@ -349,6 +351,7 @@ async function selectEpisode() {
   endWalk();
   state.task = { ...e, shortestPath: state.world.shortest_path(e.index) };
   await prepareSounds([e.sound, $('sound').value]);
+  mark('task sounds');
   const s = state.sounds.find((x) => x.name === e.sound);
   $('task-info').textContent = `${state.map.name}: ${state.map.floor_area_m2.toFixed(0)} m², geodesic ${e.geodesic_m.toFixed(2)} m, ${e.num_action} actions at best; sound ${e.sound ?? '(none)'}${s ? ` (${heardText(state.agents, s)})` : ''}`;
   showSoundInfo();
@@ -437,7 +440,10 @@ function startRuns() {
   state.stepCount = 0;
   state.viewStep = null;
   drawAll();
-  if (state.timings.firstFrameMs === null) state.timings.firstFrameMs = performance.now();
+  if (state.timings.firstFrameMs === null) {
+    mark('first frame');
+    state.timings.firstFrameMs = performance.now();
+  }
 }
 
 /** One step of every agent still running; returns whether any is still running after it. */
@@ -1121,6 +1127,10 @@ function renderHeat(evaluation, agents, sounds, n) {
 }
 
 // ---------------------------------------------------------------- speed
+/** Until the first frame: when each phase of the cold start ended (ms since navigation). */
+function mark(phase) {
+  if (state.timings.firstFrameMs === null) state.timings.marks.push([phase, Math.round(performance.now())]);
+}
 function median(xs) {
   if (!xs.length) return null;
   const s = [...xs].sort((a, b) => a - b);
@@ -1137,6 +1147,7 @@ export function speedFigures() {
     env_step_ms_mean: mean(state.timings.env),
     wasm_init_ms: state.timings.wasmInitMs,
     cold_start_to_first_frame_ms: state.timings.firstFrameMs,
+    cold_start_phases_ms: state.timings.marks,
     policies_loaded_ms: state.timings.policiesLoadedMs ?? null,
     agents_ready_ms: state.timings.agentsReadyMs ?? null,
     model_load_ms: state.timings.modelLoadMs,
@@ -1161,15 +1172,18 @@ function renderSpeed() {
 
 // ---------------------------------------------------------------- start
 async function main() {
+  mark('page script started');
   status('loading the simulator (wasm)…');
   await init();
   state.timings.wasmInitMs = performance.now() - t0;
+  mark('wasm instantiated');
   $('version').textContent = wasm.version();
   useStyle(JSON.parse(wasm.style_json())); // the figures' trajectory colours
   useMarks(wasm, () => state.sounds);
   state.bank = new wasm.Sounds(); // the page's sound library and real pack, handed to every World
   state.sounds = JSON.parse(state.bank.sounds_json());
   fillSounds();
+  mark('sound library');
   // The real pack's index (small); its clips come when a sound is first used.
   const packLoading = loadPack(state.bank).catch((e) => ({ available: false, note: `the real sound pack is unusable: ${e?.message ?? e}`, error: true }));
   // Policies and the default task load side by side: the map (scene, start, goal, shortest
@@ -1196,6 +1210,7 @@ async function main() {
   renderAgents();
   // The pack's index first (one small file): episodes may name its sounds.
   state.pack = await packLoading;
+  mark('pack index');
   if (state.pack.error) showError(state.pack.note);
   $('pack-note').textContent = state.pack.note;
   if (state.pack.available) { state.sounds = JSON.parse(state.bank.sounds_json()); fillSounds(); }
