@@ -135,7 +135,9 @@ cargo xtask fuzz [--target <NAME>] [--seconds <N> | --execs <N>] [--seed <S>]
 
 cargo xtask bench [--models <INDEX> | --models-dir <DIR>] [--steps <N>]
     Builds the bundle, serves it on a free port and opens it in headless Debian Chromium
-    (installed when missing): cold start to first frame, wasm instantiate time, total transfer,
+    (installed when missing): cold start to first frame and when each of its phases ended
+    (script start, wasm instantiated, sound library, pack index, dataset, scene, task sounds),
+    wasm instantiate time, total transfer,
     then per policy the median policy step over N steps (default 200), and the median env step
     of the shortest-path agent walking episodes (every step a new pose: a fresh RIR and
     spectrogram). Prints the figures, then one JSON line. --models is an index URL path
