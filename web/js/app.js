@@ -596,6 +596,7 @@ document.addEventListener('keydown', (e) => {
 /** What the link holds, read from the page. */
 function currentView() {
   const t = state.task;
+  const noise = noiseSetting();
   const placed = t && t.source === '(placed on the map)'
     ? { startNode: t.start_node, quarterTurns: Math.round(t.start_deg / 90) % 4, goalNode: t.goal_node, heightM: t.source_height_m }
     : null;
@@ -605,7 +606,7 @@ function currentView() {
     sound: $('sound').value,
     agents: state.agents.filter((a) => a.checked).map((a) => a.key),
     seed: Math.max(0, Math.floor(Number($('seed').value) || 0)), greedy: $('greedy').checked,
-    snr: noiseSetting().snr, depthNoise: noiseSetting().depth,
+    snr: noise.snr, depthNoise: noise.depth,
     tab: state.tab || 'single', step: state.stepCount || 0, at: state.viewStep,
     you: youRun()?.actions || '',
   };

@@ -58,11 +58,6 @@ impl World {
         Ok(())
     }
 
-    /// The current noise condition as read in tables: `clean`, `30 dB + depth noise`, ...
-    pub fn noise_label(&self) -> String {
-        self.noise.get().label()
-    }
-
     pub fn name(&self) -> String {
         self.scene.name().to_string()
     }
