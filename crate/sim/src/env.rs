@@ -305,6 +305,22 @@ pub struct AudioGoalEnv {
     last_point: Option<(SourceKey, NodeId, ListeningPoint)>,
     /// What the audio caches saved so far (counts only; they never change an observation).
     cache_stats: AudioCacheStats,
+    /// The waveform of the last pose heard without its spectrogram ([`Sensing::MapOnly`]), so
+    /// that asking for that pose's spectrogram next costs only the STFT.
+    unheard_waveform: Option<((SourceKey, u32), [Vec<f32>; 2])>,
+}
+
+/// How much of the observation a step computes. AV-WaN's planner takes up to 10 primitive steps
+/// between two decisions, and the map update of those steps reads only the depth and the
+/// `intensity` sensor; the policy sees the spectrogram only at the decision. Skipping the STFT
+/// there changes no observation the policy or the maps receive.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Sensing {
+    /// Depth, spectrogram and intensity.
+    Full,
+    /// Depth and intensity; the observation's spectrogram is left empty (shape `[0, 0, 0]`).
+    /// [`AudioGoalEnv::spectrogram_here`] gives the current pose's spectrogram afterwards.
+    MapOnly,
 }
 
 /// How often an env's audio caches answered, since it was built: the spectrogram cache per
@@ -320,13 +336,16 @@ pub struct AudioCacheStats {
     pub rir_reuses: u64,
     /// Misses that computed a node's paths and late tail.
     pub rir_renders: u64,
+    /// Poses heard for their intensity only ([`Sensing::MapOnly`]): a waveform without the STFT.
+    pub spectrograms_skipped: u64,
 }
 
 /// What is heard at one pose: the `spectrogram` observation and the `intensity` sensor, both
-/// from the same (frozen-noise) waveform.
+/// from the same (frozen-noise) waveform. The spectrogram is `None` while the pose was heard
+/// for its intensity only ([`Sensing::MapOnly`]).
 #[derive(Clone, Debug)]
 struct HeardPose {
-    spectrogram: Arc<[f32]>,
+    spectrogram: Option<Arc<[f32]>>,
     intensity: f32,
 }
 
@@ -420,6 +439,7 @@ impl AudioGoalEnv {
             spectrograms: BTreeMap::new(),
             last_point: None,
             cache_stats: AudioCacheStats::default(),
+            unheard_waveform: None,
             silent_spectrogram: {
                 let shape = SpectrogramShape::binaural_one_second(config.audio.acoustics.sample_rate_hz);
                 Tensor {
@@ -503,7 +523,7 @@ impl AudioGoalEnv {
             done: false,
             intensity: 0.0,
         });
-        (self.observe(), self.info(None))
+        (self.observe(Sensing::Full), self.info(None))
     }
 
     fn distance_m(&self, node: NodeId) -> f32 {
@@ -515,18 +535,27 @@ impl AudioGoalEnv {
         }
     }
 
-    fn observe(&mut self) -> Observation {
+    fn observe(&mut self, sensing: Sensing) -> Observation {
         let Some(r) = &self.running else { unreachable!("observe before reset") };
         let scene_index = self.episodes[r.episode_index as usize].scene_index as usize;
         let pose = r.pose;
         let scene = &self.scenes[scene_index];
         let data = self.depth[scene_index].observe(scene, pose);
         let depth_shape = [self.config.depth.height, self.config.depth.width, 1];
-        let (spectrogram, intensity) = self.hear_at(scene_index as u32, pose);
+        let (spectrogram, intensity) = self.hear_at(scene_index as u32, pose, sensing);
         if let Some(r) = self.running.as_mut() {
             r.intensity = intensity;
         }
         Observation { depth: Tensor { shape: depth_shape, data }, spectrogram }
+    }
+
+    /// The spectrogram at the current pose, as a [`Sensing::Full`] step there observes it: what
+    /// a [`Sensing::MapOnly`] step left out (silent before the first reset).
+    pub fn spectrogram_here(&mut self) -> Tensor {
+        let Some(r) = &self.running else { return self.silent_spectrogram.clone() };
+        let scene_index = self.episodes[r.episode_index as usize].scene_index;
+        let pose = r.pose;
+        self.hear_at(scene_index, pose, Sensing::Full).0
     }
 
     /// What the audio caches have saved since the env was built.
@@ -565,8 +594,8 @@ impl AudioGoalEnv {
     }
 
     /// The spectrogram and intensity at `pose` for the current episode's sound, from the cache
-    /// or rendered.
-    fn hear_at(&mut self, scene_index: u32, pose: Pose) -> (Tensor, f32) {
+    /// or rendered; with [`Sensing::MapOnly`] the spectrogram is left empty (and not computed).
+    fn hear_at(&mut self, scene_index: u32, pose: Pose, sensing: Sensing) -> (Tensor, f32) {
         let Some(r) = &self.running else { unreachable!("observe before reset") };
         let ep_index = r.episode_index as usize;
         let (Some((sound, variant)), true) = (self.episode_sounds[ep_index], self.config.audio.enabled) else {
@@ -577,11 +606,38 @@ impl AudioGoalEnv {
             (scene_index, sound, variant, [source.x.to_bits(), source.y.to_bits(), source.z.to_bits()]);
         let slot = pose.node.0 * 4 + pose.rotation.quarter_turns();
         let shape = self.silent_spectrogram.shape;
-        if let Some(heard) = self.spectrograms.get(&(key, slot)) {
-            self.cache_stats.spectrogram_hits += 1;
-            return (Tensor { shape, data: heard.spectrogram.clone() }, heard.intensity);
+        let pose_key = (key, slot);
+        let not_observed = || Tensor { shape: [0, 0, 0], data: Arc::from([]) };
+        if let Some(heard) = self.spectrograms.get(&pose_key) {
+            let intensity = heard.intensity;
+            match (&heard.spectrogram, sensing) {
+                (Some(spectrogram), Sensing::Full) => {
+                    self.cache_stats.spectrogram_hits += 1;
+                    return (Tensor { shape, data: spectrogram.clone() }, intensity);
+                }
+                (_, Sensing::MapOnly) => {
+                    self.cache_stats.spectrogram_hits += 1;
+                    return (not_observed(), intensity);
+                }
+                (None, Sensing::Full) => {
+                    // Usually the pose a map-only step just heard: its waveform is kept.
+                    if let Some((kept_key, [left, right])) = self.unheard_waveform.take() {
+                        if kept_key == pose_key {
+                            self.cache_stats.spectrogram_hits += 1;
+                            let data: Arc<[f32]> = self.hearing.spectrogram(&left, &right).into();
+                            self.spectrograms
+                                .insert(pose_key, HeardPose { spectrogram: Some(data.clone()), intensity });
+                            return (Tensor { shape, data }, intensity);
+                        }
+                    }
+                    // Otherwise render it again below (same seed, same bits).
+                }
+            }
         }
-        self.cache_stats.spectrogram_misses += 1;
+        match sensing {
+            Sensing::Full => self.cache_stats.spectrogram_misses += 1,
+            Sensing::MapOnly => self.cache_stats.spectrograms_skipped += 1,
+        }
         let sample_rate_hz = self.config.audio.acoustics.sample_rate_hz;
         let Some(clip) = self.library.clip(sound, variant, sample_rate_hz) else {
             return (self.silent_spectrogram.clone(), 0.0);
@@ -610,14 +666,23 @@ impl AudioGoalEnv {
             h.u32(v);
         }
         let mut rng = Pcg32::new(noise_seed ^ h.finish(), 0xa0d1);
-        let ([left, right], spec) = self.hearing.hear(&clip, &rir, noise, &mut rng);
+        let [left, right] = self.hearing.waveform(&clip, &rir, noise, &mut rng);
         let intensity = onset_intensity(&left, &right);
-        let data: Arc<[f32]> = spec.into();
         if self.spectrograms.len() >= self.config.audio.cache_limit as usize {
             self.spectrograms.clear();
         }
-        self.spectrograms.insert((key, slot), HeardPose { spectrogram: data.clone(), intensity });
-        (Tensor { shape, data }, intensity)
+        match sensing {
+            Sensing::Full => {
+                let data: Arc<[f32]> = self.hearing.spectrogram(&left, &right).into();
+                self.spectrograms.insert(pose_key, HeardPose { spectrogram: Some(data.clone()), intensity });
+                (Tensor { shape, data }, intensity)
+            }
+            Sensing::MapOnly => {
+                self.spectrograms.insert(pose_key, HeardPose { spectrogram: None, intensity });
+                self.unheard_waveform = Some((pose_key, [left, right]));
+                (not_observed(), intensity)
+            }
+        }
     }
 
     fn info(&self, episode_metrics: Option<EpisodeMetrics>) -> StepInfo {
@@ -651,6 +716,11 @@ impl AudioGoalEnv {
 
     /// Applies `action`. Stepping a finished episode (or before any reset) resets first.
     pub fn step(&mut self, action: Action) -> StepResult {
+        self.step_sensing(action, Sensing::Full)
+    }
+
+    /// [`AudioGoalEnv::step`], observing only what `sensing` asks for.
+    pub fn step_sensing(&mut self, action: Action, sensing: Sensing) -> StepResult {
         if self.running.as_ref().is_none_or(|r| r.done) {
             self.reset(None);
         }
@@ -698,7 +768,7 @@ impl AudioGoalEnv {
                 actions_taken: r.steps,
             }));
         }
-        let observation = self.observe();
+        let observation = self.observe(sensing);
         StepResult { observation, reward, terminated, truncated, info: self.info(metrics) }
     }
 }

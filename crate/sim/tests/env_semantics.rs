@@ -182,6 +182,58 @@ fn audio_cache_stats_count_renders_reuses_and_hits() {
     assert_eq!((s.spectrogram_misses, s.rir_renders, s.rir_reuses, s.spectrogram_hits), (2, 1, 1, 1));
 }
 
+/// A map-only step (AV-WaN's planner steps between decisions) observes the same depth and
+/// intensity as a full step, and the spectrogram it left out, asked for afterwards, has the full
+/// step's bits: right after the step (from the kept waveform), after other poses were heard
+/// (rendered again), and under audio noise (frozen per pose).
+#[test]
+fn a_map_only_step_leaves_out_only_the_spectrogram_and_gives_its_bits_when_asked() {
+    use sasavan_sim::audio::bank::SoundSplit;
+    use sasavan_sim::audio::library::SoundLibrary;
+    use sasavan_sim::env::{Sensing, SensorNoise};
+    let scene = Arc::new(Scene::from_file(generate_scene(Family::Apartment, Split::Train, 0), "gen").unwrap());
+    let mut episodes = generate_episodes(&scene, 4, 3, 0);
+    let library = Arc::new(SoundLibrary::embedded());
+    sasavan_sim::episode::assign_sounds(&mut episodes, &library, &library.in_split(SoundSplit::Train), 1);
+    let actions = [
+        Action::MoveForward,
+        Action::TurnLeft,
+        Action::MoveForward,
+        Action::TurnRight,
+        Action::TurnRight,
+        Action::MoveForward,
+        Action::TurnLeft,
+        Action::TurnLeft,
+    ];
+    for noise in [SensorNoise::CLEAN, SensorNoise::new(Some(20.0), false).unwrap()] {
+        let mut config = EnvConfig::default();
+        noise.apply(&mut config);
+        let env = || AudioGoalEnv::with_library(vec![scene.clone()], library.clone(), &episodes, config.clone(), "gen");
+        let (mut full, mut map_only) = (env().unwrap(), env().unwrap());
+        full.reset(Some(0));
+        map_only.reset(Some(0));
+        let mut spectrograms = Vec::new();
+        for (i, &action) in actions.iter().enumerate() {
+            let want = full.step(action);
+            let got = map_only.step_sensing(action, Sensing::MapOnly);
+            assert_eq!(got.observation.depth, want.observation.depth, "step {i}");
+            assert_eq!(got.info.intensity.to_bits(), want.info.intensity.to_bits(), "step {i}");
+            assert_eq!((got.reward, got.terminated, got.info.pose), (want.reward, want.terminated, want.info.pose));
+            assert_eq!(got.observation.spectrogram.shape, [0, 0, 0], "left out");
+            spectrograms.push(want.observation.spectrogram.clone());
+            if i % 3 == 2 {
+                assert_eq!(map_only.spectrogram_here(), want.observation.spectrogram, "step {i}, {}", noise.label());
+            }
+        }
+        // The last pose again, now from the cache.
+        assert_eq!(map_only.spectrogram_here(), spectrograms[actions.len() - 1]);
+        let stats = map_only.audio_cache_stats();
+        assert!(stats.spectrograms_skipped > 0 && stats.spectrograms_skipped < actions.len() as u64);
+        // Back to the start pose with full steps: a pose first heard map-only is rendered again.
+        assert_eq!(full.step(Action::TurnRight).observation, map_only.step(Action::TurnRight).observation);
+    }
+}
+
 #[test]
 fn a_sensor_noise_condition_applied_to_a_config_reads_back_as_itself() {
     use sasavan_sim::audio::noise::AudioNoise;

@@ -16,7 +16,7 @@ use super::{Waypoint, WaypointError, MAX_STEPS_PER_WAYPOINT, WAYPOINT_SIDE};
 use crate::agent::{Action, Pose};
 use crate::audio::library::SoundLibrary;
 use crate::depth::DepthConfig;
-use crate::env::{AudioGoalEnv, EnvConfig, Observation, RewardConfig, StepInfo, StepResult, Tensor};
+use crate::env::{AudioGoalEnv, EnvConfig, Observation, RewardConfig, Sensing, StepInfo, StepResult, Tensor};
 use crate::episode::Episode;
 use crate::maps::{MapCell, MapConfig, MapPose, Mapper, OBSTACLE};
 use crate::report::{EvalStep, EvalWaypoint};
@@ -256,7 +256,8 @@ impl WaypointEnv {
                 }
                 action
             };
-            let result = self.env.step(action);
+            // The maps need only depth and intensity; the decision's spectrogram is filled in below.
+            let result = self.env.step_sensing(action, Sensing::MapOnly);
             actions.push(action);
             rewards.push(result.reward);
             arrivals.push(PrimitiveArrival { pose: result.info.pose, location_target: result.info.location_target });
@@ -279,7 +280,8 @@ impl WaypointEnv {
             }
         }
         // The first step always runs (abandoning is checked only before later ones).
-        let Some(last) = last else { unreachable!("a waypoint takes at least one primitive step") };
+        let Some(mut last) = last else { unreachable!("a waypoint takes at least one primitive step") };
+        last.observation.spectrogram = self.env.spectrogram_here();
         self.done = last.terminated || last.truncated;
         let reward = rewards.iter().sum();
         let observation = self.observe(last.observation);
