@@ -6,7 +6,7 @@ import init, * as wasm from '../pkg/sasavan_web.js';
 import { drawTask, makeTransform, palette, taskColours, useStyle, YOU_SLOT } from './map.js';
 import { LiveSound } from './live.js';
 import { readLink, writeLink } from './link.js';
-import { drawDepth, drawSpectrograms, drawCompass, drawProbs } from './panels.js';
+import { drawDepth, drawSpectrograms, drawCompass, drawProbs, drawWaypointProbs, drawMaps } from './panels.js';
 import { setupView3d } from './view3d.js';
 import { loadPack, ensureSounds, heardClass, heardText, heardTags, useMarks, PACK_BASE } from './sounds.js';
 
@@ -435,7 +435,7 @@ function startRuns() {
     const run = makeRun(agent, state.world, state.task.index, sound);
     run.keep_history(); // for the timeline
     const frame = JSON.parse(run.frame_json());
-    state.runs.push({ agent, run, frame, trajectory: run.trajectory(), slot: agent.slot });
+    state.runs.push({ agent, run, frame, trajectory: run.trajectory(), marks: run.waypoint_marks(), slot: agent.slot });
   }
   state.stepCount = 0;
   state.viewStep = null;
@@ -456,6 +456,7 @@ function stepRuns({ draw = true } = {}) {
     stepped = true;
     r.frame = JSON.parse(r.run.step());
     r.trajectory = r.run.trajectory();
+    r.marks = r.run.waypoint_marks();
     if (r.agent.kind === 'policy') state.timings.policy.push(r.frame.policy_ms);
     state.timings.env.push(r.frame.env_ms);
     active ||= !r.frame.done;
@@ -682,12 +683,13 @@ $('export-png').onclick = guarded(async () => {
 /** The map and the four panels side by side on one canvas, redrawn every frame while recording. */
 function compositeFrame(out) {
   const map = $('map');
-  const panels = ['depth', 'spec-left', 'spec-right', 'compass', 'probs'].map((id) => $(id)).filter(Boolean);
+  const panels = ['depth', 'spec-left', 'spec-right', 'compass', 'probs', 'geo-map', 'acoustic-map'].map((id) => $(id))
+    .filter((c) => c && !c.closest('[hidden]'));
   const ctx = out.getContext('2d');
   ctx.fillStyle = '#fff';
   ctx.fillRect(0, 0, out.width, out.height);
   ctx.drawImage(map, 0, 0, map.width, map.height, 0, 0, out.height, out.height);
-  const w = (out.width - out.height) / 2, h = out.height / 3;
+  const w = (out.width - out.height) / 2, h = out.height / Math.ceil(panels.length / 2);
   panels.forEach((c, i) => ctx.drawImage(c, out.height + (i % 2) * w, Math.floor(i / 2) * h, w, h));
 }
 
@@ -774,7 +776,7 @@ function shownRuns() {
   const k = state.viewStep;
   return state.runs.map((r) => {
     if (k == null || k >= r.frame.step) return { ...r, live: true };
-    return { ...r, frame: JSON.parse(r.run.frame_at(k)), trajectory: r.trajectory.slice(0, 2 * (k + 1)), live: false };
+    return { ...r, frame: JSON.parse(r.run.frame_at(k)), trajectory: r.trajectory.slice(0, 2 * (k + 1)), marks: r.run.waypoint_marks(k), live: false };
   });
 }
 function showStep(k) {
@@ -811,6 +813,9 @@ function drawAll() {
   const sel = selectedRun();
   const r = sel && runs.find((x) => x.run === sel.run);
   for (const id of ['depth', 'spec-left', 'spec-right', 'compass', 'probs']) if (!r) $(id).getContext('2d').clearRect(0, 0, 1e4, 1e4);
+  const maps = Boolean(r?.run.has_maps());
+  for (const el of document.querySelectorAll('.waypoint-panel')) el.hidden = !maps;
+  $('probs-caption').textContent = maps ? 'waypoint probabilities (9 × 9, ahead up) · value' : 'action probabilities · value';
   if (!r) $('frame-info').textContent = 'no agent checked';
   if (r) {
     const k = r.frame.step;
@@ -819,8 +824,18 @@ function drawAll() {
     const pred = r.frame.location_predicted;
     const hasPred = pred && pred.some((v) => v !== 0);
     drawCompass($('compass'), r.frame.location_target, hasPred ? pred : null);
-    drawProbs($('probs'), r.frame.probs, r.frame.value, r.frame.next_action);
-    $('frame-info').textContent = `step ${r.frame.step}, ${r.frame.distance_to_goal_m.toFixed(1)} m to goal${r.frame.collision ? ', collided' : ''}${r.frame.done ? ' — done' : `, next ${r.frame.next_action}`}`;
+    if (maps) {
+      // AV-WaN: the decision's waypoint distribution and the maps it was taken on.
+      if (r.frame.waypoint?.probs) drawWaypointProbs($('probs'), r.frame.waypoint.probs, r.frame.waypoint.index, r.frame.value);
+      else drawProbs($('probs'), null, r.frame.value, r.frame.next_action);
+      const [g, a] = r.run.map_sides();
+      const at = r.live ? undefined : k;
+      drawMaps($('geo-map'), $('acoustic-map'), r.run.geometric_map(at), r.run.acoustic_map(at), g, a);
+    } else {
+      drawProbs($('probs'), r.frame.probs, r.frame.value, r.frame.next_action);
+    }
+    const decisions = r.frame.waypoint ? `, ${r.frame.waypoint.decisions} waypoint decisions` : '';
+    $('frame-info').textContent = `step ${r.frame.step}${decisions}, ${r.frame.distance_to_goal_m.toFixed(1)} m to goal${r.frame.collision ? ', collided' : ''}${r.frame.done ? ' — done' : `, next ${r.frame.next_action}`}`;
   }
   renderRunTable(runs);
 }

@@ -146,13 +146,39 @@ export function drawMarker(ctx, tf, position, fill, r) {
   ctx.stroke();
 }
 
-/** The whole task picture: scene, shortest path, agent paths, start and goal on top. */
+/** An AV-WaN agent's chosen waypoints (flat x, z pairs), as small diamonds in its slot's colour;
+ * `current` (x, z), the one its planner is walking to, ringed. */
+export function drawWaypointMarks(ctx, tf, flat, slot, current) {
+  if (!flat || flat.length < 2) return;
+  const [dark] = palette(slot);
+  const r = Math.max(4, tf.scale * 0.14);
+  ctx.lineWidth = 1.2;
+  for (let i = 0; i < flat.length; i += 2) {
+    const [x, y] = tf.toCanvas([flat[i], flat[i + 1]]);
+    ctx.fillStyle = mix(dark, dark, 0);
+    ctx.strokeStyle = '#fff';
+    ctx.beginPath();
+    ctx.moveTo(x, y - r); ctx.lineTo(x + r, y); ctx.lineTo(x, y + r); ctx.lineTo(x - r, y);
+    ctx.closePath();
+    ctx.fill(); ctx.stroke();
+  }
+  if (current) {
+    const [x, y] = tf.toCanvas(current);
+    ctx.strokeStyle = mix(dark, dark, 0);
+    ctx.lineWidth = 2;
+    ctx.beginPath(); ctx.arc(x, y, r * 1.9, 0, 2 * Math.PI); ctx.stroke();
+  }
+}
+
+/** The whole task picture: scene, shortest path, agent paths (with an AV-WaN agent's waypoint
+ * marks, `r.marks`), start and goal on top. */
 export function drawTask(canvas, map, task, runs, opts = {}) {
   const ctx = canvas.getContext('2d');
   const tf = makeTransform(map, canvas.width, canvas.height, opts.margin ?? 12);
   drawScene(ctx, tf, map, opts);
   if (task) drawShortestPath(ctx, tf, task.shortestPath);
   for (const r of runs) drawAgentPath(ctx, tf, r.trajectory, r.slot, opts);
+  for (const r of runs) if (r.marks?.length) drawWaypointMarks(ctx, tf, r.marks, r.slot, r.frame?.waypoint?.target);
   if (task) {
     drawMarker(ctx, tf, task.start, css(COLOURS.start));
     drawMarker(ctx, tf, task.goal, css(COLOURS.goal));

@@ -1,5 +1,6 @@
 // The per-step panels: depth image, left/right spectrograms, source direction (predicted vs
-// true), action probabilities and value.
+// true), action probabilities and value; for AV-WaN agents the waypoint probabilities over the
+// 9 × 9 lattice and the geometric and acoustic maps of the decision.
 
 const ACTIONS = ['STOP', 'FORWARD', 'LEFT', 'RIGHT'];
 
@@ -112,4 +113,57 @@ export function drawProbs(canvas, probs, value, chosen) {
   });
   ctx.textAlign = 'left';
   ctx.fillText(`value ${value == null ? '—' : value.toFixed(3)}`, 8, h - 2);
+}
+
+/** AV-WaN's decision: the probability of each of the 81 waypoints on the 9 × 9 lattice around the
+ * agent (row 0 ahead, the centre STOP), the chosen one outlined. */
+export function drawWaypointProbs(canvas, probs, chosen, value) {
+  const ctx = canvas.getContext('2d');
+  const { width: w, height: h } = canvas;
+  ctx.clearRect(0, 0, w, h);
+  ctx.font = '11px sans-serif';
+  const side = 9, cell = Math.floor(Math.min(w - 70, h - 16) / side);
+  const x0 = 4, y0 = 4;
+  const hi = Math.max(...probs, 1e-9);
+  for (let i = 0; i < side * side; i++) {
+    const r = Math.floor(i / side), c = i % side;
+    const [R, G, B] = viridis(probs[i] / hi);
+    ctx.fillStyle = `rgb(${R}, ${G}, ${B})`;
+    ctx.fillRect(x0 + c * cell, y0 + r * cell, cell - 1, cell - 1);
+  }
+  const centre = (side * side - 1) / 2;
+  ctx.strokeStyle = '#fff'; ctx.lineWidth = 1;
+  ctx.strokeRect(x0 + 4 * cell + 2, y0 + 4 * cell + 2, cell - 5, cell - 5);
+  if (chosen != null) {
+    ctx.strokeStyle = '#e3262b'; ctx.lineWidth = 2;
+    ctx.strokeRect(x0 + (chosen % side) * cell, y0 + Math.floor(chosen / side) * cell, cell - 1, cell - 1);
+  }
+  ctx.fillStyle = '#333'; ctx.textAlign = 'left';
+  const tx = x0 + side * cell + 6;
+  ctx.fillText('ahead ↑', tx, 14);
+  ctx.fillText(`STOP ${probs[centre].toFixed(2)}`, tx, 32);
+  if (chosen != null) ctx.fillText(`pick ${probs[chosen].toFixed(2)}`, tx, 48);
+  ctx.fillStyle = '#888';
+  ctx.fillText('max', tx, 70);
+  ctx.fillText(hi.toFixed(2), tx, 84);
+  ctx.fillText(`value ${value == null ? '—' : value.toFixed(3)}`, tx, h - 4);
+}
+
+/** AV-WaN's maps at the decision, both egocentric with the agent at the centre facing up: the
+ * geometric map (`g × g × 2`: obstacle dark, explored light, unseen grey) and the acoustic map
+ * (`a × a` intensities, viridis over its own range). */
+export function drawMaps(geoCanvas, acousticCanvas, gm, am, g, a) {
+  drawImage(geoCanvas, g, g, (r, c) => {
+    const o = (r * g + c) * 2;
+    return gm[o] > 0.5 ? 0 : gm[o + 1] > 0.5 ? 1 : 0.6;
+  }, 0, 1, (v) => { const k = 40 + 200 * v; return [k, k, k + (v > 0.9 ? 10 : 0)]; });
+  let hi = 0;
+  for (const v of am) hi = Math.max(hi, v);
+  drawImage(acousticCanvas, a, a, (r, c) => am[r * a + c], 0, hi || 1, viridis);
+  for (const canvas of [geoCanvas, acousticCanvas]) {
+    const ctx = canvas.getContext('2d');
+    const cx = canvas.width / 2, cy = canvas.height / 2;
+    ctx.fillStyle = '#e3262b';
+    ctx.beginPath(); ctx.moveTo(cx, cy - 6); ctx.lineTo(cx + 4, cy + 4); ctx.lineTo(cx - 4, cy + 4); ctx.closePath(); ctx.fill();
+  }
 }

@@ -377,6 +377,12 @@ fn e2e(ctx: &mut Ctx) -> Result<()> {
         .arg(&url)
         .env("E2E_ARTIFACTS", ctx.root.join("target/e2e-artifacts"))
         .run()?;
+    // An AV-WaN policy loaded from disk: its waypoints played out, its maps and marks.
+    crate::sh::Cmd::new("node")
+        .arg(dir.join("waypoint.test.mjs"))
+        .arg(&url)
+        .env("E2E_ARTIFACTS", ctx.root.join("target/e2e-artifacts"))
+        .run()?;
     // The exports: runs as eval --out JSON, the map as PNG, a WebM recording.
     crate::sh::Cmd::new("node")
         .arg(dir.join("export.test.mjs"))

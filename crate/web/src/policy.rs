@@ -1,9 +1,10 @@
-//! [`WebPolicy`]: an exported ONNX policy (checked against the contract by
-//! [`sasavan_policy::PolicyRunner`]) with its model card and the env configuration its
-//! observations must follow.
+//! [`WebPolicy`]: an exported ONNX policy, AV-Nav's (checked against the contract by
+//! [`sasavan_policy::PolicyRunner`]) or AV-WaN's ([`sasavan_policy::WaypointPolicyRunner`]),
+//! with its model card and the env configuration its observations must follow.
 
 use crate::js_error;
-use sasavan_policy::{ModelCard, PolicyRunner, MODEL_CARD_METADATA_KEY};
+use sasavan_policy::contract::INPUT_GEOMETRIC_MAP;
+use sasavan_policy::{decode_model, ModelCard, PolicyRunner, WaypointPolicyRunner, MODEL_CARD_METADATA_KEY};
 use sasavan_sim::audio::hearing::Hearing;
 use sasavan_sim::env::EnvConfig;
 use serde_json::json;
@@ -11,9 +12,59 @@ use std::cell::RefCell;
 use std::rc::Rc;
 use wasm_bindgen::prelude::*;
 
+/// The network of a policy file: one primitive action per step (AV-Nav and its SA² variants) or
+/// one waypoint per decision (AV-WaN), told apart by the file's inputs (AV-WaN's take maps).
+#[derive(Clone)]
+pub(crate) enum Network {
+    Primitive(Rc<RefCell<PolicyRunner>>),
+    Waypoint(Rc<RefCell<WaypointPolicyRunner>>),
+}
+
+impl Network {
+    fn from_bytes(bytes: &[u8], file: &str) -> Result<Network, sasavan_policy::PolicyError> {
+        let proto = decode_model(bytes, file)?;
+        let takes_maps = proto.graph.as_ref().is_some_and(|g| g.input.iter().any(|i| i.name == INPUT_GEOMETRIC_MAP));
+        Ok(if takes_maps {
+            Network::Waypoint(Rc::new(RefCell::new(WaypointPolicyRunner::from_proto(&proto, file)?)))
+        } else {
+            Network::Primitive(Rc::new(RefCell::new(PolicyRunner::from_proto(&proto, file)?)))
+        })
+    }
+
+    fn metadata(&self, key: &str) -> Option<String> {
+        match self {
+            Network::Primitive(r) => r.borrow().metadata(key).map(str::to_string),
+            Network::Waypoint(r) => r.borrow().metadata(key).map(str::to_string),
+        }
+    }
+
+    /// The contract's sizes as JSON (AV-Nav's `PolicyDims` or AV-WaN's `WaypointPolicyDims`).
+    fn dims_json(&self) -> serde_json::Value {
+        match self {
+            Network::Primitive(r) => json!(r.borrow().dims()),
+            Network::Waypoint(r) => json!(r.borrow().dims()),
+        }
+    }
+
+    /// The spectrogram size the network takes, and the depth size (AV-Nav only: AV-WaN's depth
+    /// feeds its maps, any size).
+    fn input_sizes(&self) -> ((usize, usize), Option<(usize, usize)>) {
+        match self {
+            Network::Primitive(r) => {
+                let d = *r.borrow().dims();
+                ((d.spectrogram_freq_bins, d.spectrogram_frames), Some((d.depth_height, d.depth_width)))
+            }
+            Network::Waypoint(r) => {
+                let d = *r.borrow().dims();
+                ((d.spectrogram_freq_bins, d.spectrogram_frames), None)
+            }
+        }
+    }
+}
+
 #[wasm_bindgen]
 pub struct WebPolicy {
-    pub(crate) runner: Rc<RefCell<PolicyRunner>>,
+    pub(crate) network: Network,
     pub(crate) card: Option<ModelCard>,
     /// Depth and audio as the model was trained on; the task itself (reward, success distance,
     /// step limit) stays the standard one so that every method is scored on the same task.
@@ -25,7 +76,7 @@ pub struct WebPolicy {
 /// The env config for a policy: the observation settings from its model card's `config.env`
 /// (when present), the task settings from [`EnvConfig::default`]; then checked against the
 /// tensor sizes fixed in the file.
-pub fn env_config_for(runner: &PolicyRunner, card: Option<&ModelCard>, file: &str) -> Result<EnvConfig, String> {
+pub(crate) fn env_config_for(network: &Network, card: Option<&ModelCard>, file: &str) -> Result<EnvConfig, String> {
     let mut config = EnvConfig::default();
     if let Some(env) = card.and_then(ModelCard::env_config) {
         let trained: EnvConfig = serde_json::from_value(env.clone())
@@ -33,26 +84,24 @@ pub fn env_config_for(runner: &PolicyRunner, card: Option<&ModelCard>, file: &st
         config.depth = trained.depth;
         config.audio = trained.audio;
     }
-    let dims = runner.dims();
-    if card.is_none_or(|c| c.env_config().is_none()) {
-        config.depth.height = dims.depth_height as u32;
-        config.depth.width = dims.depth_width as u32;
-    }
-    if (config.depth.height as usize, config.depth.width as usize) != (dims.depth_height, dims.depth_width) {
-        return Err(format!(
-            "{file}: the model takes depth {}×{} but its model card's env renders {}×{}",
-            dims.depth_height, dims.depth_width, config.depth.height, config.depth.width
-        ));
+    let ((freq_bins, frames), depth) = network.input_sizes();
+    if let Some((depth_height, depth_width)) = depth {
+        if card.is_none_or(|c| c.env_config().is_none()) {
+            config.depth.height = depth_height as u32;
+            config.depth.width = depth_width as u32;
+        }
+        if (config.depth.height as usize, config.depth.width as usize) != (depth_height, depth_width) {
+            return Err(format!(
+                "{file}: the model takes depth {depth_height}×{depth_width} but its model card's env renders {}×{}",
+                config.depth.height, config.depth.width
+            ));
+        }
     }
     let shape = Hearing::shape(config.audio.acoustics.sample_rate_hz);
-    if (shape.freq_bins, shape.frames) != (dims.spectrogram_freq_bins, dims.spectrogram_frames) {
+    if (shape.freq_bins, shape.frames) != (freq_bins, frames) {
         return Err(format!(
-            "{file}: the model takes spectrograms of {}×{} but the env at {} Hz makes {}×{}",
-            dims.spectrogram_freq_bins,
-            dims.spectrogram_frames,
-            config.audio.acoustics.sample_rate_hz,
-            shape.freq_bins,
-            shape.frames
+            "{file}: the model takes spectrograms of {freq_bins}×{frames} but the env at {} Hz makes {}×{}",
+            config.audio.acoustics.sample_rate_hz, shape.freq_bins, shape.frames
         ));
     }
     Ok(config)
@@ -64,39 +113,34 @@ impl WebPolicy {
     #[wasm_bindgen(constructor)]
     pub fn new(bytes: &[u8], file: &str) -> Result<WebPolicy, JsError> {
         let t = crate::timing::now_ms();
-        let runner = PolicyRunner::from_bytes(bytes, file).map_err(js_error)?;
-        let card = match runner.metadata(MODEL_CARD_METADATA_KEY) {
-            Some(text) => Some(ModelCard::from_json(text, file).map_err(js_error)?),
+        let network = Network::from_bytes(bytes, file).map_err(js_error)?;
+        let card = match network.metadata(MODEL_CARD_METADATA_KEY) {
+            Some(text) => Some(ModelCard::from_json(&text, file).map_err(js_error)?),
             None => None,
         };
-        let env_config = env_config_for(&runner, card.as_ref(), file).map_err(|e| JsError::new(&e))?;
-        Ok(WebPolicy {
-            runner: Rc::new(RefCell::new(runner)),
-            card,
-            env_config,
-            file: file.to_string(),
-            load_ms: crate::timing::now_ms() - t,
-        })
+        let env_config = env_config_for(&network, card.as_ref(), file).map_err(|e| JsError::new(&e))?;
+        Ok(WebPolicy { network, card, env_config, file: file.to_string(), load_ms: crate::timing::now_ms() - t })
     }
 
     /// Replaces the model card embedded in the file with one loaded from `card.json`.
     pub fn set_card_json(&mut self, text: &str, file: &str) -> Result<(), JsError> {
         let card = ModelCard::from_json(text, file).map_err(js_error)?;
-        let env_config = env_config_for(&self.runner.borrow(), Some(&card), file).map_err(|e| JsError::new(&e))?;
+        let env_config = env_config_for(&self.network, Some(&card), file).map_err(|e| JsError::new(&e))?;
         self.card = Some(card);
         self.env_config = env_config;
         Ok(())
     }
 
-    /// `{file, model, dims, card, load_ms, train_sounds, sample_rate_hz, depth, hfov_deg}` as JSON
-    /// (`card`, `model`, `train_sounds` and `sample_rate_hz` as [`crate::models::card_info`]
-    /// gives them; `null` without a card).
+    /// `{file, model, backbone, dims, card, load_ms, train_sounds, sample_rate_hz, depth,
+    /// hfov_deg}` as JSON (`card`, `model`, `train_sounds` and `sample_rate_hz` as
+    /// [`crate::models::card_info`] gives them; `null` without a card). `backbone` is `av_nav`
+    /// (one primitive action a step) or `av_wan` (one waypoint a decision).
     pub fn info_json(&self) -> String {
-        let runner = self.runner.borrow();
         json!({
             "file": self.file,
             "model": self.card.as_ref().map(|c| c.model.clone()),
-            "dims": runner.dims(),
+            "backbone": self.backbone(),
+            "dims": self.network.dims_json(),
             "card": self.card,
             "load_ms": self.load_ms,
             "train_sounds": self.card.as_ref().map(|c| c.train_sounds()),
@@ -105,6 +149,14 @@ impl WebPolicy {
             "hfov_deg": self.env_config.depth.hfov_deg,
         })
         .to_string()
+    }
+
+    /// `av_nav` or `av_wan` (see [`WebPolicy::info_json`]).
+    pub fn backbone(&self) -> String {
+        match self.network {
+            Network::Primitive(_) => "av_nav".into(),
+            Network::Waypoint(_) => "av_wan".into(),
+        }
     }
 
     /// Whether this policy was trained on sound `name`: `true` when its model card lists it
@@ -117,7 +169,10 @@ impl WebPolicy {
     /// One raw step on caller-given inputs (the contract's flat tensors): `[logits…(4),
     /// value, location…(3), state…(S)]`. Used by the tests that compare wasm with native.
     pub fn raw_step(&self, depth: &[f32], spectrogram: &[f32], state: &[f32]) -> Result<Vec<f32>, JsError> {
-        let out = self.runner.borrow_mut().step(depth, spectrogram, state).map_err(js_error)?;
+        let Network::Primitive(runner) = &self.network else {
+            return Err(JsError::new(&format!("{}: raw_step takes AV-Nav policies; this one is AV-WaN's", self.file)));
+        };
+        let out = runner.borrow_mut().step(depth, spectrogram, state).map_err(js_error)?;
         let mut v = out.action_logits;
         v.extend(out.value);
         v.extend(out.location);

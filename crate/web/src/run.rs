@@ -3,19 +3,30 @@
 //! `random-oracle-stop`). After every step the policy "thinks" on the new observation, so the
 //! panels show the depth, the spectrogram and the action probabilities that the next action
 //! will be chosen from.
+//!
+//! An AV-WaN policy decides waypoints on a [`WaypointEnv`]: each decision runs its planner's
+//! primitive steps at once (the simulator's semantics, as `sasavan-train eval` runs them), and
+//! the run plays them out one per [`Run::step`], so every agent on screen shares one time axis,
+//! the primitive step. Between two decisions the panels keep the decision's observation and
+//! maps: that is what AV-WaN saw.
 
-use crate::policy::WebPolicy;
+use crate::policy::{Network, WebPolicy};
 use crate::world::World;
 use crate::{js_error, timing};
-use sasavan_policy::PolicyRunner;
+use sasavan_policy::{PolicyRunner, WaypointPolicyRunner};
 use sasavan_sim::agents::{builtin_agent, Agent};
 use sasavan_sim::env::{AudioGoalEnv, EnvConfig, Observation, SensorNoise, StepInfo};
+use sasavan_sim::maps::MapConfig;
 use sasavan_sim::metrics::EpisodeMetrics;
-use sasavan_sim::report::{EvalEpisode, EvalReport, EvalStep};
+use sasavan_sim::nav::UNREACHABLE;
+use sasavan_sim::report::{EvalEpisode, EvalReport, EvalStep, EvalWaypoint};
 use sasavan_sim::rng::Pcg32;
+use sasavan_sim::scene_gen::Family;
+use sasavan_sim::waypoint::{record_waypoint, PrimitiveArrival, Waypoint, WaypointEnv, WaypointObservation};
 use sasavan_sim::Action;
 use serde_json::json;
 use std::cell::RefCell;
+use std::collections::VecDeque;
 use std::rc::Rc;
 use wasm_bindgen::prelude::*;
 
@@ -26,15 +37,64 @@ enum Driver {
         rng: Pcg32,
         state: Vec<f32>,
     },
+    /// An AV-WaN policy: one waypoint a decision.
+    Waypoints {
+        runner: Rc<RefCell<WaypointPolicyRunner>>,
+        greedy: bool,
+        rng: Pcg32,
+        state: Vec<f32>,
+    },
     Builtin(Box<dyn Agent + Send>),
     /// The visitor at the keyboard: each action comes from [`Run::act`].
     ByHand,
+}
+
+/// What a run steps: primitive actions on the env itself, or waypoints on a [`WaypointEnv`].
+enum Stepper {
+    Primitive(AudioGoalEnv),
+    Waypoints(Box<WaypointRun>),
+}
+
+impl Stepper {
+    fn audio(&self) -> &AudioGoalEnv {
+        match self {
+            Stepper::Primitive(env) => env,
+            Stepper::Waypoints(w) => w.env.inner(),
+        }
+    }
+}
+
+/// A waypoint run's env and what its decisions left.
+struct WaypointRun {
+    env: WaypointEnv,
+    /// The observation and maps of the last decision (or the reset).
+    observation: WaypointObservation,
+    /// The decision being played out, one primitive step per [`Run::step`].
+    playout: Option<Playout>,
+    /// Every decision so far, as `sasavan-train eval --out` records them.
+    decisions: Vec<EvalWaypoint>,
+    /// Each decision's waypoint on the floor (x, z) and the step it was taken at.
+    marks: Vec<([f32; 2], u32)>,
+    /// Hops from every node to the goal, for the distance shown between decisions.
+    goal_hops: Vec<u32>,
+    /// The maps at each decision, from the step it was taken at, for the timeline.
+    map_history: Option<Vec<(u32, Quantised, Quantised)>>,
+}
+
+/// One decision's primitive steps, waiting to be shown: each with its record and where it
+/// left the agent; then the decision's end.
+struct Playout {
+    steps: VecDeque<(EvalStep, PrimitiveArrival)>,
+    end: sasavan_sim::waypoint::WaypointStepResult,
 }
 
 /// What the agent decided at the current observation.
 #[derive(Clone, Default)]
 struct Decision {
     action: Option<Action>,
+    /// An AV-WaN decision: the waypoint and the 81 probabilities it was drawn from.
+    waypoint: Option<Waypoint>,
+    waypoint_probs: Option<Vec<f32>>,
     probs: Option<[f32; 4]>,
     value: Option<f32>,
     location: Option<[f32; 3]>,
@@ -79,7 +139,7 @@ struct Snapshot {
 
 #[wasm_bindgen]
 pub struct Run {
-    env: AudioGoalEnv,
+    env: Stepper,
     driver: Driver,
     observation: Observation,
     info: StepInfo,
@@ -107,18 +167,28 @@ pub struct Run {
     episode: (u32, String, String, [f32; 2]),
 }
 
-fn softmax(logits: &[f32]) -> [f32; 4] {
+fn softmax(logits: &[f32]) -> Vec<f32> {
     let m = logits.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-    let mut p = [0.0f32; 4];
-    let mut sum = 0.0;
-    for (o, &l) in p.iter_mut().zip(logits) {
-        *o = (l - m).exp();
-        sum += *o;
-    }
+    let mut p: Vec<f32> = logits.iter().map(|&l| (l - m).exp()).collect();
+    let sum: f32 = p.iter().sum();
     for o in &mut p {
         *o /= sum;
     }
     p
+}
+
+/// The index drawn from `probs` with one uniform number (the last one if rounding leaves the
+/// cumulative sum short of it).
+fn draw(probs: &[f32], rng: &mut Pcg32) -> u32 {
+    let u = rng.next_f32();
+    let mut acc = 0.0;
+    for (i, p) in probs.iter().enumerate() {
+        acc += p;
+        if u < acc {
+            return i as u32;
+        }
+    }
+    probs.len().saturating_sub(1) as u32
 }
 
 impl Run {
@@ -147,7 +217,45 @@ impl Run {
         let identity = (episode, ep.episode_id.clone(), ep.scene_id.clone(), goal);
         let mut env = AudioGoalEnv::with_library(vec![world.scene.clone()], library, &[ep], config, &world.file)
             .map_err(js_error)?;
-        let (observation, info) = env.reset_to(0);
+        let (env, observation, info) = match &driver {
+            Driver::Waypoints { runner, .. } => {
+                let family: Family =
+                    world.scene.file.family.parse().map_err(|e| JsError::new(&format!("{}: {e}", world.file)))?;
+                let maps = MapConfig::for_family(family);
+                let dims = *runner.borrow().dims();
+                if (maps.egocentric_cells as usize, maps.acoustic_egocentric_cells as usize)
+                    != (dims.geometric_map_side, dims.acoustic_map_side)
+                {
+                    return Err(JsError::new(&format!(
+                        "{}: this AV-WaN policy takes {}-cell geometric and {}-cell acoustic maps; the {family} family's are {} and {} (was it trained on another family?)",
+                        runner.borrow().file(),
+                        dims.geometric_map_side,
+                        dims.acoustic_map_side,
+                        maps.egocentric_cells,
+                        maps.acoustic_egocentric_cells
+                    )));
+                }
+                let mut waypoint_env = WaypointEnv::from_env(env, maps).map_err(js_error)?;
+                // The planner's seed is the dataset index, as `sasavan-train eval` seeds it.
+                let (observation, info) = waypoint_env.reset_to_seeded(0, u64::from(episode));
+                let goal_hops = world.scene.nav.hops_from(info.primitive.goal);
+                let primitive = observation.primitive.clone();
+                let run = WaypointRun {
+                    env: waypoint_env,
+                    observation,
+                    playout: None,
+                    decisions: Vec::new(),
+                    marks: Vec::new(),
+                    goal_hops,
+                    map_history: None,
+                };
+                (Stepper::Waypoints(Box::new(run)), primitive, info.primitive)
+            }
+            _ => {
+                let (observation, info) = env.reset_to(0);
+                (Stepper::Primitive(env), observation, info)
+            }
+        };
         let reset_ms = timing::now_ms() - t;
         let start = world.scene.nav.position(info.pose.node);
         let mut run = Run {
@@ -179,6 +287,17 @@ impl Run {
     }
 
     fn snapshot(&mut self) {
+        if let (Stepper::Waypoints(w), Some(_)) = (&mut self.env, &self.history) {
+            // At a decision (or the reset): its maps, for the timeline.
+            if w.playout.is_none() {
+                let maps = (
+                    self.steps,
+                    Quantised::new(&w.observation.geometric_map.data),
+                    Quantised::new(&w.observation.acoustic_map.data),
+                );
+                w.map_history.get_or_insert_with(Vec::new).push(maps);
+            }
+        }
         if self.history.is_some() {
             let snapshot = Snapshot {
                 frame: self.frame_json(),
@@ -189,6 +308,20 @@ impl Run {
                 h.push(snapshot);
             }
         }
+    }
+
+    /// The maps at `step` (the live ones without a step or a history); `None` for primitive
+    /// runs.
+    fn maps_at(&self, step: Option<u32>) -> Option<(Vec<f32>, Vec<f32>)> {
+        let Stepper::Waypoints(w) = &self.env else { return None };
+        let kept = step.and_then(|k| {
+            let history = w.map_history.as_ref()?;
+            history.iter().rev().find(|(at, _, _)| *at <= k).or(history.first())
+        });
+        Some(match kept {
+            Some((_, gm, am)) => (gm.values(), am.values()),
+            None => (w.observation.geometric_map.data.to_vec(), w.observation.acoustic_map.data.to_vec()),
+        })
     }
 
     fn snapshot_at(&self, step: u32) -> Result<&Snapshot, JsError> {
@@ -218,7 +351,7 @@ impl Run {
         deterministic: bool,
     ) -> Result<EvalReport, String> {
         let metrics = self.metrics.ok_or("the run has not finished: export it at its end")?;
-        let p = self.env.current_scene().nav.position(self.info.pose.node);
+        let p = self.env.audio().current_scene().nav.position(self.info.pose.node);
         let (episode_index, episode_id, scene_id, goal_position) = self.episode.clone();
         let record = EvalEpisode {
             episode_index,
@@ -229,11 +362,14 @@ impl Run {
             steps: self.records.clone(),
             final_position: [p.x, p.y],
             goal_position,
-            waypoints: Vec::new(),
+            waypoints: match &self.env {
+                Stepper::Waypoints(w) => w.decisions.clone(),
+                Stepper::Primitive(_) => Vec::new(),
+            },
         };
         let mut report = EvalReport::from_records(policy.to_string(), source.to_string(), deterministic, vec![record]);
         report.sounds = sounds.to_string();
-        report.noise = SensorNoise::of_config(self.env.config());
+        report.noise = SensorNoise::of_config(self.env.audio().config());
         Ok(report)
     }
 
@@ -246,28 +382,42 @@ impl Run {
                     .step(&self.observation.depth.data, &self.observation.spectrogram.data, state)
                     .map_err(js_error)?;
                 let probs = softmax(out.logits_of(0));
-                let action_id = if *greedy {
-                    out.argmax_action(0)
-                } else {
-                    let u = rng.next_f32();
-                    let mut acc = 0.0;
-                    let mut chosen = 3;
-                    for (i, p) in probs.iter().enumerate() {
-                        acc += p;
-                        if u < acc {
-                            chosen = i as u32;
-                            break;
-                        }
-                    }
-                    chosen
-                };
+                let action_id = if *greedy { out.argmax_action(0) } else { draw(&probs, rng) };
                 Decision {
                     action: Action::from_id(action_id),
-                    probs: Some(probs),
+                    probs: <[f32; 4]>::try_from(probs.as_slice()).ok(),
                     value: out.value.first().copied(),
                     location: (out.location.len() >= 3).then(|| [out.location[0], out.location[1], out.location[2]]),
                     next_state: out.gru_state,
-                    policy_ms: 0.0,
+                    ..Decision::default()
+                }
+            }
+            Driver::Waypoints { runner, greedy, rng, state } => {
+                let Stepper::Waypoints(w) = &self.env else { unreachable!("a waypoint driver runs on a waypoint env") };
+                if w.playout.is_some() {
+                    // Between two decisions: the last one still holds.
+                    return Ok(());
+                }
+                let o = &w.observation;
+                let out = runner
+                    .borrow_mut()
+                    .step(
+                        &o.primitive.spectrogram.data,
+                        &o.geometric_map.data,
+                        &o.acoustic_map.data,
+                        &o.action_map.data,
+                        state,
+                    )
+                    .map_err(js_error)?;
+                let probs = softmax(out.logits_of(0));
+                let index = if *greedy { out.argmax_action(0) } else { draw(&probs, rng) };
+                Decision {
+                    waypoint: Some(Waypoint::new(index).map_err(js_error)?),
+                    waypoint_probs: Some(probs),
+                    value: out.value.first().copied(),
+                    location: (out.location.len() >= 3).then(|| [out.location[0], out.location[1], out.location[2]]),
+                    next_state: out.gru_state,
+                    ..Decision::default()
                 }
             }
             Driver::Builtin(agent) => {
@@ -295,8 +445,17 @@ impl Run {
         greedy: bool,
         seed: u64,
     ) -> Result<Run, JsError> {
-        let state = policy.runner.borrow().initial_state(1);
-        let driver = Driver::Policy { runner: policy.runner.clone(), greedy, rng: Pcg32::new(seed, 0x7e6), state };
+        let rng = Pcg32::new(seed, 0x7e6);
+        let driver = match &policy.network {
+            Network::Primitive(runner) => {
+                let state = runner.borrow().initial_state(1);
+                Driver::Policy { runner: runner.clone(), greedy, rng, state }
+            }
+            Network::Waypoint(runner) => {
+                let state = runner.borrow().initial_state(1);
+                Driver::Waypoints { runner: runner.clone(), greedy, rng, state }
+            }
+        };
         Run::build(world, episode, sound, policy.env_config.clone(), driver)
     }
 
@@ -350,11 +509,15 @@ impl Run {
         if self.metrics.is_some() || self.decision.action.is_none() && self.by_hand_run() {
             return Ok(self.frame_json());
         }
+        if matches!(self.env, Stepper::Waypoints(_)) {
+            return self.step_waypoint();
+        }
+        let Stepper::Primitive(env) = &mut self.env else { unreachable!("waypoint runs stepped above") };
         let action = self.decision.action.unwrap_or(Action::Stop);
-        let before = self.env.current_scene().nav.position(self.info.pose.node);
+        let before = env.current_scene().nav.position(self.info.pose.node);
         let (rotation_deg, location_target) = (self.info.pose.rotation.degrees(), self.info.location_target);
         let t = timing::now_ms();
-        let r = self.env.step(action);
+        let r = env.step(action);
         self.records.push(EvalStep {
             position: [before.x, before.y],
             rotation_deg,
@@ -371,7 +534,7 @@ impl Run {
         if let Driver::Policy { state, .. } = &mut self.driver {
             *state = std::mem::take(&mut self.decision.next_state);
         }
-        let p = self.env.current_scene().nav.position(r.info.pose.node);
+        let p = self.env.audio().current_scene().nav.position(r.info.pose.node);
         self.trajectory.push([p.x, p.y]);
         self.metrics = r.info.episode_metrics;
         self.observation = r.observation;
@@ -382,6 +545,100 @@ impl Run {
         }
         self.snapshot();
         Ok(self.frame_json())
+    }
+
+    /// [`Run::step`] of a waypoint run: the next primitive step of the decision being played
+    /// out, deciding (and running the planner) first when none is.
+    fn step_waypoint(&mut self) -> Result<String, JsError> {
+        let Stepper::Waypoints(w) = &mut self.env else { unreachable!("only waypoint runs come here") };
+        let t = timing::now_ms();
+        if w.playout.is_none() {
+            let waypoint = self.decision.waypoint.unwrap_or(Waypoint::STOP);
+            let start = (self.info.pose, self.info.location_target);
+            let end = w.env.step_waypoint(waypoint);
+            let mut records = Vec::new();
+            let location_predicted = self.decision.location.unwrap_or([0.0; 3]);
+            record_waypoint(&w.env, start, &end, waypoint, location_predicted, &mut records, &mut w.decisions);
+            let arrivals = end.info.execution.as_ref().map(|e| e.primitive_arrivals.clone()).unwrap_or_default();
+            let target = end.info.execution.as_ref().and_then(|e| w.env.mapper().frame().grid_cell(e.target));
+            let grid_m = w.env.inner().current_scene().grid_m();
+            let here = w.env.inner().current_scene().nav.position(self.info.pose.node);
+            let target = target.map_or([here.x, here.y], |(i, j)| [i as f32 * grid_m, j as f32 * grid_m]);
+            w.marks.push((target, self.steps));
+            w.playout = Some(Playout { steps: records.into_iter().zip(arrivals).collect(), end });
+            if let Driver::Waypoints { state, .. } = &mut self.driver {
+                *state = std::mem::take(&mut self.decision.next_state);
+            }
+        }
+        let Some(playout) = w.playout.as_mut() else { unreachable!("filled above") };
+        let Some((record, arrival)) = playout.steps.pop_front() else {
+            return Err(JsError::new("a waypoint decision took no primitive step"));
+        };
+        let nav = &w.env.inner().current_scene().nav;
+        let collided = record.action == Action::MoveForward && arrival.pose.node == self.info.pose.node;
+        self.last_action = Some(record.action);
+        self.last_reward = record.reward;
+        self.records.push(record);
+        let p = nav.position(arrival.pose.node);
+        self.trajectory.push([p.x, p.y]);
+        self.steps += 1;
+        let last_of_decision = playout.steps.is_empty();
+        if last_of_decision {
+            let Some(Playout { end, .. }) = w.playout.take() else { unreachable!("just played") };
+            self.metrics = end.info.primitive.episode_metrics;
+            self.observation = end.observation.primitive.clone();
+            self.info = end.info.primitive;
+            w.observation = end.observation;
+        } else {
+            let hops = w.goal_hops.get(arrival.pose.node.index()).copied().unwrap_or(UNREACHABLE);
+            self.info.pose = arrival.pose;
+            self.info.location_target = arrival.location_target;
+            self.info.step += 1;
+            self.info.collision = collided;
+            self.info.distance_to_goal_m = if hops == UNREACHABLE { f32::INFINITY } else { hops as f32 * nav.grid_m() };
+        }
+        self.env_ms = timing::now_ms() - t;
+        self.env_ms_total += self.env_ms;
+        if self.metrics.is_none() {
+            self.think()?;
+        }
+        self.snapshot();
+        Ok(self.frame_json())
+    }
+
+    /// The chosen waypoints so far on the floor, `[x0, z0, x1, z1, …]`, one per decision (a
+    /// STOP's is where the agent stood); up to `step` when given (the timeline). Empty for
+    /// runs that take primitive actions.
+    pub fn waypoint_marks(&self, step: Option<u32>) -> Vec<f32> {
+        let Stepper::Waypoints(w) = &self.env else { return Vec::new() };
+        w.marks.iter().filter(|(_, at)| step.is_none_or(|k| *at < k)).flat_map(|(p, _)| *p).collect()
+    }
+
+    /// Whether this run decides waypoints (AV-WaN) and has maps to show.
+    pub fn has_maps(&self) -> bool {
+        matches!(self.env, Stepper::Waypoints(_))
+    }
+
+    /// The geometric map the last decision saw (`G × G × 2`: obstacle, explored; the agent at the
+    /// centre facing up), or at `step` with [`Run::keep_history`] (exactly: its cells are 0 or
+    /// 1). Empty for primitive runs.
+    pub fn geometric_map(&self, step: Option<u32>) -> Vec<f32> {
+        self.maps_at(step).map_or_else(Vec::new, |(gm, _)| gm)
+    }
+
+    /// The acoustic map the last decision saw (`A × A`, the agent at the centre facing up), or
+    /// at `step` (to 1/255 of its range). Empty for primitive runs.
+    pub fn acoustic_map(&self, step: Option<u32>) -> Vec<f32> {
+        self.maps_at(step).map_or_else(Vec::new, |(_, am)| am)
+    }
+
+    /// `[G, A]`: the sides of [`Run::geometric_map`] and [`Run::acoustic_map`] (`[0, 0]` for
+    /// primitive runs).
+    pub fn map_sides(&self) -> Vec<u32> {
+        match &self.env {
+            Stepper::Waypoints(w) => vec![w.observation.geometric_map.shape[0], w.observation.acoustic_map.shape[0]],
+            Stepper::Primitive(_) => vec![0, 0],
+        }
     }
 
     /// Starts keeping every step's frame and observation from now on (the current one first),
@@ -426,8 +683,29 @@ impl Run {
     /// probabilities, value, predicted location), the true location target, reward, collision,
     /// distance to goal, metrics when done, and timings.
     pub fn frame_json(&self) -> String {
-        let p = self.env.current_scene().nav.position(self.info.pose.node);
+        let p = self.env.audio().current_scene().nav.position(self.info.pose.node);
         let d = &self.decision;
+        // A waypoint run's next primitive action is its planner's (queued); its decision is the
+        // waypoint, shown with the probabilities it was drawn from.
+        let (next_action, waypoint) = match &self.env {
+            Stepper::Primitive(_) => (d.action.map(Action::name).map(str::to_string), serde_json::Value::Null),
+            Stepper::Waypoints(w) => {
+                let queued = w.playout.as_ref().and_then(|p| p.steps.front()).map(|(r, _)| r.action.name().to_string());
+                let decided =
+                    d.waypoint
+                        .map(|wp| if wp.is_stop() { "STOP".to_string() } else { format!("waypoint {}", wp.index()) });
+                let current = w.playout.as_ref().map(|_| w.marks.last().map(|(xz, _)| *xz));
+                (
+                    queued.or(decided),
+                    json!({
+                        "index": d.waypoint.map(Waypoint::index),
+                        "probs": d.waypoint_probs,
+                        "target": current.flatten(),
+                        "decisions": w.decisions.len(),
+                    }),
+                )
+            }
+        };
         json!({
             "step": self.steps,
             "position": [p.x, p.y],
@@ -436,7 +714,9 @@ impl Run {
             "quarter_turns": self.info.pose.rotation.quarter_turns(),
             "heading_deg": self.info.pose.rotation.degrees(),
             "last_action": self.last_action.map(Action::name),
-            "next_action": if self.metrics.is_some() { None } else { d.action.map(Action::name) },
+            "next_action": if self.metrics.is_some() { None } else { next_action },
+            "backbone": if self.has_maps() { "av_wan" } else { "av_nav" },
+            "waypoint": waypoint,
             "probs": d.probs,
             "value": d.value,
             "location_predicted": d.location,
@@ -445,7 +725,7 @@ impl Run {
             "collision": self.info.collision,
             "distance_to_goal_m": self.info.distance_to_goal_m,
             "metrics": self.metrics,
-            "noise": SensorNoise::of_config(self.env.config()).label(),
+            "noise": SensorNoise::of_config(self.env.audio().config()).label(),
             "done": self.metrics.is_some(),
             "policy_ms": d.policy_ms,
             "env_ms": self.env_ms,
@@ -528,6 +808,77 @@ mod tests {
             run.frame_at(last).unwrap_or_default(),
             "past the end: the end"
         );
+    }
+
+    /// An AV-WaN policy in the page: one primitive step a call, the same primitive steps as the
+    /// simulator's waypoint env takes for the same decisions, its decisions in the report, its
+    /// maps and waypoint marks for the panels and the timeline.
+    #[test]
+    fn an_av_wan_run_plays_its_waypoints_out_one_primitive_step_at_a_time_as_the_simulator_runs_them() {
+        let bytes =
+            std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/tiny_av_wan.onnx")).expect("fixture");
+        let policy = WebPolicy::new(&bytes, "tiny_av_wan.onnx").unwrap_or_else(|_| panic!("an AV-WaN file loads"));
+        assert_eq!(policy.backbone(), "av_wan");
+        let (world, episode) = crate::test_world::with_placed_episode();
+        let sound = world.sounds.library().entries()[0].name.clone();
+        let mut run =
+            Run::with_policy(&world, episode, Some(sound.clone()), &policy, false, 3).unwrap_or_else(|_| panic!("run"));
+        run.keep_history();
+        assert!(run.has_maps());
+        let [g, a] = <[u32; 2]>::try_from(run.map_sides()).expect("two sides");
+        assert_eq!((g, a), (200, 20), "the apartment family's maps");
+        let start_map = run.geometric_map(None);
+        assert_eq!((start_map.len(), run.acoustic_map(None).len()), ((g * g * 2) as usize, (a * a) as usize));
+        let mut frames = vec![run.frame_json()];
+        while !run.done() && frames.len() < 600 {
+            frames.push(run.step().unwrap_or_else(|_| panic!("steps")));
+        }
+        assert!(run.done(), "the episode ends within its 500-step limit");
+        let steps: Vec<u64> = frames
+            .iter()
+            .map(|f| serde_json::from_str::<serde_json::Value>(f).unwrap()["step"].as_u64().unwrap())
+            .collect();
+        assert!(steps.windows(2).all(|w| w[1] == w[0] + 1), "one primitive step a call: {steps:?}");
+        let report = run.report("AV-WaN", "placed", "heard", false).expect("exports");
+        let record = &report.records[0];
+        let path = run.trajectory();
+        assert_eq!(record.steps.len() * 2 + 2, path.len(), "one record and one point a primitive step");
+        assert!(!record.waypoints.is_empty());
+        assert_eq!(record.waypoints.iter().map(|w| w.primitive_steps).sum::<u32>() as usize, record.steps.len());
+        assert_eq!(run.waypoint_marks(None).len(), 2 * record.waypoints.len(), "a mark a decision");
+        assert!(run.waypoint_marks(Some(0)).is_empty(), "no decision has run at step 0");
+        // The same decisions on the simulator's own waypoint env take the same primitive steps.
+        let Stepper::Waypoints(w) = &run.env else { panic!("a waypoint run") };
+        let mut env = WaypointEnv::from_env(
+            AudioGoalEnv::with_library(
+                vec![world.scene.clone()],
+                world.sounds.library(),
+                &[w.env.inner().episodes()[0].episode.clone()],
+                w.env.inner().config().clone(),
+                "again",
+            )
+            .expect("env"),
+            MapConfig::for_family(Family::Apartment),
+        )
+        .expect("waypoint env");
+        let (first, _) = env.reset_to_seeded(0, u64::from(episode));
+        assert_eq!(first.geometric_map.data.to_vec(), start_map);
+        let mut replayed = vec![path[0], path[1]];
+        for decision in &record.waypoints {
+            let r = env.step_waypoint(decision.waypoint);
+            for arrival in &r.info.execution.as_ref().expect("ran").primitive_arrivals {
+                let p = world.scene.nav.position(arrival.pose.node);
+                replayed.extend([p.x, p.y]);
+            }
+            assert_eq!(
+                r.info.primitive.episode_metrics.is_some(),
+                std::ptr::eq(decision, record.waypoints.last().unwrap())
+            );
+        }
+        assert_eq!(replayed, path, "the page's primitive path is the simulator's");
+        // The timeline's maps: the reset's at step 0, the live ones at the end.
+        assert_eq!(run.geometric_map(Some(0)), start_map);
+        assert_eq!(run.geometric_map(Some(steps[steps.len() - 1] as u32)), run.geometric_map(None));
     }
 
     #[test]
