@@ -28,10 +28,13 @@ try {
   await ready(page);
   check(!(await errorShown(page)), `page loads ${MODELS} without an error`, await errorShown(page) || '');
   const listed = await page.evaluate(async (index) => (await (await fetch(index)).json()).models.map((m) => m.name), MODELS);
-  const policies = await page.evaluate(() => window.sasavan.agents.filter((a) => a.kind === 'policy').map((a) => ({ label: a.label, family: a.family, loaded: Boolean(a.policy), model: a.info?.card?.model, classes: a.info?.train_sounds?.length ?? null })));
-  check(policies.length === listed.length && listed.length >= 2 && listed.every((n) => policies.some((p) => p.label === n))
-    && policies.every((p) => p.model && p.loaded === (p.family === 'apartment')),
-    'every model of the index is listed with its card; the apartment ones (the family on screen) are loaded', policies.map((p) => `${p.label} (${p.model}, ${p.classes} training sounds, ${p.loaded ? 'loaded' : 'not fetched'})`).join('; '));
+  const listedAll = await page.evaluate(() => window.sasavan.agents.filter((a) => a.kind === 'policy').map((a) => ({ label: a.label, family: a.family, onDemand: Boolean(a.onDemand), loaded: Boolean(a.policy), model: a.info?.card?.model, classes: a.info?.train_sounds?.length ?? null })));
+  // On-demand entries (the Direction Follower) are listed but fetched only when checked (below).
+  const onDemand = listedAll.filter((p) => p.onDemand);
+  const policies = listedAll.filter((p) => !p.onDemand);
+  check(listedAll.length === listed.length && policies.length >= 2 && listed.every((n) => listedAll.some((p) => p.label === n))
+    && policies.every((p) => p.model && p.loaded === (p.family === 'apartment')) && onDemand.every((p) => !p.loaded),
+    'every model of the index is listed with its card; the apartment ones (the family on screen) are loaded, the on-demand ones not yet', listedAll.map((p) => `${p.label} (${p.model ?? 'no policy card'}, ${p.classes} training sounds, ${p.loaded ? 'loaded' : 'not fetched'})`).join('; '));
   // The agents being run: the models of the family on screen.
   const onScreen = policies.filter((p) => p.loaded);
 
@@ -113,6 +116,33 @@ try {
   await shot(page, '9-models-batch');
   const speed = await page.evaluate(() => window.sasavanSpeed());
   console.log(`transfer after running both shipped policies (3D tab not opened): ${(speed.total_transfer_bytes / 1e6).toFixed(2)} MB`);
+
+  // The shipped Direction Follower: fetched when checked, run beside the oracle with its waypoints.
+  const df = onDemand.find((p) => p.family === 'apartment');
+  if (df) {
+    await page.click('.tabs button[data-tab=single]');
+    // Only the DF and the oracle: every other agent unchecked (labels compared whole).
+    const setChecked = (label, on) => page.evaluate(([l, v]) => {
+      const box = [...document.querySelectorAll('#agents label')].find((x) => x.textContent.trim() === l)?.querySelector('input');
+      if (box && box.checked !== v) box.click();
+      return Boolean(box);
+    }, [label, on]);
+    for (const a of await page.evaluate(() => window.sasavan.agents.filter((x) => x.checked).map((x) => x.label))) await setChecked(a, false);
+    await setChecked(df.label, true);
+    await page.waitForFunction((l) => window.sasavan.agents.find((a) => a.label === l)?.policy, df.label, { timeout: 60000 });
+    await page.check('#agents label:has-text("Oracle") input');
+    await page.click('#run');
+    await page.waitForFunction(() => window.sasavan.runs.length === 2 && window.sasavan.runs.every((r) => r.frame.done) || !document.getElementById('error').hidden, null, { timeout: 180000 });
+    const ran = await page.evaluate((l) => {
+      const r = window.sasavan.runs.find((x) => x.agent.label === l);
+      return r && { backbone: r.frame.backbone, steps: r.frame.step, points: r.trajectory.length / 2, decisions: r.frame.waypoint?.decisions, marks: r.run.waypoint_marks().length / 2, success: r.frame.metrics?.success };
+    }, df.label);
+    check(!(await errorShown(page)) && ran?.backbone === 'direction_follower' && ran.decisions > 0 && ran.marks === ran.decisions && ran.points === ran.steps + 1,
+      'the shipped Direction Follower is fetched when checked and runs beside the oracle, its waypoints marked', JSON.stringify(ran) + ((await errorShown(page)) || ''));
+    await shot(page, '9b-models-direction-follower');
+    await setChecked(df.label, false);
+    await setChecked('Oracle (shortest path)', false);
+  }
 
   // The other family's shipped models: fetched, checked and run when their family is picked.
   const others = policies.filter((p) => !p.loaded);

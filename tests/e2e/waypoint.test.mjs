@@ -6,7 +6,9 @@
 // page tells it is AV-WaN from its inputs, plays its waypoint decisions out one primitive step at
 // a time on the oracle's time axis, draws its chosen waypoints on the map, shows the 9 × 9
 // waypoint distribution and the geometric and acoustic maps of each decision (also at an earlier
-// step of the timeline), and exports its decisions with its steps.
+// step of the timeline), and exports its decisions with its steps. Then the Direction Follower's
+// file (`crate/web/tests/fixtures/tiny_df.onnx`: `df train` on configs/smoke.toml for one epoch,
+// then `df export`) loads and runs the same way.
 import { e2eSetup, launch } from './browser.mjs';
 import fs from 'node:fs';
 import path from 'node:path';
@@ -106,6 +108,29 @@ try {
   check(/^step 1, 1 waypoint decisions/.test(drawnEarly), 'the panels follow the timeline to step 1', drawnEarly);
 
   await page.screenshot({ path: path.join(artifacts, 'waypoint.png'), fullPage: true });
+
+  // The Direction Follower's one file (`sasavan-train df export`: DoA network + card) loads and
+  // runs the same way.
+  const DF = 'tiny_df.onnx';
+  await page.setInputFiles('#model-file', { name: DF, mimeType: 'application/octet-stream', buffer: fs.readFileSync(path.join(here, '../../crate/web/tests/fixtures', DF)) });
+  await page.waitForFunction((key) => window.sasavan.agents.some((a) => a.key === key) || !document.getElementById('error').hidden, DF, { timeout: 60000 });
+  const dfInfo = await page.evaluate((key) => window.sasavan.agents.find((x) => x.key === key)?.info?.backbone, DF);
+  check(!(await errorShown(page)) && dfInfo === 'direction_follower', 'a Direction Follower file loads through "Load a policy" and is told apart', `${dfInfo} ${(await errorShown(page)) || ''}`);
+  await page.evaluate((key) => {
+    for (const l of document.querySelectorAll('#agents label')) {
+      const box = l.querySelector('input');
+      const keep = l.textContent.includes(key) || l.textContent.includes('Oracle');
+      if (box.checked !== keep) box.click();
+    }
+  }, DF);
+  await page.click('#run');
+  await page.waitForFunction(() => window.sasavan.runs.length === 2 && window.sasavan.runs.every((r) => r.frame.done) || !document.getElementById('error').hidden, null, { timeout: 180000 });
+  const dfRun = await page.evaluate((key) => {
+    const r = window.sasavan.runs.find((x) => x.agent.key === key);
+    return r && { backbone: r.frame.backbone, steps: r.frame.step, decisions: r.frame.waypoint.decisions, marks: r.run.waypoint_marks().length / 2, compass: r.frame.location_predicted };
+  }, DF);
+  check(dfRun?.backbone === 'direction_follower' && dfRun.decisions > 0 && dfRun.marks === dfRun.decisions && dfRun.compass?.some((v) => v !== 0),
+    'it runs to its end beside the oracle, a waypoint a decision from its DoA estimate (shown in the compass)', JSON.stringify(dfRun));
 } catch (e) {
   checks.failures++;
   console.log(`FAIL - ${e.message}`);

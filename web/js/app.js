@@ -6,7 +6,7 @@ import init, * as wasm from '../pkg/sasavan_web.js';
 import { drawTask, makeTransform, palette, taskColours, useStyle, YOU_SLOT } from './map.js';
 import { LiveSound } from './live.js';
 import { readLink, writeLink } from './link.js';
-import { drawDepth, drawSpectrograms, drawCompass, drawProbs, drawWaypointProbs, drawMaps } from './panels.js';
+import { drawDepth, drawSpectrograms, drawCompass, drawProbs, drawWaypointProbs, drawMaps, drawNote } from './panels.js';
 import { setupView3d } from './view3d.js';
 import { loadPack, ensureSounds, heardClass, heardText, heardTags, useMarks, PACK_BASE } from './sounds.js';
 
@@ -239,7 +239,7 @@ async function loadModelsIndex(family) {
   }
   for (const message of index.errors) showError(message);
   const agents = index.models.map((m) => ({
-    key: m.onnx, label: m.name || m.onnx, kind: 'policy', fromIndex: true, family: m.family, policy: null, checked: false,
+    key: m.onnx, label: m.name || m.onnx, kind: 'policy', fromIndex: true, family: m.family, onDemand: m.on_demand, policy: null, checked: false,
     cardFile: m.card, cardText: null, info: null, loading: null,
   }));
   // Cards side by side; a missing card only loses the heard / unheard marks.
@@ -254,7 +254,8 @@ async function loadModelsIndex(family) {
       showError(e.message ?? e);
     }
   }));
-  const mine = agents.filter((a) => familyMatches(a, family));
+  // On-demand entries (e.g. the Direction Follower) wait until someone checks them.
+  const mine = agents.filter((a) => familyMatches(a, family) && !a.onDemand);
   await Promise.all(mine.map((a) => ensurePolicy(a).then(() => { a.checked = true; }, (e) => showError(e.message ?? e))));
   return agents;
 }
@@ -280,7 +281,7 @@ function ensurePolicy(agent) {
 async function selectFamilyAgents(family) {
   const fromIndex = state.agents.filter((a) => a.fromIndex);
   if (!fromIndex.length) return;
-  const mine = fromIndex.filter((a) => familyMatches(a, family));
+  const mine = fromIndex.filter((a) => familyMatches(a, family) && !a.onDemand);
   if (mine.some((a) => !a.policy)) status(`loading the ${family} policies…`);
   await Promise.all(mine.map((a) => ensurePolicy(a).then(() => { a.checked = true; }, (e) => showError(e.message ?? e))));
   for (const a of fromIndex) if (!familyMatches(a, family)) a.checked = false;
@@ -815,7 +816,7 @@ function drawAll() {
   for (const id of ['depth', 'spec-left', 'spec-right', 'compass', 'probs']) if (!r) $(id).getContext('2d').clearRect(0, 0, 1e4, 1e4);
   const maps = Boolean(r?.run.has_maps());
   for (const el of document.querySelectorAll('.waypoint-panel')) el.hidden = !maps;
-  $('probs-caption').textContent = maps ? 'waypoint probabilities (9 × 9, ahead up) · value' : 'action probabilities · value';
+  $('probs-caption').textContent = !maps ? 'action probabilities · value' : r.frame.waypoint?.probs ? 'waypoint probabilities (9 × 9, ahead up) · value' : 'waypoint decision';
   if (!r) $('frame-info').textContent = 'no agent checked';
   if (r) {
     const k = r.frame.step;
@@ -827,7 +828,7 @@ function drawAll() {
     if (maps) {
       // AV-WaN: the decision's waypoint distribution and the maps it was taken on.
       if (r.frame.waypoint?.probs) drawWaypointProbs($('probs'), r.frame.waypoint.probs, r.frame.waypoint.index, r.frame.value);
-      else drawProbs($('probs'), null, r.frame.value, r.frame.next_action);
+      else drawNote($('probs'), [`${r.frame.backbone === 'direction_follower' ? 'Direction Follower: the DoA' : 'the'} estimate`, '(blue in the compass) sets', `the waypoint: next ${r.frame.next_action ?? '—'}`]);
       const [g, a] = r.run.map_sides();
       const at = r.live ? undefined : k;
       drawMaps($('geo-map'), $('acoustic-map'), r.run.geometric_map(at), r.run.acoustic_map(at), g, a);

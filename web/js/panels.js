@@ -167,3 +167,11 @@ export function drawMaps(geoCanvas, acousticCanvas, gm, am, g, a) {
     ctx.beginPath(); ctx.moveTo(cx, cy - 6); ctx.lineTo(cx + 4, cy + 4); ctx.lineTo(cx - 4, cy + 4); ctx.closePath(); ctx.fill();
   }
 }
+
+/** Lines of text in a panel (an agent with no probabilities to draw). */
+export function drawNote(canvas, lines) {
+  const ctx = canvas.getContext('2d');
+  ctx.clearRect(0, 0, canvas.width, canvas.height);
+  ctx.font = '11px sans-serif'; ctx.fillStyle = '#555'; ctx.textAlign = 'left';
+  lines.forEach((l, i) => ctx.fillText(l, 8, 20 + 16 * i));
+}

@@ -364,6 +364,60 @@ impl WaypointPolicyDims {
     }
 }
 
+/// The Direction Follower's direction-of-arrival network (paper Table I's DF), what the page runs
+/// to show the DF beside the policies:
+///
+/// | name | direction | shape | dtype | meaning |
+/// |---|---|---|---|---|
+/// | `spectrogram` | input | `[N, F, T, 2]` | f32 | as AV-Nav's |
+/// | `doa` | output | `[N, 4]` | f32 | on-goal logit, sin yaw, cos yaw (the source in the agent's frame, yaw positive to the left), ln(1 + hops to the source) |
+///
+/// The follower's rule (its stop threshold and reach) travels in the file's metadata under
+/// [`DOA_CARD_METADATA_KEY`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct DoaDims {
+    pub spectrogram_freq_bins: usize,
+    pub spectrogram_frames: usize,
+}
+
+pub const OUTPUT_DOA: &str = "doa";
+/// The DoA network's outputs per item.
+pub const DOA_OUTPUTS: usize = 4;
+/// Metadata key of the Direction Follower card (JSON) inside a DoA file.
+pub const DOA_CARD_METADATA_KEY: &str = "sasavan.direction_follower";
+
+impl DoaDims {
+    pub fn inputs(&self) -> [TensorSpec; 1] {
+        use Axis::{Batch, Fixed};
+        [TensorSpec {
+            name: INPUT_SPECTROGRAM,
+            axes: vec![
+                Batch,
+                Fixed(self.spectrogram_freq_bins),
+                Fixed(self.spectrogram_frames),
+                Fixed(SPECTROGRAM_CHANNELS),
+            ],
+        }]
+    }
+
+    pub fn outputs(&self) -> [TensorSpec; 1] {
+        use Axis::{Batch, Fixed};
+        [TensorSpec { name: OUTPUT_DOA, axes: vec![Batch, Fixed(DOA_OUTPUTS)] }]
+    }
+
+    /// [`PolicyDims::from_model_proto`] for a DoA file.
+    pub fn from_model_proto(proto: &pb::ModelProto, file: &str) -> Result<DoaDims, ContractError> {
+        let io = GraphIo::read(proto, file, &[INPUT_SPECTROGRAM], &[OUTPUT_DOA])?;
+        let spectrogram = io.axes(INPUT_SPECTROGRAM, "input")?;
+        let dims = DoaDims {
+            spectrogram_freq_bins: io.fixed(&spectrogram, 1, INPUT_SPECTROGRAM)?,
+            spectrogram_frames: io.fixed(&spectrogram, 2, INPUT_SPECTROGRAM)?,
+        };
+        io.check(&dims.inputs(), &dims.outputs())?;
+        Ok(dims)
+    }
+}
+
 /// A tensor file does not follow the contract.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("{file}: not a sasavan policy: {problem}")]

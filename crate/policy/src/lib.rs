@@ -13,9 +13,9 @@ pub mod model_card;
 pub mod model_index;
 pub mod runner;
 
-pub use contract::{ContractError, PolicyDims, WaypointPolicyDims};
+pub use contract::{ContractError, DoaDims, PolicyDims, WaypointPolicyDims};
 pub use model_card::{ModelCard, ModelCardError, SoundSplit, MODEL_CARD_METADATA_KEY};
 pub use model_index::{IndexEntry, IndexReading, ModelIndex, ModelIndexError, MODEL_INDEX_FORMAT};
-pub use runner::{decode_model, PolicyError, PolicyOutput, PolicyRunner, WaypointPolicyRunner};
+pub use runner::{decode_model, DoaRunner, PolicyError, PolicyOutput, PolicyRunner, WaypointPolicyRunner};
 /// Re-exported so exporters build protos with exactly the types the runner decodes.
 pub use tract_onnx::pb;

@@ -62,6 +62,10 @@ pub struct IndexEntry {
     /// Validation metrics on unheard sounds at the selected checkpoint (empty if none).
     #[serde(default)]
     pub val_unheard: BTreeMap<String, f64>,
+    /// The viewer fetches it only when someone checks it, not with its family's models at start
+    /// (a baseline or a large file, so the first load stays light).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub on_demand: bool,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -190,6 +194,7 @@ mod tests {
             env_steps: 4,
             notes: String::new(),
             val_unheard: BTreeMap::from([("spl".to_string(), 0.5)]),
+            on_demand: false,
         }
     }
 

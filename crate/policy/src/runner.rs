@@ -2,7 +2,8 @@
 //! model comes in as bytes).
 
 use crate::contract::{
-    self, ContractError, PolicyDims, TensorSpec, WaypointPolicyDims, INPUT_NAMES, OUTPUT_NAMES, WAYPOINT_INPUT_NAMES,
+    self, ContractError, DoaDims, PolicyDims, TensorSpec, WaypointPolicyDims, INPUT_NAMES, OUTPUT_NAMES,
+    WAYPOINT_INPUT_NAMES,
 };
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use tract_onnx::pb;
@@ -87,6 +88,43 @@ pub struct PolicyRunner {
 pub struct WaypointPolicyRunner {
     dims: WaypointPolicyDims,
     core: Core,
+}
+
+/// A loaded, contract-checked direction-of-arrival network ([`DoaDims`]), the Direction
+/// Follower's.
+pub struct DoaRunner {
+    dims: DoaDims,
+    core: Core,
+}
+
+impl DoaRunner {
+    /// [`PolicyRunner::from_bytes`] for a DoA file.
+    pub fn from_bytes(bytes: &[u8], file: &str) -> Result<DoaRunner, PolicyError> {
+        Self::from_proto(&decode(bytes, file)?, file)
+    }
+
+    pub fn from_proto(proto: &pb::ModelProto, file: &str) -> Result<DoaRunner, PolicyError> {
+        let dims = DoaDims::from_model_proto(proto, file)?;
+        Ok(DoaRunner { dims, core: Core::load(proto, file, &[contract::INPUT_SPECTROGRAM], &[contract::OUTPUT_DOA])? })
+    }
+
+    pub fn dims(&self) -> &DoaDims {
+        &self.dims
+    }
+
+    pub fn file(&self) -> &str {
+        &self.core.file
+    }
+
+    pub fn metadata(&self, key: &str) -> Option<&str> {
+        self.core.metadata(key)
+    }
+
+    /// The 4 outputs of each item of `spectrogram` `[N, F, T, 2]`, flat `[N, 4]`.
+    pub fn step(&mut self, spectrogram: &[f32]) -> Result<Vec<f32>, PolicyError> {
+        let (_, mut flat) = self.core.run(&self.dims.inputs(), &[spectrogram], &self.dims.outputs())?;
+        Ok(flat.pop().unwrap_or_default())
+    }
 }
 
 /// What both runners share: the tract model, where each contract tensor sits, the plans.

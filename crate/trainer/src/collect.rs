@@ -235,6 +235,15 @@ fn load_models(index_path: &Path, log: &dyn Log) -> Result<Vec<(Agent, ShippedMo
     let base = index_path.parent().unwrap_or(Path::new("."));
     let mut models = Vec::new();
     for (k, entry) in index.models.iter().enumerate() {
+        // The Direction Follower ships for the viewer (its DoA network, `df export`); its figures
+        // come from `eval --df` (docs/direction-follower.md), not from a policy card.
+        if entry.method == "direction_follower" {
+            log.line(&format!(
+                "note: {file}: models[{k}] ({}) is the Direction Follower: not a policy, left out",
+                entry.id
+            ));
+            continue;
+        }
         let card_file = base.join(&entry.card);
         let card_name = card_file.display().to_string();
         let card_text = std::fs::read_to_string(&card_file).map_err(|e| CollectError::Io {

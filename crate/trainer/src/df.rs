@@ -125,13 +125,8 @@ impl DirectionPredictor for DoaPredictor {
             ));
         }
         let input = tensor4(data.to_vec(), [1, f, t, c], &Device::flex());
-        let [logit, sin, cos, log_hops] = probe::predict_batch(&self.net, &input)[0];
-        let on_goal = 1.0 / (1.0 + (-logit).exp());
-        Ok(DirectionEstimate {
-            yaw: [sin, cos],
-            distance_m: Some((log_hops.exp() - 1.0).max(0.0) * self.lattice_m),
-            stop: on_goal > self.stop_threshold,
-        })
+        let outputs = probe::predict_batch(&self.net, &input)[0];
+        Ok(DirectionEstimate::from_doa_outputs(outputs, self.stop_threshold, self.lattice_m))
     }
 }
 
@@ -164,6 +159,21 @@ pub fn load(path: &Path) -> Result<DfModel, TrainError> {
         name: format!("direction-follower:{}", card_path.display()),
     };
     Ok(DfModel { card, config, predictor })
+}
+
+/// Writes the DF at `path` (a folder or its card) as one ONNX file for the viewer: the DoA
+/// network with the card in its metadata ([`crate::onnx_export::export_doa`]). Returns the
+/// file's size in bytes.
+pub fn export(path: &Path, out: &Path) -> Result<usize, TrainError> {
+    let model = load(path)?;
+    let card = serde_json::to_string(&model.card).map_err(|e| io_err(out, e.to_string()))?;
+    let proto = crate::onnx_export::export_doa(&model.predictor.net, model.predictor.shape, &card);
+    let bytes = prost::Message::encode_to_vec(&proto);
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
+    }
+    std::fs::write(out, &bytes).map_err(|e| io_err(out, e))?;
+    Ok(bytes.len())
 }
 
 fn family_of(config: &TrainConfig) -> Result<Family, TrainError> {

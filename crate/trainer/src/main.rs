@@ -283,6 +283,17 @@ enum DfCommand {
         #[arg(long, default_value_t = 2)]
         parallel: usize,
     },
+    /// Write a trained DF as one ONNX file for the viewer: the DoA network (input `spectrogram`,
+    /// output `doa`: on-goal logit, sin yaw, cos yaw, ln(1 + hops)) with the DF card (reach K,
+    /// stop threshold) in its metadata. Load it in the page like a policy.
+    Export {
+        /// The DF folder `df train` wrote (or its direction_follower.json).
+        #[arg(long)]
+        df: PathBuf,
+        /// The ONNX file to write, e.g. models/apartment/direction_follower.onnx.
+        #[arg(long, short)]
+        out: PathBuf,
+    },
 }
 
 #[derive(Subcommand)]
@@ -580,6 +591,14 @@ fn main() -> Result<()> {
             };
             let card = df::train(&request, &log)?;
             say!("{}", serde_json::to_string(&card)?);
+        }
+        Command::Df(DfCommand::Export { df, out }) => {
+            let bytes = df::export(&df, &out)?;
+            log.line(&format!(
+                "wrote {} ({:.1} KB), the DoA network with the DF card",
+                out.display(),
+                bytes as f64 / 1e3
+            ));
         }
         Command::Study { run, figure, out } => {
             let runs = run

@@ -363,3 +363,22 @@ pub fn export_waypoint_policy(model: &AvWanNet, num_classes: usize, card: Option
 pub fn export_waypoint_policy_bytes(model: &AvWanNet, num_classes: usize, card: Option<&ModelCard>) -> Vec<u8> {
     prost::Message::encode_to_vec(&export_waypoint_policy(model, num_classes, card))
 }
+
+/// The Direction Follower's direction-of-arrival network as an ONNX file
+/// ([`sasavan_policy::DoaDims`]): the probe's audio CNN and its 4-output head on `spectrogram`,
+/// with the DF card (`card_json`: its reach, stop rule and threshold) under
+/// [`contract::DOA_CARD_METADATA_KEY`], so the viewer runs the DF from this one file.
+pub fn export_doa(net: &crate::probe::ProbeNet, shape: [usize; 3], card_json: &str) -> pb::ModelProto {
+    let dims = sasavan_policy::DoaDims { spectrogram_freq_bins: shape[0], spectrogram_frames: shape[1] };
+    let mut g = GraphBuilder::default();
+    let audio = g.encoder("audio_encoder", contract::INPUT_SPECTROGRAM, &net.audio.effective());
+    g.linear("head", &audio, &net.head, Some(contract::OUTPUT_DOA));
+    let mut proto = model_proto(g, &dims.inputs(), &dims.outputs(), None);
+    if let Some(graph) = proto.graph.as_mut() {
+        graph.name = "sasavan_direction_of_arrival".into();
+    }
+    proto
+        .metadata_props
+        .push(pb::StringStringEntryProto { key: contract::DOA_CARD_METADATA_KEY.into(), value: card_json.to_string() });
+    proto
+}

@@ -235,6 +235,7 @@ pub fn add_to_index(index_path: &Path, onnx: &Path, card: &ModelCard, bytes: u64
         env_steps: card.env_steps,
         notes: card.notes.clone(),
         val_unheard: card.metrics.get(val_split).cloned().unwrap_or_default(),
+        on_demand: false,
         id,
     });
     write_atomic(index_path, index.to_json().as_bytes())?;

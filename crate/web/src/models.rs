@@ -7,7 +7,8 @@ use sasavan_policy::{ModelCard, ModelIndex};
 use serde_json::{json, Value};
 use wasm_bindgen::prelude::*;
 
-/// The index at `index_url` for the page: `{models: [{id, name, family, method, onnx, card, notes}],
+/// The index at `index_url` for the page: `{models: [{id, name, family, method, onnx, card, notes,
+/// on_demand}],
 /// errors: [..]}` with `onnx` and `card` resolved against the index's folder (as URLs are: the
 /// part of `index_url` up to its last `/`). `family` is `null` when the entry names none (the
 /// model is offered for every family). An entry that does not parse is left out and its error
@@ -29,6 +30,7 @@ pub fn index_for_page(text: &str, index_url: &str) -> Result<Value, sasavan_poli
                 "onnx": format!("{base}{}", m.onnx),
                 "card": (!m.card.is_empty()).then(|| format!("{base}{}", m.card)),
                 "notes": m.notes,
+                "on_demand": m.on_demand,
             })
         })
         .collect();

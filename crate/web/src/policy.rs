@@ -3,10 +3,11 @@
 //! with its model card and the env configuration its observations must follow.
 
 use crate::js_error;
-use sasavan_policy::contract::INPUT_GEOMETRIC_MAP;
-use sasavan_policy::{decode_model, ModelCard, PolicyRunner, WaypointPolicyRunner, MODEL_CARD_METADATA_KEY};
+use sasavan_policy::contract::{DOA_CARD_METADATA_KEY, INPUT_GEOMETRIC_MAP, OUTPUT_DOA};
+use sasavan_policy::{decode_model, DoaRunner, ModelCard, PolicyRunner, WaypointPolicyRunner, MODEL_CARD_METADATA_KEY};
 use sasavan_sim::audio::hearing::Hearing;
 use sasavan_sim::env::EnvConfig;
+use sasavan_sim::waypoint::direction_follower::DirectionFollowerConfig;
 use serde_json::json;
 use std::cell::RefCell;
 use std::rc::Rc;
@@ -18,16 +19,49 @@ use wasm_bindgen::prelude::*;
 pub(crate) enum Network {
     Primitive(Rc<RefCell<PolicyRunner>>),
     Waypoint(Rc<RefCell<WaypointPolicyRunner>>),
+    /// The Direction Follower: its DoA network and the rule its card carries.
+    DirectionFollower(Rc<RefCell<DoaRunner>>, DfRule),
+}
+
+/// What the page needs of a Direction Follower card (`sasavan-train df train` writes it; `df
+/// export` embeds it in the DoA file): the family it was trained for, K and the lattice, the stop
+/// threshold chosen on validation.
+#[derive(Clone, Debug, serde::Deserialize)]
+pub(crate) struct DfRule {
+    pub family: String,
+    pub follower: DirectionFollowerConfig,
+    pub stop_threshold: f32,
 }
 
 impl Network {
-    fn from_bytes(bytes: &[u8], file: &str) -> Result<Network, sasavan_policy::PolicyError> {
-        let proto = decode_model(bytes, file)?;
-        let takes_maps = proto.graph.as_ref().is_some_and(|g| g.input.iter().any(|i| i.name == INPUT_GEOMETRIC_MAP));
-        Ok(if takes_maps {
-            Network::Waypoint(Rc::new(RefCell::new(WaypointPolicyRunner::from_proto(&proto, file)?)))
+    fn from_bytes(bytes: &[u8], file: &str) -> Result<Network, String> {
+        let proto = decode_model(bytes, file).map_err(|e| e.to_string())?;
+        let graph = proto.graph.as_ref();
+        let takes_maps = graph.is_some_and(|g| g.input.iter().any(|i| i.name == INPUT_GEOMETRIC_MAP));
+        let gives_doa = graph.is_some_and(|g| g.output.iter().any(|o| o.name == OUTPUT_DOA));
+        Ok(if gives_doa {
+            let runner = DoaRunner::from_proto(&proto, file).map_err(|e| e.to_string())?;
+            let card = runner
+                .metadata(DOA_CARD_METADATA_KEY)
+                .ok_or_else(|| format!("{file}: a DoA network without its Direction Follower card ({DOA_CARD_METADATA_KEY}); export it with `sasavan-train df export`"))?;
+            let rule: DfRule = serde_json::from_str(card).map_err(|e| {
+                format!("{file}: metadata {DOA_CARD_METADATA_KEY} is not a Direction Follower card: {e}")
+            })?;
+            if !(rule.stop_threshold.is_finite()
+                && rule.follower.lattice_m > 0.0
+                && rule.follower.intermediate_goal_m > 0.0)
+            {
+                return Err(format!("{file}: the Direction Follower card's stop_threshold, follower.lattice_m or follower.intermediate_goal_m is not a positive finite number"));
+            }
+            Network::DirectionFollower(Rc::new(RefCell::new(runner)), rule)
+        } else if takes_maps {
+            Network::Waypoint(Rc::new(RefCell::new(
+                WaypointPolicyRunner::from_proto(&proto, file).map_err(|e| e.to_string())?,
+            )))
         } else {
-            Network::Primitive(Rc::new(RefCell::new(PolicyRunner::from_proto(&proto, file)?)))
+            Network::Primitive(Rc::new(RefCell::new(
+                PolicyRunner::from_proto(&proto, file).map_err(|e| e.to_string())?,
+            )))
         })
     }
 
@@ -35,14 +69,17 @@ impl Network {
         match self {
             Network::Primitive(r) => r.borrow().metadata(key).map(str::to_string),
             Network::Waypoint(r) => r.borrow().metadata(key).map(str::to_string),
+            Network::DirectionFollower(r, _) => r.borrow().metadata(key).map(str::to_string),
         }
     }
 
-    /// The contract's sizes as JSON (AV-Nav's `PolicyDims` or AV-WaN's `WaypointPolicyDims`).
+    /// The contract's sizes as JSON (AV-Nav's `PolicyDims`, AV-WaN's `WaypointPolicyDims` or the
+    /// DF's `DoaDims`).
     fn dims_json(&self) -> serde_json::Value {
         match self {
             Network::Primitive(r) => json!(r.borrow().dims()),
             Network::Waypoint(r) => json!(r.borrow().dims()),
+            Network::DirectionFollower(r, _) => json!(r.borrow().dims()),
         }
     }
 
@@ -55,6 +92,10 @@ impl Network {
                 ((d.spectrogram_freq_bins, d.spectrogram_frames), Some((d.depth_height, d.depth_width)))
             }
             Network::Waypoint(r) => {
+                let d = *r.borrow().dims();
+                ((d.spectrogram_freq_bins, d.spectrogram_frames), None)
+            }
+            Network::DirectionFollower(r, _) => {
                 let d = *r.borrow().dims();
                 ((d.spectrogram_freq_bins, d.spectrogram_frames), None)
             }
@@ -113,7 +154,7 @@ impl WebPolicy {
     #[wasm_bindgen(constructor)]
     pub fn new(bytes: &[u8], file: &str) -> Result<WebPolicy, JsError> {
         let t = crate::timing::now_ms();
-        let network = Network::from_bytes(bytes, file).map_err(js_error)?;
+        let network = Network::from_bytes(bytes, file).map_err(|e| JsError::new(&e))?;
         let card = match network.metadata(MODEL_CARD_METADATA_KEY) {
             Some(text) => Some(ModelCard::from_json(&text, file).map_err(js_error)?),
             None => None,
@@ -134,7 +175,8 @@ impl WebPolicy {
     /// `{file, model, backbone, dims, card, load_ms, train_sounds, sample_rate_hz, depth,
     /// hfov_deg}` as JSON (`card`, `model`, `train_sounds` and `sample_rate_hz` as
     /// [`crate::models::card_info`] gives them; `null` without a card). `backbone` is `av_nav`
-    /// (one primitive action a step) or `av_wan` (one waypoint a decision).
+    /// (one primitive action a step), `av_wan` (one waypoint a decision) or
+    /// `direction_follower` (a waypoint K metres along its DoA network's direction).
     pub fn info_json(&self) -> String {
         json!({
             "file": self.file,
@@ -151,11 +193,12 @@ impl WebPolicy {
         .to_string()
     }
 
-    /// `av_nav` or `av_wan` (see [`WebPolicy::info_json`]).
+    /// `av_nav`, `av_wan` or `direction_follower` (see [`WebPolicy::info_json`]).
     pub fn backbone(&self) -> String {
         match self.network {
             Network::Primitive(_) => "av_nav".into(),
             Network::Waypoint(_) => "av_wan".into(),
+            Network::DirectionFollower(..) => "direction_follower".into(),
         }
     }
 

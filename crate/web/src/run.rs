@@ -10,10 +10,10 @@
 //! the primitive step. Between two decisions the panels keep the decision's observation and
 //! maps: that is what AV-WaN saw.
 
-use crate::policy::{Network, WebPolicy};
+use crate::policy::{DfRule, Network, WebPolicy};
 use crate::world::World;
 use crate::{js_error, timing};
-use sasavan_policy::{PolicyRunner, WaypointPolicyRunner};
+use sasavan_policy::{DoaRunner, PolicyRunner, WaypointPolicyRunner};
 use sasavan_sim::agents::{builtin_agent, Agent};
 use sasavan_sim::env::{AudioGoalEnv, EnvConfig, Observation, SensorNoise, StepInfo};
 use sasavan_sim::maps::MapConfig;
@@ -22,6 +22,7 @@ use sasavan_sim::nav::UNREACHABLE;
 use sasavan_sim::report::{EvalEpisode, EvalReport, EvalStep, EvalWaypoint};
 use sasavan_sim::rng::Pcg32;
 use sasavan_sim::scene_gen::Family;
+use sasavan_sim::waypoint::direction_follower::{episode_seed, DirectionEstimate, DirectionFollower};
 use sasavan_sim::waypoint::{record_waypoint, PrimitiveArrival, Waypoint, WaypointEnv, WaypointObservation};
 use sasavan_sim::Action;
 use serde_json::json;
@@ -43,6 +44,12 @@ enum Driver {
         greedy: bool,
         rng: Pcg32,
         state: Vec<f32>,
+    },
+    /// The Direction Follower: its DoA network's estimate, turned into a waypoint by the
+    /// simulator's rule ([`DirectionFollower::decide`]).
+    DirectionFollower {
+        doa: Rc<RefCell<DoaRunner>>,
+        rule: DfRule,
     },
     Builtin(Box<dyn Agent + Send>),
     /// The visitor at the keyboard: each action comes from [`Run::act`].
@@ -198,6 +205,7 @@ impl Run {
         sound: Option<String>,
         mut config: EnvConfig,
         driver: Driver,
+        seed: u64,
     ) -> Result<Run, JsError> {
         world.noise.get().apply(&mut config);
         let mut ep = world.episode(episode)?.episode.clone();
@@ -217,11 +225,14 @@ impl Run {
         let identity = (episode, ep.episode_id.clone(), ep.scene_id.clone(), goal);
         let mut env = AudioGoalEnv::with_library(vec![world.scene.clone()], library, &[ep], config, &world.file)
             .map_err(js_error)?;
-        let (env, observation, info) = match &driver {
+        let waypoint_family = || -> Result<(Family, MapConfig), JsError> {
+            let family: Family =
+                world.scene.file.family.parse().map_err(|e| JsError::new(&format!("{}: {e}", world.file)))?;
+            Ok((family, MapConfig::for_family(family)))
+        };
+        let planned = match &driver {
             Driver::Waypoints { runner, .. } => {
-                let family: Family =
-                    world.scene.file.family.parse().map_err(|e| JsError::new(&format!("{}: {e}", world.file)))?;
-                let maps = MapConfig::for_family(family);
+                let (family, maps) = waypoint_family()?;
                 let dims = *runner.borrow().dims();
                 if (maps.egocentric_cells as usize, maps.acoustic_egocentric_cells as usize)
                     != (dims.geometric_map_side, dims.acoustic_map_side)
@@ -235,9 +246,29 @@ impl Run {
                         maps.acoustic_egocentric_cells
                     )));
                 }
-                let mut waypoint_env = WaypointEnv::from_env(env, maps).map_err(js_error)?;
                 // The planner's seed is the dataset index, as `sasavan-train eval` seeds it.
-                let (observation, info) = waypoint_env.reset_to_seeded(0, u64::from(episode));
+                Some((maps, u64::from(episode)))
+            }
+            Driver::DirectionFollower { doa, rule } => {
+                let (family, maps) = waypoint_family()?;
+                if rule.family != family.name() || (rule.follower.lattice_m - maps.lattice_m).abs() > 1e-4 {
+                    return Err(JsError::new(&format!(
+                        "{}: this Direction Follower was trained for the {} family (lattice {} m); the scene is {family} (lattice {} m)",
+                        doa.borrow().file(),
+                        rule.family,
+                        rule.follower.lattice_m,
+                        maps.lattice_m
+                    )));
+                }
+                // As `sasavan-train eval --df` seeds the planner (with the run's sampling seed).
+                Some((maps, episode_seed(seed, episode)))
+            }
+            _ => None,
+        };
+        let (env, observation, info) = match planned {
+            Some((maps, planner_seed)) => {
+                let mut waypoint_env = WaypointEnv::from_env(env, maps).map_err(js_error)?;
+                let (observation, info) = waypoint_env.reset_to_seeded(0, planner_seed);
                 let goal_hops = world.scene.nav.hops_from(info.primitive.goal);
                 let primitive = observation.primitive.clone();
                 let run = WaypointRun {
@@ -251,7 +282,7 @@ impl Run {
                 };
                 (Stepper::Waypoints(Box::new(run)), primitive, info.primitive)
             }
-            _ => {
+            None => {
                 let (observation, info) = env.reset_to(0);
                 (Stepper::Primitive(env), observation, info)
             }
@@ -420,6 +451,24 @@ impl Run {
                     ..Decision::default()
                 }
             }
+            Driver::DirectionFollower { doa, rule } => {
+                let Stepper::Waypoints(w) = &self.env else { unreachable!("the DF runs on a waypoint env") };
+                if w.playout.is_some() {
+                    return Ok(());
+                }
+                let out = doa.borrow_mut().step(&w.observation.primitive.spectrogram.data).map_err(js_error)?;
+                let outputs = <[f32; 4]>::try_from(out.as_slice()).map_err(|_| {
+                    JsError::new(&format!("{}: the DoA network gave {} outputs, not 4", doa.borrow().file(), out.len()))
+                })?;
+                let estimate =
+                    DirectionEstimate::from_doa_outputs(outputs, rule.stop_threshold, rule.follower.lattice_m);
+                let waypoint = DirectionFollower::new(rule.follower).decide(&estimate, &w.observation.action_map.data);
+                Decision {
+                    waypoint: Some(waypoint),
+                    location: Some([estimate.yaw[0], estimate.yaw[1], 0.0]),
+                    ..Decision::default()
+                }
+            }
             Driver::Builtin(agent) => {
                 Decision { action: Some(agent.act(&self.observation, &self.info)), ..Decision::default() }
             }
@@ -455,8 +504,10 @@ impl Run {
                 let state = runner.borrow().initial_state(1);
                 Driver::Waypoints { runner: runner.clone(), greedy, rng, state }
             }
+            // Deterministic: its only randomness is the planner's, seeded from `seed`.
+            Network::DirectionFollower(doa, rule) => Driver::DirectionFollower { doa: doa.clone(), rule: rule.clone() },
         };
-        Run::build(world, episode, sound, policy.env_config.clone(), driver)
+        Run::build(world, episode, sound, policy.env_config.clone(), driver, seed)
     }
 
     /// A built-in agent: `shortest-path` (the oracle), `random` or `random-oracle-stop`.
@@ -471,13 +522,13 @@ impl Run {
         let a = builtin_agent(agent, seed, config.success_distance_m).ok_or_else(|| {
             JsError::new(&format!("unknown agent \"{agent}\" (shortest-path, random, random-oracle-stop)"))
         })?;
-        Run::build(world, episode, sound, config, Driver::Builtin(a))
+        Run::build(world, episode, sound, config, Driver::Builtin(a), seed)
     }
 
     /// The visitor walking the episode by hand ([`Run::act`]), on the standard task (the same
     /// env config, metrics and step limit the built-in agents are scored on).
     pub fn by_hand(world: &World, episode: u32, sound: Option<String>) -> Result<Run, JsError> {
-        Run::build(world, episode, sound, EnvConfig::default(), Driver::ByHand)
+        Run::build(world, episode, sound, EnvConfig::default(), Driver::ByHand, 0)
     }
 
     /// Whether this run waits for [`Run::act`] (a by-hand run) instead of deciding itself.
@@ -715,7 +766,11 @@ impl Run {
             "heading_deg": self.info.pose.rotation.degrees(),
             "last_action": self.last_action.map(Action::name),
             "next_action": if self.metrics.is_some() { None } else { next_action },
-            "backbone": if self.has_maps() { "av_wan" } else { "av_nav" },
+            "backbone": match self.driver {
+                Driver::Waypoints { .. } => "av_wan",
+                Driver::DirectionFollower { .. } => "direction_follower",
+                _ => "av_nav",
+            },
             "waypoint": waypoint,
             "probs": d.probs,
             "value": d.value,
@@ -879,6 +934,47 @@ mod tests {
         // The timeline's maps: the reset's at step 0, the live ones at the end.
         assert_eq!(run.geometric_map(Some(0)), start_map);
         assert_eq!(run.geometric_map(Some(steps[steps.len() - 1] as u32)), run.geometric_map(None));
+    }
+
+    /// The Direction Follower in the page: its one file (DoA network and card) loads as a
+    /// policy, and its decisions are the simulator's rule on the network's estimate: replaying
+    /// them with the rule on the same observations gives the same waypoints.
+    #[test]
+    fn a_direction_follower_file_runs_in_the_page_deciding_by_the_simulators_rule() {
+        let bytes =
+            std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/tiny_df.onnx")).expect("fixture");
+        let policy = WebPolicy::new(&bytes, "tiny_df.onnx").unwrap_or_else(|_| panic!("a DF file loads"));
+        assert_eq!(policy.backbone(), "direction_follower");
+        let Network::DirectionFollower(doa, rule) = &policy.network else { panic!("a DF network") };
+        let (world, episode) = crate::test_world::with_placed_episode();
+        let sound = world.sounds.library().entries()[0].name.clone();
+        let mut run =
+            Run::with_policy(&world, episode, Some(sound), &policy, false, 4).unwrap_or_else(|_| panic!("run"));
+        let follower = DirectionFollower::new(rule.follower);
+        let mut decided = Vec::new();
+        let mut guard = 0;
+        while !run.done() && guard < 600 {
+            let Stepper::Waypoints(w) = &run.env else { panic!("a waypoint run") };
+            if w.playout.is_none() {
+                let out = doa.borrow_mut().step(&w.observation.primitive.spectrogram.data).expect("runs");
+                let estimate = DirectionEstimate::from_doa_outputs(
+                    <[f32; 4]>::try_from(out.as_slice()).expect("4 outputs"),
+                    rule.stop_threshold,
+                    rule.follower.lattice_m,
+                );
+                let want = follower.decide(&estimate, &w.observation.action_map.data);
+                assert_eq!(run.decision.waypoint, Some(want), "decision {}", decided.len());
+                decided.push(want);
+            }
+            run.step().unwrap_or_else(|_| panic!("steps"));
+            guard += 1;
+        }
+        assert!(run.done() && !decided.is_empty());
+        let report = run.report("DF", "placed", "heard", true).expect("exports");
+        let chosen: Vec<Waypoint> = report.records[0].waypoints.iter().map(|w| w.waypoint).collect();
+        assert_eq!(chosen, decided);
+        let frame: serde_json::Value = serde_json::from_str(&run.frame_json()).expect("JSON");
+        assert_eq!(frame["backbone"], "direction_follower");
     }
 
     #[test]

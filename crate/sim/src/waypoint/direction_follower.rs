@@ -48,6 +48,21 @@ pub struct DirectionEstimate {
     pub stop: bool,
 }
 
+impl DirectionEstimate {
+    /// The estimate of a direction-of-arrival network's 4 outputs (on-goal logit, sin yaw, cos
+    /// yaw, ln(1 + hops)): STOP when the on-goal probability exceeds `stop_threshold`, the
+    /// distance in hops times `lattice_m`. The trainer's DF and the viewer's read them so.
+    pub fn from_doa_outputs(outputs: [f32; 4], stop_threshold: f32, lattice_m: f32) -> DirectionEstimate {
+        let [logit, sin, cos, log_hops] = outputs;
+        let on_goal = 1.0 / (1.0 + libm::expf(-logit));
+        DirectionEstimate {
+            yaw: [sin, cos],
+            distance_m: Some((libm::expf(log_hops) - 1.0).max(0.0) * lattice_m),
+            stop: on_goal > stop_threshold,
+        }
+    }
+}
+
 /// The caller's direction-of-arrival predictor. `info`'s privileged fields (distances, the
 /// location target) may only be read by oracles.
 pub trait DirectionPredictor {

@@ -1,7 +1,8 @@
 //! The Direction Follower end to end on generated data (smoke config): `df train` for a few
 //! minibatches writes a DF folder, `eval --df` runs it in the standard report, the report does
-//! not depend on how many episodes run side by side, and a missing or damaged DoA file is an
-//! error naming the file.
+//! not depend on how many episodes run side by side, `df export` writes the DoA network as ONNX
+//! for the viewer (equal to burn's to 1e-4, the card inside), and a missing or damaged DoA file
+//! is an error naming the file.
 
 use sasavan_trainer::df::{self, DfTrainRequest, CARD_FILE, DOA_CHECKPOINT_FILE};
 use sasavan_trainer::eval::{EvalOptions, EvalRequest};
@@ -63,6 +64,26 @@ fn a_briefly_trained_direction_follower_runs_through_eval_whatever_the_paralleli
     let oracle =
         df::evaluate_request(df::ORACLE, Some(&smoke_config()), None, &request(2), &Quiet).expect("the oracle runs");
     assert!(oracle.mean.success >= 0.5, "oracle SR {}", oracle.mean.success);
+
+    // The viewer's file: the DoA network as ONNX, run by tract, equals burn's; the card rides along.
+    let onnx = dir.join("direction_follower.onnx");
+    df::export(&dir, &onnx).expect("exports");
+    let bytes = std::fs::read(&onnx).expect("written");
+    let mut runner = sasavan_policy::DoaRunner::from_bytes(&bytes, "direction_follower.onnx").expect("a DoA file");
+    let model = df::load(&dir).expect("loads");
+    let [f, t, c] = model.predictor.shape;
+    let mut rng = sasavan_sim::rng::Pcg32::new(5, 1);
+    let input: Vec<f32> = (0..3 * f * t * c).map(|_| 4.0 * rng.next_f32()).collect();
+    let got = runner.step(&input).expect("runs");
+    let spectrograms = sasavan_trainer::layers::tensor4(input, [3, f, t, c], &burn::tensor::Device::flex());
+    let want: Vec<f32> =
+        sasavan_trainer::probe::predict_batch(&model.predictor.net, &spectrograms).into_iter().flatten().collect();
+    assert_eq!(got.len(), want.len());
+    let worst = got.iter().zip(&want).map(|(a, b)| (a - b).abs() / b.abs().max(1.0)).fold(0.0f32, f32::max);
+    assert!(worst <= 1e-4, "tract vs burn: {worst}; {got:?} vs {want:?}");
+    let inside = runner.metadata(sasavan_policy::contract::DOA_CARD_METADATA_KEY).expect("the card is embedded");
+    assert_eq!(serde_json::from_str::<df::DfCard>(inside).expect("a DF card"), model.card);
+    assert!(sasavan_policy::PolicyRunner::from_bytes(&bytes, "direction_follower.onnx").is_err(), "not a policy");
 
     // A damaged checkpoint and a missing card are errors that name the file.
     let ckpt = dir.join(DOA_CHECKPOINT_FILE);
