@@ -135,10 +135,10 @@ try {
     await page.waitForFunction(() => window.sasavan.runs.length === 2 && window.sasavan.runs.every((r) => r.frame.done) || !document.getElementById('error').hidden, null, { timeout: 180000 });
     const ran = await page.evaluate((l) => {
       const r = window.sasavan.runs.find((x) => x.agent.label === l);
-      return r && { backbone: r.frame.backbone, steps: r.frame.step, points: r.trajectory.length / 2, decisions: r.frame.waypoint?.decisions, marks: r.run.waypoint_marks().length / 2, success: r.frame.metrics?.success };
+      return r && { backbone: r.frame.backbone, steps: r.frame.step, points: r.trajectory.length / 2, decisions: r.frame.waypoint?.decisions, marks: r.run.waypoint_marks().length / 2, success: r.frame.metrics?.success, trainSounds: r.agent.info?.train_sounds?.length ?? 0 };
     }, df.label);
-    check(!(await errorShown(page)) && ran?.backbone === 'direction_follower' && ran.decisions > 0 && ran.marks === ran.decisions && ran.points === ran.steps + 1,
-      'the shipped Direction Follower is fetched when checked and runs beside the oracle, its waypoints marked', JSON.stringify(ran) + ((await errorShown(page)) || ''));
+    check(!(await errorShown(page)) && ran?.backbone === 'direction_follower' && ran.decisions > 0 && ran.marks === ran.decisions && ran.points === ran.steps + 1 && ran.trainSounds > 100,
+      'the shipped Direction Follower is fetched when checked and runs beside the oracle, its waypoints marked, its training sounds known', JSON.stringify(ran) + ((await errorShown(page)) || ''));
     await shot(page, '9b-models-direction-follower');
     await setChecked(df.label, false);
     await setChecked('Oracle (shortest path)', false);

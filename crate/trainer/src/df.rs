@@ -162,11 +162,17 @@ pub fn load(path: &Path) -> Result<DfModel, TrainError> {
 }
 
 /// Writes the DF at `path` (a folder or its card) as one ONNX file for the viewer: the DoA
-/// network with the card in its metadata ([`crate::onnx_export::export_doa`]). Returns the
-/// file's size in bytes.
+/// network with the card in its metadata ([`crate::onnx_export::export_doa`]), plus
+/// `train_sounds`, the categories it was trained on. Returns the file's size in bytes.
 pub fn export(path: &Path, out: &Path) -> Result<usize, TrainError> {
     let model = load(path)?;
-    let card = serde_json::to_string(&model.card).map_err(|e| io_err(out, e.to_string()))?;
+    // The card, and the sounds its DoA network trained on (for the page's heard / unheard marks).
+    let mut card = serde_json::to_value(&model.card).map_err(|e| io_err(out, e.to_string()))?;
+    let train_sounds = crate::publish::train_sound_names(&model.config.data)?;
+    if let Some(fields) = card.as_object_mut() {
+        fields.insert("train_sounds".into(), serde_json::json!(train_sounds));
+    }
+    let card = card.to_string();
     let proto = crate::onnx_export::export_doa(&model.predictor.net, model.predictor.shape, &card);
     let bytes = prost::Message::encode_to_vec(&proto);
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {

@@ -100,6 +100,16 @@ pub fn method_of(config: &crate::TrainConfig) -> Method {
     }
 }
 
+/// The training sound categories of a config's data, in classifier-id order: what a card lists
+/// so that the viewer can mark every sound heard or unheard for its model.
+pub fn train_sound_names(data_config: &crate::config::DataConfig) -> Result<Vec<String>, TrainError> {
+    let library = data::sound_library_for(data_config)?;
+    Ok((0..library.entries().len() as u32)
+        .filter(|&i| library.train_class_id(i).is_some())
+        .filter_map(|i| library.entry(i).map(|e| e.name.clone()))
+        .collect())
+}
+
 /// The model card of a checkpoint. `run_dir` (the folder with `metrics.jsonl`) supplies the
 /// validation metrics recorded at the checkpoint's update and the training window's metrics.
 pub fn card_for_checkpoint(ckpt: &Checkpoint, run_dir: Option<&Path>, notes: &str) -> Result<ModelCard, TrainError> {
@@ -107,11 +117,7 @@ pub fn card_for_checkpoint(ckpt: &Checkpoint, run_dir: Option<&Path>, notes: &st
     // The classifier's categories in id order. Without the run's sound library (e.g. the real
     // pack not fetched here) this is an error: a card without them would make the viewer call
     // every sound "no model card" and the heard / unheard split unknowable.
-    let library = data::sound_library_for(&cfg.data)?;
-    let train_sounds: Vec<String> = (0..library.entries().len() as u32)
-        .filter(|&i| library.train_class_id(i).is_some())
-        .filter_map(|i| library.entry(i).map(|e| e.name.clone()))
-        .collect();
+    let train_sounds = train_sound_names(&cfg.data)?;
     let val = data::load_split(&cfg.data, &cfg.data.val_split, cfg.run.seed.wrapping_add(1)).ok();
     let train_source = match cfg.data.source {
         crate::config::DataSource::Files => layout::repo_episodes_file(&cfg.data.family, &cfg.data.train_split),

@@ -31,6 +31,9 @@ pub(crate) struct DfRule {
     pub family: String,
     pub follower: DirectionFollowerConfig,
     pub stop_threshold: f32,
+    /// The sound categories its DoA network trained on (`df export` adds them); empty: unknown.
+    #[serde(default)]
+    pub train_sounds: Vec<String>,
 }
 
 impl Network {
@@ -185,7 +188,7 @@ impl WebPolicy {
             "dims": self.network.dims_json(),
             "card": self.card,
             "load_ms": self.load_ms,
-            "train_sounds": self.card.as_ref().map(|c| c.train_sounds()),
+            "train_sounds": self.train_sounds(),
             "sample_rate_hz": self.card.as_ref().and_then(ModelCard::sample_rate_hz),
             "depth": [self.env_config.depth.height, self.env_config.depth.width],
             "hfov_deg": self.env_config.depth.hfov_deg,
@@ -206,7 +209,16 @@ impl WebPolicy {
     /// among the training sounds, `false` when the card lists others, `undefined` when there is
     /// no card or it lists none (an old or tiny card says nothing, which is not "unheard").
     pub fn hears(&self, name: &str) -> Option<bool> {
-        crate::models::heard_in_training(self.card.as_ref()?.train_sounds(), name)
+        crate::models::heard_in_training(self.train_sounds()?, name)
+    }
+
+    /// The training sounds of its model card, or of a Direction Follower's card.
+    fn train_sounds(&self) -> Option<&[String]> {
+        match (&self.network, &self.card) {
+            (Network::DirectionFollower(_, rule), _) => Some(&rule.train_sounds),
+            (_, Some(card)) => Some(card.train_sounds()),
+            (_, None) => None,
+        }
     }
 
     /// One raw step on caller-given inputs (the contract's flat tensors): `[logits…(4),

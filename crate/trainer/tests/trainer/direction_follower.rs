@@ -82,7 +82,10 @@ fn a_briefly_trained_direction_follower_runs_through_eval_whatever_the_paralleli
     let worst = got.iter().zip(&want).map(|(a, b)| (a - b).abs() / b.abs().max(1.0)).fold(0.0f32, f32::max);
     assert!(worst <= 1e-4, "tract vs burn: {worst}; {got:?} vs {want:?}");
     let inside = runner.metadata(sasavan_policy::contract::DOA_CARD_METADATA_KEY).expect("the card is embedded");
-    assert_eq!(serde_json::from_str::<df::DfCard>(inside).expect("a DF card"), model.card);
+    let mut inside: serde_json::Value = serde_json::from_str(inside).expect("JSON");
+    let sounds = inside.as_object_mut().and_then(|o| o.remove("train_sounds")).expect("the training sounds");
+    assert!(sounds.as_array().is_some_and(|s| !s.is_empty()), "for the page's heard / unheard marks");
+    assert_eq!(serde_json::from_value::<df::DfCard>(inside).expect("a DF card"), model.card);
     assert!(sasavan_policy::PolicyRunner::from_bytes(&bytes, "direction_follower.onnx").is_err(), "not a policy");
 
     // A damaged checkpoint and a missing card are errors that name the file.
