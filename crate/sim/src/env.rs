@@ -299,7 +299,7 @@ pub struct AudioGoalEnv {
     /// Rendered spectrograms by source and pose slot (`node · 4 + heading`). Keyed per slot:
     /// a per-source table of every node's slots was mostly empty (episodes last a few steps
     /// early in training) and cost a zeroed allocation per episode.
-    spectrograms: BTreeMap<(SourceKey, u32), HeardPose>,
+    spectrograms: BTreeMap<PoseKey, HeardPose>,
     /// What the headings at the last rendered node share (paths, late tail): kept while the
     /// agent turns on that node, so each heading costs only its own early part.
     last_point: Option<(SourceKey, NodeId, ListeningPoint)>,
@@ -307,7 +307,7 @@ pub struct AudioGoalEnv {
     cache_stats: AudioCacheStats,
     /// The waveform of the last pose heard without its spectrogram ([`Sensing::MapOnly`]), so
     /// that asking for that pose's spectrogram next costs only the STFT.
-    unheard_waveform: Option<((SourceKey, u32), [Vec<f32>; 2])>,
+    unheard_waveform: Option<(PoseKey, [Vec<f32>; 2])>,
 }
 
 /// How much of the observation a step computes. AV-WaN's planner takes up to 10 primitive steps
@@ -351,6 +351,8 @@ struct HeardPose {
 
 /// One sound source of one episode setup: scene, sound, variant, position bits.
 type SourceKey = (u32, u32, u32, [u32; 3]);
+/// A source heard at one pose slot (`node · 4 + heading`).
+type PoseKey = (SourceKey, u32);
 
 impl AudioGoalEnv {
     /// Builds the env; every episode is validated against its scene. `file` names the episode

@@ -58,7 +58,7 @@ enum Driver {
 
 /// What a run steps: primitive actions on the env itself, or waypoints on a [`WaypointEnv`].
 enum Stepper {
-    Primitive(AudioGoalEnv),
+    Primitive(Box<AudioGoalEnv>),
     Waypoints(Box<WaypointRun>),
 }
 
@@ -284,7 +284,7 @@ impl Run {
             }
             None => {
                 let (observation, info) = env.reset_to(0);
-                (Stepper::Primitive(env), observation, info)
+                (Stepper::Primitive(Box::new(env)), observation, info)
             }
         };
         let reset_ms = timing::now_ms() - t;
