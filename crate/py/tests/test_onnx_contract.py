@@ -22,8 +22,18 @@ def shipped_models():
     return found
 
 
+def shipped_policies():
+    """The shipped files with a policy model card (the Direction Follower's DoA files carry the
+    DF card instead, under its own key)."""
+    index = json.loads((MODELS / "index.json").read_text())
+    found = sorted(MODELS / m["onnx"] for m in index["models"] if m["method"] != "direction_follower")
+    if not found:
+        pytest.skip("no shipped policies")
+    return found
+
+
 def test_cards_are_written_byte_for_byte_as_serde_json_writes_them():
-    for onnx in shipped_models():
+    for onnx in shipped_policies():
         embedded = oc.metadata(onnx.read_bytes())[oc.MODEL_CARD_METADATA_KEY]
         assert oc.model_card_json(json.loads(embedded)) == embedded, onnx
         beside = onnx.with_name(onnx.name.replace(".onnx", ".model_card.json")).read_text()
