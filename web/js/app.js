@@ -34,6 +34,7 @@ const state = {
   timer: null,
   worlds: new Map(),     // scene id -> World (batch evaluation)
   datasets: new Map(),   // path -> Uint8Array
+  episodeFiles: new Map(), // episode dataset path -> Promise<wasm.EpisodeFile> (parsed once)
   placing: null,         // null | 'start' | {startNode}
   timings: { policy: [], env: [], firstFrameMs: null, wasmInitMs: null, modelLoadMs: [], marks: [] },
   batchStop: false,
@@ -59,6 +60,21 @@ function guarded(fn) {
 
 // ---------------------------------------------------------------- fetching
 /** The bytes of `path`, fetched once (the promise is cached, so parallel callers share it). */
+/** The episode dataset at `path`, fetched and parsed once (wasm.EpisodeFile): its scene list
+ * and every scene's episodes come from the one parse. */
+function episodeFile(path) {
+  if (!state.episodeFiles.has(path)) {
+    const p = fetchBytes(path).then((bytes) => {
+      const parsed = new wasm.EpisodeFile(bytes, path);
+      state.datasets.delete(path); // the parsed file keeps what it needs
+      return parsed;
+    });
+    p.catch(() => state.episodeFiles.delete(path));
+    state.episodeFiles.set(path, p);
+  }
+  return state.episodeFiles.get(path);
+}
+
 function fetchBytes(path) {
   if (!state.datasets.has(path)) {
     const p = fetch(path).then(async (res) => {
@@ -303,8 +319,7 @@ $('model-file').onchange = guarded(async (e) => {
 /** Lists the scenes of the family and split picked; loads `scene` when it is one, else the first. */
 async function loadDataset(scene) {
   const family = $('family').value, split = $('split').value;
-  const bytes = await fetchBytes(datasetPath(family, split));
-  const scenes = JSON.parse(wasm.dataset_scenes_json(bytes, datasetPath(family, split)));
+  const scenes = JSON.parse((await episodeFile(datasetPath(family, split))).scenes_json());
   mark('episode dataset');
   const sel = $('scene');
   sel.innerHTML = '';
@@ -320,7 +335,7 @@ async function loadScene() {
   const family = $('family').value, split = $('split').value, scene = $('scene').value;
   const path = scenePath(family, split, scene);
   const world = new wasm.World(await fetchBytes(path), path, state.bank);
-  world.load_episodes(await fetchBytes(datasetPath(family, split)), datasetPath(family, split));
+  world.load_episode_file(await episodeFile(datasetPath(family, split)));
   mark('scene and its episodes');
   await setWorld(world);
 }
@@ -1002,7 +1017,7 @@ async function worldFor(family, split, sceneId) {
   if (!state.worlds.has(key)) {
     const path = scenePath(family, split, sceneId);
     const w = new wasm.World(await fetchBytes(path), path, state.bank);
-    w.load_episodes(await fetchBytes(datasetPath(family, split)), datasetPath(family, split));
+    w.load_episode_file(await episodeFile(datasetPath(family, split)));
     state.worlds.set(key, w);
   }
   return state.worlds.get(key);
@@ -1019,8 +1034,7 @@ $('batch-run').onclick = guarded(async () => {
   // The first n episodes of each split file, grouped per scene.
   const jobs = [];
   for (const split of splits) {
-    const bytes = await fetchBytes(datasetPath(family, split));
-    const scenes = JSON.parse(wasm.dataset_scenes_json(bytes, datasetPath(family, split)));
+    const scenes = JSON.parse((await episodeFile(datasetPath(family, split))).scenes_json());
     let left = n;
     for (const s of scenes) {
       if (left <= 0) break;

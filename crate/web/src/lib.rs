@@ -80,24 +80,71 @@ pub fn cross_sound_divergence(flat_xz: &[f32], lengths: &[u32]) -> f64 {
     consistency::mean_pairwise_divergence(&paths)
 }
 
-/// The scenes an episode dataset file refers to, as JSON `[{scene_id, episodes}]` in first-use
-/// order; errors name the file and field.
+/// An episode dataset file (Habitat JSON, gzip or not), inflated and parsed once: the page lists
+/// its scenes and loads each scene's episodes from it ([`World::load_episode_file`]) without
+/// parsing the file again.
+#[wasm_bindgen]
+pub struct EpisodeFile {
+    pub(crate) dataset: sasavan_sim::episode::EpisodeDataset,
+    pub(crate) file: String,
+}
+
+#[wasm_bindgen]
+impl EpisodeFile {
+    /// Parses `bytes`; errors name `file` and the field.
+    #[wasm_bindgen(constructor)]
+    pub fn new(bytes: &[u8], file: &str) -> Result<EpisodeFile, JsError> {
+        let dataset = sasavan_sim::episode::EpisodeDataset::from_bytes(bytes, file).map_err(js_error)?;
+        Ok(EpisodeFile { dataset, file: file.to_string() })
+    }
+
+    /// The scenes the file refers to, as JSON `[{scene_id, episodes}]` in first-use order.
+    pub fn scenes_json(&self) -> String {
+        let mut order: Vec<(String, u32)> = Vec::new();
+        for e in &self.dataset.episodes {
+            match order.iter_mut().find(|(s, _)| *s == e.scene_id) {
+                Some((_, n)) => *n += 1,
+                None => order.push((e.scene_id.clone(), 1)),
+            }
+        }
+        let list: Vec<_> = order.iter().map(|(s, n)| serde_json::json!({"scene_id": s, "episodes": n})).collect();
+        serde_json::Value::Array(list).to_string()
+    }
+}
+
+/// [`EpisodeFile::scenes_json`] of the file `bytes`, parsed for this call only.
 #[wasm_bindgen]
 pub fn dataset_scenes_json(bytes: &[u8], file: &str) -> Result<String, JsError> {
-    let dataset = sasavan_sim::episode::EpisodeDataset::from_bytes(bytes, file).map_err(js_error)?;
-    let mut order: Vec<(String, u32)> = Vec::new();
-    for e in &dataset.episodes {
-        match order.iter_mut().find(|(s, _)| *s == e.scene_id) {
-            Some((_, n)) => *n += 1,
-            None => order.push((e.scene_id.clone(), 1)),
-        }
-    }
-    let list: Vec<_> = order.iter().map(|(s, n)| serde_json::json!({"scene_id": s, "episodes": n})).collect();
-    Ok(serde_json::Value::Array(list).to_string())
+    Ok(EpisodeFile::new(bytes, file)?.scenes_json())
 }
 
 pub(crate) fn js_error(e: impl std::fmt::Display) -> JsError {
     JsError::new(&e.to_string())
+}
+
+#[cfg(test)]
+mod episode_file_tests {
+    use super::EpisodeFile;
+    use crate::test_world::with_placed_episode;
+    use sasavan_sim::episode::{generate_episodes, EpisodeDataset};
+
+    /// The page parses a dataset once: its scene list, and a scene's episodes loaded from the
+    /// parsed file, are what the bytes give.
+    #[test]
+    fn a_parsed_episode_file_gives_the_scenes_and_episodes_the_bytes_give() {
+        let (mut from_file, _) = with_placed_episode();
+        let (mut from_bytes, _) = with_placed_episode();
+        let episodes = generate_episodes(&from_file.scene, 5, 3, 0);
+        let bytes = serde_json::to_vec(&EpisodeDataset { episodes }).expect("JSON");
+        let file = EpisodeFile::new(&bytes, "gen.json").unwrap_or_else(|_| panic!("parses"));
+        assert_eq!(file.scenes_json(), super::dataset_scenes_json(&bytes, "gen.json").unwrap_or_default());
+        let scenes: serde_json::Value = serde_json::from_str(&file.scenes_json()).expect("JSON");
+        assert_eq!(scenes[0]["episodes"], 5);
+        let added = from_file.load_episode_file(&file).unwrap_or_else(|_| panic!("loads"));
+        assert_eq!(added, 5);
+        assert_eq!(from_bytes.load_episodes(&bytes, "gen.json").unwrap_or_else(|_| panic!("loads")), added);
+        assert_eq!(from_file.episodes_json(), from_bytes.episodes_json());
+    }
 }
 
 /// A generated apartment with one episode placed across it, for the native unit tests.

@@ -116,6 +116,17 @@ impl World {
     /// scene, validating each; returns how many were added. Errors name the file and the field.
     pub fn load_episodes(&mut self, bytes: &[u8], file: &str) -> Result<u32, JsError> {
         let dataset = EpisodeDataset::from_bytes(bytes, file).map_err(js_error)?;
+        self.add_episodes(&dataset, file)
+    }
+
+    /// [`World::load_episodes`] from a file the page has already parsed ([`crate::EpisodeFile`]).
+    pub fn load_episode_file(&mut self, episodes: &crate::EpisodeFile) -> Result<u32, JsError> {
+        self.add_episodes(&episodes.dataset, &episodes.file)
+    }
+}
+
+impl World {
+    fn add_episodes(&mut self, dataset: &EpisodeDataset, file: &str) -> Result<u32, JsError> {
         let mut added = 0;
         for (i, e) in dataset.episodes.iter().enumerate() {
             if e.scene_id != self.scene.name() {
@@ -136,7 +147,10 @@ impl World {
         }
         Ok(added)
     }
+}
 
+#[wasm_bindgen]
+impl World {
     /// The episodes as JSON: `[{index, id, source, start, start_deg, goal, geodesic_m,
     /// num_action, sound, source_height_m}]`, positions as `[x, z]`.
     pub fn episodes_json(&self) -> String {
