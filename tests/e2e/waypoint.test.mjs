@@ -9,7 +9,7 @@
 // step of the timeline), and exports its decisions with its steps. Then the Direction Follower's
 // file (`crate/web/tests/fixtures/tiny_df.onnx`: `df train` on configs/smoke.toml for one epoch,
 // then `df export`) loads and runs the same way.
-import { e2eSetup, launch } from './browser.mjs';
+import { e2eSetup, launch, openViewer } from './browser.mjs';
 import fs from 'node:fs';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
@@ -25,9 +25,8 @@ const b = await launch();
 const { page } = b;
 const t0 = Date.now();
 try {
-  await page.goto(new URL('?models=fixtures/index.json', base).href);
-  await page.waitForFunction(() => document.body.dataset.ready === '1' || !document.getElementById('error').hidden, null, { timeout: 60000 });
-  check(!(await errorShown(page)), 'page loads without an error', await errorShown(page) || '');
+  const loadError = await openViewer(page, new URL('?models=fixtures/index.json', base).href);
+  check(!loadError, 'page loads without an error', loadError);
 
   await page.setInputFiles('#model-file', { name: KEY, mimeType: 'application/octet-stream', buffer: fs.readFileSync(file) });
   await page.waitForFunction((key) => window.sasavan.agents.some((a) => a.key === key) || !document.getElementById('error').hidden, KEY, { timeout: 60000 });

@@ -113,15 +113,7 @@ impl PolicyDims {
                 name: INPUT_DEPTH,
                 axes: vec![Batch, Fixed(self.depth_height), Fixed(self.depth_width), Fixed(DEPTH_CHANNELS)],
             },
-            TensorSpec {
-                name: INPUT_SPECTROGRAM,
-                axes: vec![
-                    Batch,
-                    Fixed(self.spectrogram_freq_bins),
-                    Fixed(self.spectrogram_frames),
-                    Fixed(SPECTROGRAM_CHANNELS),
-                ],
-            },
+            spectrogram_spec(self.spectrogram_freq_bins, self.spectrogram_frames),
             TensorSpec { name: INPUT_GRU_STATE, axes: vec![Fixed(1), Batch, Fixed(self.hidden_size)] },
         ]
     }
@@ -310,15 +302,7 @@ impl WaypointPolicyDims {
         use Axis::{Batch, Fixed};
         let (g, a) = (self.geometric_map_side, self.acoustic_map_side);
         [
-            TensorSpec {
-                name: INPUT_SPECTROGRAM,
-                axes: vec![
-                    Batch,
-                    Fixed(self.spectrogram_freq_bins),
-                    Fixed(self.spectrogram_frames),
-                    Fixed(SPECTROGRAM_CHANNELS),
-                ],
-            },
+            spectrogram_spec(self.spectrogram_freq_bins, self.spectrogram_frames),
             TensorSpec {
                 name: INPUT_GEOMETRIC_MAP,
                 axes: vec![Batch, Fixed(g), Fixed(g), Fixed(GEOMETRIC_MAP_CHANNELS)],
@@ -388,16 +372,7 @@ pub const DOA_CARD_METADATA_KEY: &str = "sasavan.direction_follower";
 
 impl DoaDims {
     pub fn inputs(&self) -> [TensorSpec; 1] {
-        use Axis::{Batch, Fixed};
-        [TensorSpec {
-            name: INPUT_SPECTROGRAM,
-            axes: vec![
-                Batch,
-                Fixed(self.spectrogram_freq_bins),
-                Fixed(self.spectrogram_frames),
-                Fixed(SPECTROGRAM_CHANNELS),
-            ],
-        }]
+        [spectrogram_spec(self.spectrogram_freq_bins, self.spectrogram_frames)]
     }
 
     pub fn outputs(&self) -> [TensorSpec; 1] {
@@ -415,6 +390,15 @@ impl DoaDims {
         };
         io.check(&dims.inputs(), &dims.outputs())?;
         Ok(dims)
+    }
+}
+
+/// The `spectrogram` input every contract shares: `[N, F, T, 2]`.
+fn spectrogram_spec(freq_bins: usize, frames: usize) -> TensorSpec {
+    use Axis::{Batch, Fixed};
+    TensorSpec {
+        name: INPUT_SPECTROGRAM,
+        axes: vec![Batch, Fixed(freq_bins), Fixed(frames), Fixed(SPECTROGRAM_CHANNELS)],
     }
 }
 

@@ -528,6 +528,12 @@ impl AudioGoalEnv {
         (self.observe(Sensing::Full), self.info(None))
     }
 
+    /// The geodesic distance from `node` to the current episode's goal, metres (∞ where
+    /// unreachable): what a step's `distance_to_goal_m` reports there.
+    pub fn distance_to_goal_m(&self, node: NodeId) -> f32 {
+        self.distance_m(node)
+    }
+
     fn distance_m(&self, node: NodeId) -> f32 {
         let hops = self.current_tables.as_ref().map_or(UNREACHABLE, |t| t.hops[node.index()]);
         if hops == UNREACHABLE {

@@ -18,7 +18,6 @@ use sasavan_sim::agents::{builtin_agent, Agent};
 use sasavan_sim::env::{AudioGoalEnv, EnvConfig, Observation, SensorNoise, StepInfo};
 use sasavan_sim::maps::MapConfig;
 use sasavan_sim::metrics::EpisodeMetrics;
-use sasavan_sim::nav::UNREACHABLE;
 use sasavan_sim::report::{EvalEpisode, EvalReport, EvalStep, EvalWaypoint};
 use sasavan_sim::rng::Pcg32;
 use sasavan_sim::scene_gen::Family;
@@ -82,8 +81,6 @@ struct WaypointRun {
     decisions: Vec<EvalWaypoint>,
     /// Each decision's waypoint on the floor (x, z) and the step it was taken at.
     marks: Vec<([f32; 2], u32)>,
-    /// Hops from every node to the goal, for the distance shown between decisions.
-    goal_hops: Vec<u32>,
     /// The maps at each decision, from the step it was taken at, for the timeline.
     map_history: Option<Vec<(u32, Quantised, Quantised)>>,
 }
@@ -269,7 +266,6 @@ impl Run {
             Some((maps, planner_seed)) => {
                 let mut waypoint_env = WaypointEnv::from_env(env, maps).map_err(js_error)?;
                 let (observation, info) = waypoint_env.reset_to_seeded(0, planner_seed);
-                let goal_hops = world.scene.nav.hops_from(info.primitive.goal);
                 let primitive = observation.primitive.clone();
                 let run = WaypointRun {
                     env: waypoint_env,
@@ -277,7 +273,6 @@ impl Run {
                     playout: None,
                     decisions: Vec::new(),
                     marks: Vec::new(),
-                    goal_hops,
                     map_history: None,
                 };
                 (Stepper::Waypoints(Box::new(run)), primitive, info.primitive)
@@ -641,12 +636,11 @@ impl Run {
             self.info = end.info.primitive;
             w.observation = end.observation;
         } else {
-            let hops = w.goal_hops.get(arrival.pose.node.index()).copied().unwrap_or(UNREACHABLE);
             self.info.pose = arrival.pose;
             self.info.location_target = arrival.location_target;
             self.info.step += 1;
             self.info.collision = collided;
-            self.info.distance_to_goal_m = if hops == UNREACHABLE { f32::INFINITY } else { hops as f32 * nav.grid_m() };
+            self.info.distance_to_goal_m = w.env.inner().distance_to_goal_m(arrival.pose.node);
         }
         self.env_ms = timing::now_ms() - t;
         self.env_ms_total += self.env_ms;
