@@ -15,7 +15,7 @@
 use crate::config::{Backbone, ConfigError, EncoderStyle, ModelConfig, TrainConfig};
 use crate::geometry::{audio_convs, geometric_map_convs, ConvGeometry, ACOUSTIC_MAP_CONVS};
 use crate::layers::{new_linear, tensor4, to_vec, LinearInit};
-use crate::model::{split_steps, ConvEncoder, FusedGru, Patches, PolicyForward, ShapeError};
+use crate::model::{ConvEncoder, FusedGru, Patches, PolicyForward, ShapeError};
 use crate::sa2::{AudioClassifier, LocationPredictor};
 use burn::module::Module;
 use burn::nn::Linear;
@@ -325,7 +325,12 @@ impl AvWanNet {
         self.gru.input.forward(Tensor::cat(vec![audio, gm, am], 1))
     }
 
-    fn heads(&self, features: Tensor<2>, audio_embedding: Tensor<2>, action_map: Tensor<2>) -> PolicyForward {
+    pub(crate) fn heads(
+        &self,
+        features: Tensor<2>,
+        audio_embedding: Tensor<2>,
+        action_map: Tensor<2>,
+    ) -> PolicyForward {
         PolicyForward {
             logits: masked_logits(self.actor.forward(features.clone()), action_map),
             value: self.critic.forward(features.clone()),
@@ -374,6 +379,16 @@ impl AvWanNet {
         self.heads(h, audio, action_map)
     }
 
+    /// The encoders and the GRU input projection of a segment's patches: (audio embedding,
+    /// `x_proj`).
+    pub(crate) fn encode(&self, patches: WaypointPatches) -> (Tensor<2>, Tensor<2>) {
+        let audio = self.audio_encoder.forward_patches(patches.spectrogram);
+        let gm = self.geometric_map_encoder.forward_patches(patches.geometric_map);
+        let am = self.acoustic_map_encoder.forward_patches(patches.acoustic_map);
+        let x_proj = self.gru_input(audio.clone(), gm, am);
+        (audio, x_proj)
+    }
+
     /// A whole rollout segment, step-major (`index = t · N + n`), as
     /// [`crate::model::AvNavNet::evaluate_sequence`].
     pub fn evaluate_sequence(
@@ -384,17 +399,9 @@ impl AvWanNet {
         steps: usize,
         envs: usize,
     ) -> PolicyForward {
-        let audio = self.audio_encoder.forward_patches(patches.spectrogram);
-        let gm = self.geometric_map_encoder.forward_patches(patches.geometric_map);
-        let am = self.acoustic_map_encoder.forward_patches(patches.acoustic_map);
-        let x_proj = self.gru_input(audio.clone(), gm, am);
-        let mut h = h0;
-        let mut outputs = Vec::with_capacity(steps);
-        for (x_t, m_t) in split_steps(x_proj, steps, envs).into_iter().zip(split_steps(masks, steps, envs)) {
-            h = self.gru.step(x_t, h * m_t);
-            outputs.push(h.clone());
-        }
-        self.heads(Tensor::cat(outputs, 0), audio, patches.action_map)
+        let action_map = patches.action_map.clone();
+        let (audio, x_proj) = self.encode(patches);
+        self.heads(self.gru.sequence(x_proj, h0, masks, steps, envs), audio, action_map)
     }
 
     /// Forward FLOPs of one decision (multiply-adds × 2), for the benchmark's GFLOP/s.

@@ -33,6 +33,7 @@ pub mod df;
 pub mod error;
 pub mod eval;
 pub mod geometry;
+pub mod gru;
 pub mod init;
 pub mod layers;
 pub mod logging;

@@ -346,6 +346,20 @@ impl FusedGru {
         // (1 − z) ⊙ n + z ⊙ h
         n.clone() + z * (h - n)
     }
+
+    /// The states `[T·N, H]` of a step-major segment: `x_proj` `[T·N, 3H]`, `h0` `[N, H]`,
+    /// `masks` `[T·N, 1]` (each step's state is multiplied by its mask first), as burn tensor
+    /// ops (differentiable). The PPO update runs the same recurrence written out
+    /// ([`crate::gru`]).
+    pub fn sequence(&self, x_proj: Tensor<2>, h0: Tensor<2>, masks: Tensor<2>, steps: usize, envs: usize) -> Tensor<2> {
+        let mut h = h0;
+        let mut outputs = Vec::with_capacity(steps);
+        for (x_t, m_t) in split_steps(x_proj, steps, envs).into_iter().zip(split_steps(masks, steps, envs)) {
+            h = self.step(x_t, h * m_t);
+            outputs.push(h.clone());
+        }
+        Tensor::cat(outputs, 0)
+    }
 }
 
 /// The first-convolution patches of a batch of observations, for both encoders.
@@ -464,7 +478,7 @@ impl AvNavNet {
 
     /// Encoders and the GRU input projection for a batch of observations' patches. Returns
     /// (audio embedding, `x_proj`).
-    fn encode(&self, patches: ObservationPatches) -> (Tensor<2>, Tensor<2>) {
+    pub(crate) fn encode(&self, patches: ObservationPatches) -> (Tensor<2>, Tensor<2>) {
         let audio = self.audio_encoder.forward_patches(patches.spectrogram);
         let visual = self.depth_encoder.forward_patches(patches.depth);
         let x_proj = self.gru_input(audio.clone(), visual);
@@ -477,7 +491,7 @@ impl AvNavNet {
         self.gru.input.forward(Tensor::cat(vec![audio, visual], 1))
     }
 
-    fn heads(&self, features: Tensor<2>, audio_embedding: Tensor<2>) -> PolicyForward {
+    pub(crate) fn heads(&self, features: Tensor<2>, audio_embedding: Tensor<2>) -> PolicyForward {
         PolicyForward {
             logits: self.actor.forward(features.clone()),
             value: self.critic.forward(features.clone()),
@@ -511,13 +525,7 @@ impl AvNavNet {
         envs: usize,
     ) -> PolicyForward {
         let (audio, x_proj) = self.encode(patches);
-        let mut h = h0;
-        let mut outputs = Vec::with_capacity(steps);
-        for (x_t, m_t) in split_steps(x_proj, steps, envs).into_iter().zip(split_steps(masks, steps, envs)) {
-            h = self.gru.step(x_t, h * m_t);
-            outputs.push(h.clone());
-        }
-        self.heads(Tensor::cat(outputs, 0), audio)
+        self.heads(self.gru.sequence(x_proj, h0, masks, steps, envs), audio)
     }
 
     /// Forward FLOPs of one sample (multiply-adds × 2), for the benchmark's GFLOP/s.

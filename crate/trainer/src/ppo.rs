@@ -7,8 +7,8 @@
 
 use crate::av_wan::{AvWanNet, WaypointPatches, WaypointShapes};
 use crate::config::TrainConfig;
-use crate::layers::{tensor2, tensor4};
-use crate::model::{AvNavNet, InputShapes, ObservationPatches, PolicyForward};
+use crate::layers::{tensor2, tensor4, to_vec};
+use crate::model::{AvNavNet, FusedGru, InputShapes, ObservationPatches, PolicyForward};
 use crate::optim::Adam;
 use crate::sa2::{self, AudioClassifier, LocationPredictor};
 use burn::module::Module;
@@ -246,17 +246,28 @@ pub trait PpoPolicy: Module + Sync {
     type Patches: Clone + Send + Sync;
     /// The patches of envs `pick` of `storage`, step-major (`t · |pick| + k`).
     fn rollout_patches(&self, storage: &RolloutStorage, pick: &[usize], device: &Device) -> Self::Patches;
-    /// [`AvNavNet::evaluate_sequence`] and its AV-WaN counterpart.
-    fn forward_sequence(
-        &self,
-        patches: Self::Patches,
-        h0: Tensor<2>,
-        masks: Tensor<2>,
-        steps: usize,
-        envs: usize,
-    ) -> PolicyForward;
+    /// The encoders and the GRU's input projection of a segment: everything before the GRU.
+    fn encode_sequence(&self, patches: Self::Patches) -> EncodedSequence;
+    /// The GRU whose recurrent part the update runs written out ([`crate::gru`]).
+    fn gru(&self) -> &FusedGru;
+    /// The parameter path of [`PpoPolicy::gru`] (`gru`), for its gradients.
+    fn gru_path(&self) -> &'static str {
+        "gru"
+    }
+    /// Actor and critic on the GRU's states `features` `[T·N, H]`.
+    fn heads_of(&self, features: Tensor<2>, encoded: &EncodedSequence) -> PolicyForward;
     fn classifier(&self) -> Option<&AudioClassifier>;
     fn location_predictor(&self) -> Option<&LocationPredictor>;
+}
+
+/// What [`PpoPolicy::encode_sequence`] gives: `[T·N, …]`, step-major.
+pub struct EncodedSequence {
+    /// The audio encoder's output (the SA² classifier's input).
+    pub audio_embedding: Tensor<2>,
+    /// The GRU's input projection `[T·N, 3H]`, bias included.
+    pub x_proj: Tensor<2>,
+    /// AV-WaN's waypoint mask `[T·N, 81]`; `None` for AV-Nav.
+    pub action_map: Option<Tensor<2>>,
 }
 
 impl PpoPolicy for AvNavNet {
@@ -275,15 +286,15 @@ impl PpoPolicy for AvNavNet {
             ),
         )
     }
-    fn forward_sequence(
-        &self,
-        patches: ObservationPatches,
-        h0: Tensor<2>,
-        masks: Tensor<2>,
-        steps: usize,
-        envs: usize,
-    ) -> PolicyForward {
-        self.evaluate_sequence(patches, h0, masks, steps, envs)
+    fn encode_sequence(&self, patches: ObservationPatches) -> EncodedSequence {
+        let (audio_embedding, x_proj) = self.encode(patches);
+        EncodedSequence { audio_embedding, x_proj, action_map: None }
+    }
+    fn gru(&self) -> &FusedGru {
+        &self.gru
+    }
+    fn heads_of(&self, features: Tensor<2>, encoded: &EncodedSequence) -> PolicyForward {
+        self.heads(features, encoded.audio_embedding.clone())
     }
     fn classifier(&self) -> Option<&AudioClassifier> {
         self.classifier.as_ref()
@@ -316,15 +327,17 @@ impl PpoPolicy for AvWanNet {
             tensor2(g(&maps.action_maps, sh.action_map_len()), [b, sh.action_map_len()], device),
         )
     }
-    fn forward_sequence(
-        &self,
-        patches: WaypointPatches,
-        h0: Tensor<2>,
-        masks: Tensor<2>,
-        steps: usize,
-        envs: usize,
-    ) -> PolicyForward {
-        self.evaluate_sequence(patches, h0, masks, steps, envs)
+    fn encode_sequence(&self, patches: WaypointPatches) -> EncodedSequence {
+        let action_map = patches.action_map.clone();
+        let (audio_embedding, x_proj) = self.encode(patches);
+        EncodedSequence { audio_embedding, x_proj, action_map: Some(action_map) }
+    }
+    fn gru(&self) -> &FusedGru {
+        &self.gru
+    }
+    fn heads_of(&self, features: Tensor<2>, encoded: &EncodedSequence) -> PolicyForward {
+        let action_map = encoded.action_map.clone().expect("an AV-WaN segment has its action maps");
+        self.heads(features, encoded.audio_embedding.clone(), action_map)
     }
     fn classifier(&self) -> Option<&AudioClassifier> {
         self.classifier.as_ref()
@@ -340,8 +353,10 @@ struct MiniBatch<P> {
     /// The observations as the encoders' first-convolution patches (weight-independent, so one
     /// minibatch's serve every epoch).
     patches: P,
-    h0: Tensor<2>,
-    masks: Tensor<2>,
+    /// `[N, H]` and `[T·N]`, as plain values: the GRU's written-out forward ([`crate::gru`])
+    /// reads them.
+    h0: Vec<f32>,
+    masks: Vec<f32>,
     actions: Tensor<2, Int>,
     old_log_probs: Tensor<2>,
     old_values: Tensor<2>,
@@ -384,8 +399,8 @@ fn minibatch<M: PpoPolicy>(
     MiniBatch {
         envs: pick.len(),
         patches: model.rollout_patches(s, pick, device),
-        h0: tensor2(h0, [pick.len(), s.hidden_size], device),
-        masks: tensor2(g(&s.masks, 1), [b, 1], device),
+        h0,
+        masks: g(&s.masks, 1),
         actions: Tensor::from_data(TensorData::new(actions, [b, 1]), device),
         old_log_probs: tensor2(g(&s.log_probs, 1), [b, 1], device),
         old_values: tensor2(g(&s.values, 1), [b, 1], device),
@@ -468,7 +483,7 @@ pub fn ppo_update<M: PpoPolicy>(
                         copy = crate::optim::map_parameters(model.clone(), |_, _, values| Some(values));
                         &copy
                     };
-                    shard_pass(own, mb, &batch, config)
+                    shard_pass(own, mb, &batch, config, GruBackward::WrittenOut)
                 })
                 .collect();
             let wall = clock.elapsed().as_secs_f64();
@@ -543,15 +558,43 @@ struct ShardPass {
     forward_s: f64,
 }
 
-/// Forward, losses and backward of one shard. Every loss is the shard's mean weighted by its
-/// share of the minibatch's samples (the classifier's by its share of samples with a class), so
-/// the shards' losses — and gradients — add up to the whole minibatch's. One shard has weight 1.
-fn shard_pass<M: PpoPolicy>(model: &M, mb: &MiniBatch<M::Patches>, batch: &Batch, config: &TrainConfig) -> ShardPass {
-    let clock = std::time::Instant::now();
+/// How a shard's update differentiates through the GRU: the same gradients either way, up to
+/// float rounding (pinned by `both_gru_backward_routes_give_the_same_gradients`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum GruBackward {
+    /// The recurrence written out ([`crate::gru`]), in two backward passes: what training runs.
+    WrittenOut,
+    /// burn's autodiff through [`FusedGru::sequence`]'s step loop, in one pass: the reference.
+    #[cfg_attr(not(test), allow(dead_code))]
+    Autodiff,
+}
+
+/// The losses of one shard on the GRU's states `features`.
+struct ShardLosses {
+    /// Every loss that reaches the encoders through the GRU states (PPO's, the location
+    /// predictor's).
+    heads: Tensor<1>,
+    /// The SA² classifier's, which reaches the audio encoder directly.
+    encoder: Option<Tensor<1>>,
+    value_loss: f32,
+    action_loss: f32,
+    entropy: f32,
+    classifier_loss: f32,
+    location_loss: f32,
+}
+
+fn shard_losses<M: PpoPolicy>(
+    model: &M,
+    mb: &MiniBatch<M::Patches>,
+    batch: &Batch,
+    config: &TrainConfig,
+    features: Tensor<2>,
+    encoded: &EncodedSequence,
+) -> ShardLosses {
     let p = &config.ppo;
     let clip = batch.clip;
     let share = mb.envs as f32 / batch.envs as f32;
-    let fwd = model.forward_sequence(mb.patches.clone(), mb.h0.clone(), mb.masks.clone(), batch.steps, mb.envs);
+    let fwd = model.heads_of(features.clone(), encoded);
     let log_p = log_softmax(fwd.logits, 1);
     let action_log_p = log_p.clone().gather(1, mb.actions.clone());
     let entropy = (log_p.clone().exp() * log_p).sum_dim(1).mean().neg().mul_scalar(share);
@@ -569,36 +612,156 @@ fn shard_pass<M: PpoPolicy>(model: &M, mb: &MiniBatch<M::Patches>, batch: &Batch
         (mb.returns.clone() - value).square().mean().mul_scalar(0.5)
     }
     .mul_scalar(share);
-    let mut total = value_loss.clone().mul_scalar(p.value_loss_coef) + action_loss.clone()
+    let mut heads = value_loss.clone().mul_scalar(p.value_loss_coef) + action_loss.clone()
         - entropy.clone().mul_scalar(p.entropy_coef);
-    let (mut classifier_loss, mut location_loss) = (0.0, 0.0);
+    let (mut classifier_loss, mut location_loss, mut encoder) = (0.0, 0.0, None);
     if let (Some(classifier), true) = (model.classifier(), config.sa2.classifier) {
         if let Some((one_hot, valid)) = &mb.class_one_hot {
-            let logits = classifier.forward(sa2::gradient_reversal(fwd.audio_embedding.clone(), batch.grl));
+            let logits = classifier.forward(sa2::gradient_reversal(encoded.audio_embedding.clone(), batch.grl));
             let loss =
                 sa2::classifier_loss(logits, one_hot.clone(), *valid, config.sa2.compat.softmax_before_cross_entropy)
                     .mul_scalar(*valid as f32 / batch.valid_classes.max(1) as f32);
             classifier_loss = scalar(&loss);
-            total = total + loss.mul_scalar(config.sa2.classifier_loss_weight);
+            encoder = Some(loss.mul_scalar(config.sa2.classifier_loss_weight));
         }
     }
     if let (Some(predictor), true) = (model.location_predictor(), config.sa2.location_predictor) {
-        let loss =
-            sa2::location_loss(predictor.forward(fwd.features.clone()), mb.location_targets.clone()).mul_scalar(share);
+        let loss = sa2::location_loss(predictor.forward(features), mb.location_targets.clone()).mul_scalar(share);
         location_loss = scalar(&loss);
-        total = total + loss.mul_scalar(config.sa2.lambda_reg);
+        heads = heads + loss.mul_scalar(config.sa2.lambda_reg);
     }
-    let (value_loss, action_loss, entropy) = (scalar(&value_loss), scalar(&action_loss), scalar(&entropy));
-    let forward_s = clock.elapsed().as_secs_f64();
-    let grads = total.backward();
-    ShardPass {
-        gradients: crate::optim::named_gradients(model, &grads),
-        value_loss,
-        action_loss,
-        entropy,
+    ShardLosses {
+        heads,
+        encoder,
+        value_loss: scalar(&value_loss),
+        action_loss: scalar(&action_loss),
+        entropy: scalar(&entropy),
         classifier_loss,
         location_loss,
-        forward_s,
+    }
+}
+
+/// Forward, losses and backward of one shard. Every loss is the shard's mean weighted by its
+/// share of the minibatch's samples (the classifier's by its share of samples with a class), so
+/// the shards' losses — and gradients — add up to the whole minibatch's. One shard has weight 1.
+fn shard_pass<M: PpoPolicy>(
+    model: &M,
+    mb: &MiniBatch<M::Patches>,
+    batch: &Batch,
+    config: &TrainConfig,
+    route: GruBackward,
+) -> ShardPass {
+    let clock = std::time::Instant::now();
+    let (steps, envs) = (batch.steps, mb.envs);
+    let encoded = model.encode_sequence(mb.patches.clone());
+    let gru = model.gru();
+    let hidden = gru.hidden_size;
+    let device = encoded.x_proj.device();
+    if route == GruBackward::Autodiff {
+        let h0 = tensor2(mb.h0.clone(), [envs, hidden], &device);
+        let masks = tensor2(mb.masks.clone(), [steps * envs, 1], &device);
+        let features = gru.sequence(encoded.x_proj.clone(), h0, masks, steps, envs);
+        let losses = shard_losses(model, mb, batch, config, features, &encoded);
+        let forward_s = clock.elapsed().as_secs_f64();
+        let total = match losses.encoder.clone() {
+            Some(loss) => losses.heads.clone() + loss,
+            None => losses.heads.clone(),
+        };
+        let grads = total.backward();
+        return ShardPass::new(crate::optim::named_gradients(model, &grads), &losses, forward_s);
+    }
+    // Two backward passes around the recurrence, which runs written out (crate::gru): the
+    // heads' losses on the GRU's states as a leaf, then the encoders' on ∂L/∂x_proj.
+    let weight = to_vec(gru.hidden.weight.val());
+    let bias = gru.hidden.bias.as_ref().map_or_else(|| vec![0.0; 3 * hidden], |b| to_vec(b.val()));
+    let recurrent = crate::gru::Recurrent { weight: &weight, bias: &bias, hidden };
+    let (states, tape) =
+        crate::gru::forward(recurrent, &to_vec(encoded.x_proj.clone()), &mb.h0, &mb.masks, steps, envs);
+    let features = tensor2(states, [steps * envs, hidden], &device).require_grad();
+    let losses = shard_losses(model, mb, batch, config, features.clone(), &encoded);
+    let forward_s = clock.elapsed().as_secs_f64();
+    let head_grads = losses.heads.clone().backward();
+    let d_states = features.grad(&head_grads).map_or_else(|| vec![0.0; steps * envs * hidden], to_vec);
+    let recurrent_grads = crate::gru::backward(recurrent, &tape, &d_states);
+    let carried = (encoded.x_proj * tensor2(recurrent_grads.x_proj, [steps * envs, 3 * hidden], &device)).sum();
+    let encoder_total = match losses.encoder.clone() {
+        Some(loss) => carried + loss,
+        None => carried,
+    };
+    let encoder_grads = encoder_total.backward();
+    let path = model.gru_path();
+    let recurrent_named = vec![
+        crate::optim::NamedTensor {
+            path: format!("{path}.hidden.weight"),
+            shape: vec![hidden, 3 * hidden],
+            data: recurrent_grads.weight,
+        },
+        crate::optim::NamedTensor {
+            path: format!("{path}.hidden.bias"),
+            shape: vec![3 * hidden],
+            data: recurrent_grads.bias,
+        },
+    ];
+    let gradients = crate::optim::add_gradients(
+        crate::optim::add_gradients(
+            crate::optim::named_gradients(model, &encoder_grads),
+            crate::optim::named_gradients(model, &head_grads),
+        ),
+        recurrent_named,
+    );
+    ShardPass::new(gradients, &losses, forward_s)
+}
+
+impl ShardPass {
+    fn new(gradients: Vec<crate::optim::NamedTensor>, l: &ShardLosses, forward_s: f64) -> ShardPass {
+        ShardPass {
+            gradients,
+            value_loss: l.value_loss,
+            action_loss: l.action_loss,
+            entropy: l.entropy,
+            classifier_loss: l.classifier_loss,
+            location_loss: l.location_loss,
+            forward_s,
+        }
+    }
+}
+
+/// The gradients of one minibatch of every env of `storage` (returns computed), one shard,
+/// by `route`: what `both_gru_backward_routes_give_the_same_gradients` compares.
+#[cfg(test)]
+pub(crate) fn whole_rollout_gradients<M: PpoPolicy>(
+    model: &M,
+    storage: &RolloutStorage,
+    config: &TrainConfig,
+    route: GruBackward,
+    device: &Device,
+) -> Vec<crate::optim::NamedTensor> {
+    let advantages = storage.normalized_advantages();
+    let all: Vec<usize> = (0..storage.envs).collect();
+    let mb = minibatch(model, storage, &advantages, &all, config.model.num_classes, device);
+    let batch = Batch {
+        envs: mb.envs,
+        valid_classes: mb.class_one_hot.as_ref().map_or(0, |(_, v)| *v),
+        steps: storage.steps,
+        clip: config.ppo.clip_param,
+        grl: 0.5,
+    };
+    shard_pass(model, &mb, &batch, config, route).gradients
+}
+
+/// Fails naming the first parameter whose gradients by the two routes differ by more than
+/// `1e-4` of that parameter's largest gradient.
+#[cfg(test)]
+pub(crate) fn assert_same_gradients(written_out: &[crate::optim::NamedTensor], autodiff: &[crate::optim::NamedTensor]) {
+    let by_path: std::collections::BTreeMap<&str, &crate::optim::NamedTensor> =
+        autodiff.iter().map(|g| (g.path.as_str(), g)).collect();
+    assert_eq!(written_out.len(), autodiff.len(), "the routes give gradients of different parameters");
+    for g in written_out {
+        let reference = by_path.get(g.path.as_str()).unwrap_or_else(|| panic!("{}: no autodiff gradient", g.path));
+        let scale = reference.data.iter().fold(0.0f32, |m, v| m.max(v.abs()));
+        let diff = g.data.iter().zip(&reference.data).fold(0.0f32, |m, (a, b)| m.max((a - b).abs()));
+        assert!(scale > 0.0, "{}: a zero gradient tests nothing", g.path);
+        assert!(diff <= 1e-4 * scale, "{}: gradients differ by {diff} (largest {scale})", g.path);
     }
 }
 

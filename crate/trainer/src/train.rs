@@ -819,6 +819,28 @@ mod tests {
         }
     }
 
+    /// The update's written-out GRU backward (crate::gru, two passes) gives burn autodiff's
+    /// gradients through the step loop, for every parameter of AV-Nav with both SA² heads, on a
+    /// real rollout (episode starts inside it).
+    #[test]
+    fn both_gru_backward_routes_give_the_same_gradients() {
+        let mut trainer = Trainer::new(small_config()).unwrap();
+        // A second rollout, so that it starts from the GRU states the first one left (h0 ≠ 0)
+        // and the weights have had an update.
+        trainer.train_one_update().unwrap();
+        trainer.collect_rollout().unwrap();
+        assert!(trainer.storage.h0.iter().any(|&h| h != 0.0), "the rollout starts from zero states");
+        assert!(trainer.storage.masks.contains(&0.0), "no episode start inside the rollout");
+        let device = trainer.device.clone();
+        let grads = |route| {
+            crate::ppo::whole_rollout_gradients(&trainer.model, &trainer.storage, &trainer.config, route, &device)
+        };
+        crate::ppo::assert_same_gradients(
+            &grads(crate::ppo::GruBackward::WrittenOut),
+            &grads(crate::ppo::GruBackward::Autodiff),
+        );
+    }
+
     #[test]
     fn a_nan_or_infinite_loss_is_named() {
         let ok = UpdateStats { value_loss: 1.0, grad_norm: 0.3, ..UpdateStats::default() };

@@ -377,3 +377,37 @@ impl Learner for WaypointTrainer {
         (s.mean(), s.episodes)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// AV-WaN's update, like AV-Nav's (`both_gru_backward_routes_give_the_same_gradients` in
+    /// `train.rs`): the written-out GRU backward gives autodiff's gradients for every parameter,
+    /// both SA² heads and the masked 81-way actor included.
+    #[test]
+    fn an_av_wan_update_gets_autodiffs_gradients_through_the_written_out_gru() {
+        let text = include_str!("../../../../configs/smoke_av_wan.toml");
+        let mut config = TrainConfig::from_toml_str(text, "configs/smoke_av_wan.toml").unwrap();
+        config.run.validation_interval = 0;
+        // Long enough for episodes to end inside the rollout (the smoke's episodes are 40
+        // primitive steps), so that the GRU's resets are differentiated through too.
+        config.ppo.num_steps = 16;
+        let mut trainer = WaypointTrainer::new(config).unwrap();
+        trainer.collect_rollout().unwrap();
+        assert!(trainer.storage.masks.contains(&0.0), "no episode start inside the rollout");
+        let grads = |route| {
+            crate::ppo::whole_rollout_gradients(
+                &trainer.model,
+                &trainer.storage,
+                &trainer.config,
+                route,
+                &trainer.device,
+            )
+        };
+        crate::ppo::assert_same_gradients(
+            &grads(crate::ppo::GruBackward::WrittenOut),
+            &grads(crate::ppo::GruBackward::Autodiff),
+        );
+    }
+}
