@@ -206,6 +206,7 @@ fn table_one(out: &mut String, e: &Evaluations, family: Family, dataset: &str) {
                 .collect();
             row(out, label, &cells);
         }
+        direction_follower_rows(out, e, family, bank, dataset);
         for method in MAIN_METHODS {
             let runs = runs_of(e, family, method);
             let cells: Vec<String> = Hearing::ALL.iter().flat_map(|h| cell_text(&cell(&runs, bank, *h))).collect();
@@ -259,6 +260,38 @@ fn table_one(out: &mut String, e: &Evaluations, family: Family, dataset: &str) {
     family_table(out, e, family);
     interval_table(out, e, family);
     per_seed_table(out, e, family);
+}
+
+/// Table I's DF rows of `family` in `bank`: each Direction Follower collected (one row each, its
+/// seed and STOP threshold named), or a row saying none was, then the paper's figures.
+fn direction_follower_rows(out: &mut String, e: &Evaluations, family: Family, bank: Bank, dataset: &str) {
+    let dfs: Vec<_> = e.direction_followers.iter().filter(|d| d.family == family).collect();
+    if dfs.is_empty() {
+        let cells: Vec<String> = Hearing::ALL.iter().flat_map(|_| ["—".to_string(), "—".into(), "—".into()]).collect();
+        row(out, "Direction Follower (not in this collection: `results collect --df <folder>` adds it)", &cells);
+    }
+    for df in dfs {
+        let cells: Vec<String> = Hearing::ALL
+            .iter()
+            .flat_map(|h| match df.results.iter().find(|c| c.bank == bank && c.hearing == *h) {
+                Some(c) => triple(&c.mean).map(f3),
+                None => ["not run".into(), "—".into(), "—".into()],
+            })
+            .collect();
+        row(
+            out,
+            &format!("Direction Follower (ours, `{}`, seed {}, STOP above {:.2})", df.run, df.seed, df.stop_threshold),
+            &cells,
+        );
+    }
+    let cells: Vec<String> = Hearing::ALL
+        .iter()
+        .flat_map(|h| {
+            crate::paper::paper_direction_follower(dataset, *h)
+                .map_or(["—".into(), "—".into(), "—".into()], |p| p.map(f3))
+        })
+        .collect();
+    row(out, &format!("*Direction Follower, paper ({dataset})*"), &cells);
 }
 
 /// Resamples of the seeds behind each interval estimate.
@@ -1701,7 +1734,44 @@ mod tests {
             pending: Vec::new(),
             shipped: Vec::new(),
             baselines: Vec::new(),
+            direction_followers: Vec::new(),
         }
+    }
+
+    /// Table I has a Direction Follower row per family: the collected DF's cells of that bank
+    /// (heard and unheard), a row saying none was collected where there is none, and the
+    /// paper's heard figures.
+    #[test]
+    fn table_one_has_the_direction_followers_row_and_says_when_none_was_collected() {
+        let mut e = evaluations(group(Method::AvNav, &[0.4]));
+        let mut out = String::new();
+        table_one(&mut out, &e, Family::Apartment, "Replica");
+        let none = "| Direction Follower (not in this collection: `results collect --df <folder>` adds it) | — | — | — | — | — | — |";
+        assert!(out.contains(none), "{out}");
+        assert!(out.contains("| *Direction Follower, paper (Replica)* | 0.720 | 0.547 | 0.411 | — | — | — |"), "{out}");
+        let metrics =
+            |sr: f32| EpisodeMetrics { success: sr, spl: sr / 2.0, sna: sr / 4.0, ..EpisodeMetrics::default() };
+        e.direction_followers.push(crate::DirectionFollowerResults {
+            run: "df_apartment_v2".into(),
+            family: Family::Apartment,
+            seed: 0,
+            stop_threshold: 0.7,
+            trained_sounds: "both".into(),
+            held_out_families: Vec::new(),
+            results: vec![
+                SplitResult { bank: Bank::Embedded, hearing: Hearing::Heard, episodes: 1000, mean: metrics(0.284) },
+                SplitResult { bank: Bank::Embedded, hearing: Hearing::Unheard, episodes: 1000, mean: metrics(0.208) },
+            ],
+        });
+        let mut out = String::new();
+        table_one(&mut out, &e, Family::Apartment, "Replica");
+        let label = "| Direction Follower (ours, `df_apartment_v2`, seed 0, STOP above 0.70) |";
+        assert!(out.contains(&format!("{label} 0.284 | 0.142 | 0.071 | 0.208 | 0.104 | 0.052 |")), "{out}");
+        // The recorded bank's table has the row too, its cells not run (none collected).
+        assert!(out.contains(&format!("{label} not run | — | — | not run | — | — |")), "{out}");
+        let mut house = String::new();
+        table_one(&mut house, &e, Family::House, "MP3D");
+        assert!(house.contains(none), "the apartment DF is not the house's: {house}");
     }
 
     /// Runs compared to convergence are described so: no budget, each run's cost where it ended.

@@ -344,6 +344,25 @@ pub struct BaselineResults {
     pub mean: EpisodeMetrics,
 }
 
+/// The Direction Follower (Table I's "DF" row): a direction-of-arrival network trained
+/// supervised on the spectrograms, its STOP threshold chosen on validation, and AV-WaN's planner
+/// walking to an intermediate goal K m away (`sasavan-train df`). Not PPO-trained, so it has no
+/// update or learning curve; it hears, so (unlike the built-in agents) each bank is its own cell.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DirectionFollowerResults {
+    /// The DF folder's name, e.g. `df_apartment_v2`.
+    pub run: String,
+    pub family: Family,
+    pub seed: u64,
+    /// The on-goal probability above which it calls STOP (chosen on validation).
+    pub stop_threshold: f32,
+    /// The banks its DoA network trained on (`data.sounds`).
+    pub trained_sounds: String,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub held_out_families: Vec<String>,
+    pub results: Vec<SplitResult>,
+}
+
 /// `docs/results/evaluations.json`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Evaluations {
@@ -355,6 +374,9 @@ pub struct Evaluations {
     pub pending: Vec<PendingRun>,
     pub shipped: Vec<ShippedModel>,
     pub baselines: Vec<BaselineResults>,
+    /// The Direction Followers given (`collect --df`); absent in files written before them.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub direction_followers: Vec<DirectionFollowerResults>,
 }
 
 /// One point of a learning curve.
@@ -712,6 +734,7 @@ mod tests {
             pending: Vec::new(),
             shipped: Vec::new(),
             baselines: Vec::new(),
+            direction_followers: Vec::new(),
         }
     }
 

@@ -26,3 +26,14 @@ pub fn paper(method: Method, dataset: &str, hearing: Hearing) -> Option<[f64; 3]
         _ => None,
     }
 }
+
+/// The Direction Follower's SR / SPL / SNA in the paper's Table I, from `soundspaces-spec.md` §7:
+/// heard only (its unheard Replica row has SR < SPL, probably swapped columns, so it is not
+/// quoted).
+pub fn paper_direction_follower(dataset: &str, hearing: Hearing) -> Option<[f64; 3]> {
+    match (dataset, hearing) {
+        ("Replica", Hearing::Heard) => Some([0.720, 0.547, 0.411]),
+        ("MP3D", Hearing::Heard) => Some([0.412, 0.232, 0.238]),
+        _ => None,
+    }
+}

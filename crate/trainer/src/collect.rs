@@ -32,10 +32,10 @@ use burn::tensor::Device;
 use sasavan_policy::ModelIndex;
 use sasavan_policy::{ModelCard, ModelCardError, ModelIndexError, PolicyError};
 use sasavan_results::{
-    compact_path, Bank, BaselineResults, CollectSettings, Consistency, CurvePoint, Evaluations, Hearing, Layout,
-    LearningCurves, Method, MethodConsistency, PathRun, PendingRun, RunCurve, RunResults, ShippedModel, SplitResult,
-    TaskGeometry, TaskRuns, TrainingPoint, Trajectories, CONSISTENCY_FILE, EVALUATIONS_FILE, FORMAT,
-    LEARNING_CURVES_FILE, TRAJECTORIES_FILE,
+    compact_path, Bank, BaselineResults, CollectSettings, Consistency, CurvePoint, DirectionFollowerResults,
+    Evaluations, Hearing, Layout, LearningCurves, Method, MethodConsistency, PathRun, PendingRun, RunCurve, RunResults,
+    ShippedModel, SplitResult, TaskGeometry, TaskRuns, TrainingPoint, Trajectories, CONSISTENCY_FILE, EVALUATIONS_FILE,
+    FORMAT, LEARNING_CURVES_FILE, TRAJECTORIES_FILE,
 };
 use sasavan_sim::agents::{run_episode, ShortestPathAgent, BUILTIN_AGENTS};
 use sasavan_sim::audio::bank::SoundSplit;
@@ -153,6 +153,8 @@ pub struct CollectOptions {
     pub parts: Vec<Part>,
     pub episodes: u32,
     pub runs: Vec<PathBuf>,
+    /// Direction Follower folders (`sasavan-train df train --out`): Table I's DF rows.
+    pub df_runs: Vec<PathBuf>,
     /// Checkpoints are selected among updates ≤ this; runs short of it are pending.
     pub budget_updates: Option<u64>,
     /// Compare the runs trained to convergence instead of at one budget: a run counts once it
@@ -841,7 +843,107 @@ fn evaluations(runs: &[Run], shipped: Vec<ShippedModel>, options: &CollectOption
         pending,
         shipped,
         baselines,
+        direction_followers: direction_followers(options)?,
     })
+}
+
+/// What determines a Direction Follower's test results: its card and DoA checkpoint (digests).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct DfKey {
+    card_fnv1a: String,
+    checkpoint_fnv1a: String,
+    episodes: u32,
+    seed: u64,
+    resound_seed: u64,
+}
+
+/// Every `--df` folder on its family's test cells (bank × heard / unheard, and the held-out
+/// families when its DoA network held them out), as `sasavan-train eval --df` runs it.
+fn direction_followers(options: &CollectOptions) -> Result<Vec<DirectionFollowerResults>> {
+    let log = options.log.as_ref();
+    let mut out = Vec::new();
+    for dir in &options.df_runs {
+        let name = dir.file_name().map_or_else(|| dir.display().to_string(), |n| n.to_string_lossy().into_owned());
+        let model = crate::df::load(dir)
+            .map_err(CollectError::from)
+            .map_err(CollectError::within(format!("--df {}", dir.display())))?;
+        let card_path = if dir.is_dir() { dir.join(crate::df::CARD_FILE) } else { dir.clone() };
+        let folder = card_path.parent().unwrap_or(Path::new("."));
+        let key = DfKey {
+            card_fnv1a: file_digest(&card_path)?.1,
+            checkpoint_fnv1a: file_digest(&folder.join(&model.card.doa_checkpoint))?.1,
+            episodes: options.episodes,
+            seed: options.seed,
+            resound_seed: RESOUND_SEED,
+        };
+        let family = family_named(&model.config.data.family, &card_path.display().to_string(), 0)?;
+        let mut memo: Memo<DfKey, Vec<SplitResult>> = Memo::open(&options.out_dir, &format!("df-{name}.json"), log);
+        let results = match memo.get(&key) {
+            Some(r) => {
+                log.line(&format!("{name}: from the cache"));
+                memo.save()?;
+                r
+            }
+            None => {
+                let cfg = &model.config;
+                let mut results = Vec::new();
+                let cells: Vec<(Bank, Hearing)> = Bank::ALL
+                    .iter()
+                    .map(|b| hearings_of(cfg, *b).map(|hs| hs.into_iter().map(|h| (*b, h)).collect::<Vec<_>>()))
+                    .collect::<Result<Vec<_>>>()?
+                    .concat();
+                let mut progress = Progress::new(
+                    options.log.clone(),
+                    "direction followers",
+                    cells.len() as u64 * u64::from(options.episodes),
+                );
+                for (bank, hearing) in cells {
+                    let started = Instant::now();
+                    let data = test_data(cfg, hearing, Some(bank), log).map_err(CollectError::within(format!(
+                        "{name}: {} bank, {}",
+                        bank.name(),
+                        hearing.test_dataset()
+                    )))?;
+                    let indices = first(options.episodes, &data);
+                    let report = crate::df::evaluate_model(
+                        &model,
+                        &data,
+                        &indices,
+                        &eval_options(options.seed, options.parallel, false),
+                    )
+                    .map_err(|reason| CollectError::Evaluation {
+                        what: format!("{name} on {} ({} bank)", hearing.test_dataset(), bank.name()),
+                        reason,
+                    })?;
+                    progress.advance(
+                        u64::from(options.episodes),
+                        &format!(
+                            "{name} {} {} bank: SR {:.3} SPL {:.3} SNA {:.3} ({})",
+                            hearing.test_dataset(),
+                            bank.name(),
+                            report.mean.success,
+                            report.mean.spl,
+                            report.mean.sna,
+                            duration(started.elapsed().as_secs_f64())
+                        ),
+                    );
+                    results.push(SplitResult { bank, hearing, episodes: report.episodes, mean: report.mean });
+                }
+                memo.put(key, results.clone())?;
+                results
+            }
+        };
+        out.push(DirectionFollowerResults {
+            run: name,
+            family,
+            seed: model.card.seed,
+            stop_threshold: model.card.stop_threshold,
+            trained_sounds: format!("{:?}", model.config.data.sounds).to_lowercase(),
+            held_out_families: model.config.data.held_out_families.clone(),
+            results,
+        });
+    }
+    Ok(out)
 }
 
 /// The built-in agents on every family's test splits (they need no run of that family: they act

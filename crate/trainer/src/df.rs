@@ -266,6 +266,23 @@ where
     Ok(EvalReport::from_records(name.to_string(), data.source.clone(), true, records))
 }
 
+/// The trained DF of `model` on episodes `indices` of `data`, its family's K, as
+/// [`evaluate_request`] runs it (what `results collect --df` reports).
+pub fn evaluate_model(
+    model: &DfModel,
+    data: &Dataset,
+    indices: &[u32],
+    options: &EvalOptions,
+) -> Result<EvalReport, String> {
+    let follower = DirectionFollower::new(DirectionFollowerConfig::for_family(
+        family_of(&model.config).map_err(|e| e.to_string())?,
+    ));
+    let mut predictor = model.predictor.clone();
+    predictor.lattice_m = follower.config.lattice_m;
+    let name = predictor.name.clone();
+    evaluate(|| predictor.clone(), &name, &model.config, follower, data, indices, options)
+}
+
 /// `sasavan-train eval --df <folder | card | oracle>`: the DF on the episodes `request` names,
 /// in the standard report. `config` (required for `oracle`) replaces the DoA checkpoint's for
 /// the data and env; `family` overrides the data's family, and K follows it.

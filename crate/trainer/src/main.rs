@@ -335,6 +335,10 @@ enum ResultsCommand {
         /// of Table I / II, the learning curves and the figures' policies.
         #[arg(long = "run")]
         runs: Vec<PathBuf>,
+        /// Direction Follower folders (`sasavan-train df train --out`; repeatable): Table I's DF
+        /// row of their family, on the same test cells as the runs.
+        #[arg(long = "df")]
+        df_runs: Vec<PathBuf>,
         /// Select each run's checkpoint among updates ≤ N, and evaluate only runs that reached N
         /// (so every row has the same training budget). With --run, this or --to-convergence.
         #[arg(long, conflicts_with = "to_convergence")]
@@ -513,6 +517,7 @@ fn main() -> Result<()> {
                     only,
                     episodes,
                     runs,
+                    df_runs,
                     budget_updates,
                     to_convergence,
                     curve_episodes,
@@ -545,6 +550,7 @@ fn main() -> Result<()> {
                 parts,
                 episodes,
                 runs,
+                df_runs,
                 budget_updates,
                 to_convergence,
                 curve_episodes,

@@ -59,6 +59,21 @@ fn a_briefly_trained_direction_follower_runs_through_eval_whatever_the_paralleli
     assert!(one.records.iter().all(|r| !r.steps.is_empty() && r.steps.len() as f32 == r.metrics.na));
     let three = df::evaluate_request(&folder, None, None, &request(3), &Quiet).expect("evaluates");
     assert_eq!(one.records, three.records, "episodes run side by side change nothing");
+    // What `results collect --df` runs on a test cell's data is what `eval --df` reports.
+    let loaded = df::load(&dir).expect("loads");
+    let cfg = &loaded.config;
+    let (data, _) = sasavan_trainer::data::load_eval_data(
+        &cfg.data,
+        "val_unheard",
+        &sasavan_trainer::data::EvalSounds { choice: sasavan_trainer::data::SoundChoice::Unheard, bank: None },
+        None,
+        None,
+        cfg.env.audio.acoustics.sample_rate_hz,
+        cfg.run.seed.wrapping_add(1),
+    )
+    .expect("the same data");
+    let collected = df::evaluate_model(&loaded, &data, &[0, 1, 2, 3], &request(2).options).expect("evaluates");
+    assert_eq!(collected.records, one.records, "collect's DF evaluation equals eval's");
     let diagnostic = df::evaluate_request_with(&folder, None, &|_| Ok(()), true, &request(2), &Quiet).expect("runs");
     assert!(diagnostic.policy.ends_with("+oracle-stop"), "{}", diagnostic.policy);
     let oracle =
