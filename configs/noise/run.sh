@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
 # The noise table (the paper's Table III analogue): evaluates each model on the test split's
 # heard and unheard sounds (every test sound), clean and with audio noise at 50 / 40 / 30 / 20 dB
-# SNR, each without and with depth noise. One report per cell in <out>/<model>/<cell>.json, then
+# SNR, each without and with depth noise. A model is a policy (.onnx or .ckpt) or a Direction
+# Follower folder (`sasavan-train df train --out`). One report per cell in <out>/<model>/<cell>.json, then
 # configs/noise/table.py renders the table.
 #
 #   configs/noise/run.sh --out runs/noise --limit 100 models/apartment/av_nav.onnx models/apartment/sa2_av_nav.onnx
+#   configs/noise/run.sh --out runs/noise --limit 100 runs/df_apartment_v2     # a Direction Follower folder
 #   python3 configs/noise/table.py runs/noise > docs/noise/README-table.md
 #
 # Options: --out DIR    reports (default runs/noise); a cell whose report exists is skipped,
@@ -26,8 +28,14 @@ done
 ((${#models[@]})) || { echo "run.sh: no models given (see --help)" >&2; exit 2; }
 [[ -x "$bin" ]] || cargo build --release -p sasavan-trainer
 for model in "${models[@]}"; do
-    [[ -f "$model" ]] || { echo "run.sh: model not found: $model" >&2; exit 2; }
-    name="$(basename "$(dirname "$model")")_$(basename "$model" .onnx)"
+    if [[ -f "$model/direction_follower.json" ]]; then
+        # A Direction Follower: its folder's name (e.g. df_apartment_v2).
+        name="$(basename "$model")"; what=(--df "$model")
+    elif [[ -f "$model" ]]; then
+        name="$(basename "$(dirname "$model")")_$(basename "$model" .onnx)"; what=(--model "$model")
+    else
+        echo "run.sh: model not found: $model" >&2; exit 2
+    fi
     mkdir -p "$out/$name"
     for snr in clean 50 40 30 20; do
         for depth in off on; do
@@ -35,7 +43,7 @@ for model in "${models[@]}"; do
                 cell="snr-${snr}_depth-${depth}_${sounds}"
                 report="$out/$name/$cell.json"
                 [[ -f "$report" ]] && continue
-                args=(eval --model "$model" --split test --sounds "$sounds" --limit "$limit" --out "$report.part")
+                args=(eval "${what[@]}" --split test --sounds "$sounds" --limit "$limit" --out "$report.part")
                 [[ $snr != clean ]] && args+=(--snr-db "$snr")
                 [[ $depth == on ]] && args+=(--depth-noise)
                 echo "$(date +%T) $name $cell"
