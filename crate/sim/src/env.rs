@@ -19,7 +19,7 @@ use crate::audio::spectrogram::PadMode;
 use crate::audio::spectrogram::SpectrogramShape;
 use crate::depth::{DepthConfig, DepthSensor};
 use crate::digest::Fnv1a;
-use crate::episode::{resolve_episode, Episode, EpisodeError, ResolvedEpisode};
+use crate::episode::{resolve_episode_cached, Episode, EpisodeError, ResolveCache, ResolvedEpisode};
 use crate::location_target::{location_target, LocationTargetMode};
 use crate::metrics::{EpisodeMetrics, EpisodeOutcome};
 use crate::nav::{NodeId, UNREACHABLE};
@@ -385,12 +385,20 @@ impl AudioGoalEnv {
         }
         let by_name: BTreeMap<&str, u32> = scenes.iter().enumerate().map(|(i, s)| (s.name(), i as u32)).collect();
         let mut resolved = Vec::with_capacity(episodes.len());
+        let mut cache = ResolveCache::default();
         for (i, e) in episodes.iter().enumerate() {
             let &si = by_name.get(e.scene_id.as_str()).ok_or_else(|| EnvError::UnknownScene {
                 episode_id: e.episode_id.clone(),
                 scene_id: e.scene_id.clone(),
             })?;
-            resolved.push(resolve_episode(&scenes[si as usize], si, e, file, &format!("episodes[{i}]"))?);
+            resolved.push(resolve_episode_cached(
+                &scenes[si as usize],
+                si,
+                e,
+                file,
+                &format!("episodes[{i}]"),
+                &mut cache,
+            )?);
         }
         let mut episode_sounds = Vec::with_capacity(episodes.len());
         for (i, e) in episodes.iter().enumerate() {

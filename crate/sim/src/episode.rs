@@ -14,6 +14,7 @@ use crate::rng::Pcg32;
 use crate::scene::Scene;
 use glam::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
 use std::io::{Read, Write};
 
 /// SoundSpaces' filters (sound-spaces issue #12).
@@ -286,7 +287,32 @@ pub fn resolve_episode(
     file: &str,
     field: &str,
 ) -> Result<ResolvedEpisode, EpisodeError> {
-    resolve(scene, scene_index, episode, file, field).map_err(|e| match e {
+    resolve_episode_cached(scene, scene_index, episode, file, field, &mut ResolveCache::default())
+}
+
+/// The graph searches that checking an episode needs, each done once per node: a dataset has
+/// far fewer starts and goals than episodes (the apartment training split: 20,000 episodes,
+/// 1,056 goals), and every env of a training run resolves the whole dataset. Keyed by the
+/// scene's index in the list the episodes are resolved against; a cache serves one such list.
+#[derive(Debug, Default)]
+pub struct ResolveCache {
+    /// `hops_from(node)`, by (scene index, node).
+    hops: HashMap<(u32, u32), Vec<u32>>,
+    /// `actions_to_goal(goal)`, by (scene index, goal).
+    actions: HashMap<(u32, u32), Vec<u32>>,
+}
+
+/// [`resolve_episode`] with the graph searches kept in `cache` for the next episodes of the same
+/// scenes: the same results, the same errors.
+pub fn resolve_episode_cached(
+    scene: &Scene,
+    scene_index: u32,
+    episode: &Episode,
+    file: &str,
+    field: &str,
+    cache: &mut ResolveCache,
+) -> Result<ResolvedEpisode, EpisodeError> {
+    resolve(scene, scene_index, episode, file, field, cache).map_err(|e| match e {
         EpisodeError::Invalid { file, field, reason } => {
             EpisodeError::Invalid { file, field, reason: format!("{reason} (episode_id \"{}\")", episode.episode_id) }
         }
@@ -300,6 +326,7 @@ fn resolve(
     episode: &Episode,
     file: &str,
     field: &str,
+    cache: &mut ResolveCache,
 ) -> Result<ResolvedEpisode, EpisodeError> {
     if episode.scene_id != scene.name() {
         return Err(invalid(
@@ -343,7 +370,12 @@ fn resolve(
             format!("{h} is not between the floor and the ceiling ({} m)", scene.ceiling_height_m()),
         ));
     }
-    let geodesic = scene.nav.geodesic_m(start_node, goal_node).unwrap_or(f32::INFINITY);
+    // `NavGraph::geodesic_m(start, goal)`, from the cached search.
+    let hops = cache.hops.entry((scene_index, start_node.0)).or_insert_with(|| scene.nav.hops_from(start_node));
+    let geodesic = match hops[goal_node.index()] {
+        UNREACHABLE => f32::INFINITY,
+        h => h as f32 * scene.nav.grid_m(),
+    };
     if (geodesic - episode.info.geodesic_distance).abs() > 1e-3 {
         return Err(invalid(
             file,
@@ -353,7 +385,8 @@ fn resolve(
     }
     let start = Pose { node: start_node, rotation };
     // SNA divides by it, so a wrong value skews the metric silently.
-    let fewest = min_actions(scene, start, goal_node);
+    let table = cache.actions.entry((scene_index, goal_node.0)).or_insert_with(|| scene.nav.actions_to_goal(goal_node));
+    let fewest = min_actions_in(table, start);
     if fewest != Some(episode.info.num_action) {
         return Err(invalid(
             file,
@@ -377,7 +410,11 @@ fn resolve(
 
 /// Fewest actions from `start` to reach and STOP on `goal` (SoundSpaces' `num_action`).
 pub fn min_actions(scene: &Scene, start: Pose, goal: NodeId) -> Option<u32> {
-    let table = scene.nav.actions_to_goal(goal);
+    min_actions_in(&scene.nav.actions_to_goal(goal), start)
+}
+
+/// [`min_actions`] read from the goal's `NavGraph::actions_to_goal` table.
+fn min_actions_in(table: &[u32], start: Pose) -> Option<u32> {
     let a = table[start.node.index() * 4 + start.rotation.index()];
     (a != UNREACHABLE).then_some(a + 1)
 }

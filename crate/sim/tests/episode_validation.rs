@@ -2,7 +2,9 @@
 //! reads agrees with the navigation graph, and every committed dataset passes them.
 
 use sasavan_sim::env::{AudioGoalEnv, EnvConfig};
-use sasavan_sim::episode::{generate_episodes, Episode, EpisodeDataset};
+use sasavan_sim::episode::{
+    generate_episodes, resolve_episode, resolve_episode_cached, Episode, EpisodeDataset, ResolveCache,
+};
 use sasavan_sim::scene_gen::{generate_scene, Family, Split};
 use sasavan_sim::Scene;
 use std::path::Path;
@@ -53,6 +55,31 @@ fn episode_values_that_feed_metrics_are_checked_against_the_graph() {
     named(&e, "episodes[1].start_rotation");
     let e = error_with(|ep| ep.info.geodesic_distance += 0.5);
     named(&e, "episodes[1].info.geodesic_distance");
+}
+
+/// Resolving a dataset through one `ResolveCache` (what every env does, so that a 20,000-episode
+/// split costs a graph search per start and goal rather than two per episode) gives exactly what
+/// resolving each episode alone gives, errors included: episodes share the searches, never each
+/// other's answers.
+#[test]
+fn a_cached_resolution_equals_resolving_each_episode_alone() {
+    let scene = scene();
+    let mut episodes = generate_episodes(&scene, 120, 3, 0);
+    // Tampered episodes among good ones with the same goal, after the cache has that goal.
+    let (goal, start) = (episodes[0].goals[0].position, episodes[1].start_position);
+    episodes[40].goals[0].position = goal;
+    episodes[41].goals[0].position = goal;
+    episodes[41].start_position = start;
+    episodes[41].info.num_action += 1;
+    let mut cache = ResolveCache::default();
+    let mut errors = 0;
+    for (i, e) in episodes.iter().enumerate() {
+        let field = format!("episodes[{i}]");
+        let alone = resolve_episode(&scene, 0, e, "f.json", &field);
+        assert_eq!(resolve_episode_cached(&scene, 0, e, "f.json", &field, &mut cache), alone, "{field}");
+        errors += usize::from(alone.is_err());
+    }
+    assert!(errors >= 1, "the tampered episodes were accepted");
 }
 
 #[test]

@@ -6,7 +6,10 @@ use crate::js_error;
 use crate::sounds::Sounds;
 use sasavan_sim::acoustics::{AcousticConfig, AcousticRenderer};
 use sasavan_sim::env::SensorNoise;
-use sasavan_sim::episode::{min_actions, resolve_episode, Episode, EpisodeDataset, EpisodeInfo, Goal, ResolvedEpisode};
+use sasavan_sim::episode::{
+    min_actions, resolve_episode, resolve_episode_cached, Episode, EpisodeDataset, EpisodeInfo, Goal, ResolveCache,
+    ResolvedEpisode,
+};
 use sasavan_sim::nav::UNREACHABLE;
 use sasavan_sim::scene::SolidSource;
 use sasavan_sim::{NodeId, Pose, Rotation, Scene};
@@ -128,11 +131,13 @@ impl World {
 impl World {
     fn add_episodes(&mut self, dataset: &EpisodeDataset, file: &str) -> Result<u32, JsError> {
         let mut added = 0;
+        let mut cache = ResolveCache::default();
         for (i, e) in dataset.episodes.iter().enumerate() {
             if e.scene_id != self.scene.name() {
                 continue;
             }
-            let resolved = resolve_episode(&self.scene, 0, e, file, &format!("episodes[{i}]")).map_err(js_error)?;
+            let resolved = resolve_episode_cached(&self.scene, 0, e, file, &format!("episodes[{i}]"), &mut cache)
+                .map_err(js_error)?;
             if let Some(sound) = &e.info.sound {
                 // A real-pack sound counts when the pack lists it; its clips load on first use.
                 if self.sounds.library().find(sound).is_none() && self.sounds.registered(sound).is_none() {
