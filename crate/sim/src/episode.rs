@@ -290,13 +290,13 @@ pub fn resolve_episode(
     resolve_episode_cached(scene, scene_index, episode, file, field, &mut ResolveCache::default())
 }
 
-/// The graph searches that checking an episode needs, each done once per node: a dataset has
-/// far fewer starts and goals than episodes (the apartment training split: 20,000 episodes,
-/// 1,056 goals), and every env of a training run resolves the whole dataset. Keyed by the
-/// scene's index in the list the episodes are resolved against; a cache serves one such list.
+/// The graph searches that checking an episode needs, each done once per goal: a dataset has
+/// far fewer goals than episodes (the apartment training split: 20,000 episodes, 1,056 goals),
+/// and every env of a training run resolves the whole dataset. Keyed by the scene's index in
+/// the list the episodes are resolved against; a cache serves one such list.
 #[derive(Debug, Default)]
 pub struct ResolveCache {
-    /// `hops_from(node)`, by (scene index, node).
+    /// `hops_from(goal)`, by (scene index, goal).
     hops: HashMap<(u32, u32), Vec<u32>>,
     /// `actions_to_goal(goal)`, by (scene index, goal).
     actions: HashMap<(u32, u32), Vec<u32>>,
@@ -370,9 +370,10 @@ fn resolve(
             format!("{h} is not between the floor and the ceiling ({} m)", scene.ceiling_height_m()),
         ));
     }
-    // `NavGraph::geodesic_m(start, goal)`, from the cached search.
-    let hops = cache.hops.entry((scene_index, start_node.0)).or_insert_with(|| scene.nav.hops_from(start_node));
-    let geodesic = match hops[goal_node.index()] {
+    // `NavGraph::geodesic_m(start, goal)`, from the goal's cached search (the graph is
+    // undirected, so hops from the goal equal hops to it, and a dataset has fewer goals).
+    let hops = cache.hops.entry((scene_index, goal_node.0)).or_insert_with(|| scene.nav.hops_from(goal_node));
+    let geodesic = match hops[start_node.index()] {
         UNREACHABLE => f32::INFINITY,
         h => h as f32 * scene.nav.grid_m(),
     };
