@@ -43,6 +43,7 @@ use sasavan_sim::consistency::mean_pairwise_divergence;
 use sasavan_sim::digest::Fnv1a;
 use sasavan_sim::env::{AudioGoalEnv, EnvConfig, EnvError};
 use sasavan_sim::episode::Episode;
+use sasavan_sim::report::EvalReport;
 use sasavan_sim::scene_gen::Family;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
@@ -682,6 +683,58 @@ fn hearings_of(config: &TrainConfig, bank: Bank) -> Result<Vec<Hearing>> {
     Ok(out)
 }
 
+/// The test cells of `cfg`: bank × heard / unheard, and the held-out families where it has them.
+fn test_cells(cfg: &TrainConfig) -> Result<Vec<(Bank, Hearing)>> {
+    let mut cells = Vec::new();
+    for bank in Bank::ALL {
+        cells.extend(hearings_of(cfg, bank)?.into_iter().map(|h| (bank, h)));
+    }
+    Ok(cells)
+}
+
+/// Runs `evaluate` on the first `options.episodes` episodes of each of `cfg`'s test cells
+/// ([`test_cells`]), one progress line a cell: what a training run and a Direction Follower both
+/// go through.
+fn evaluate_test_cells(
+    name: &str,
+    cfg: &TrainConfig,
+    options: &CollectOptions,
+    progress: &mut Progress,
+    mut evaluate: impl FnMut(&Dataset, &[u32], &EvalOptions) -> std::result::Result<EvalReport, String>,
+) -> Result<Vec<SplitResult>> {
+    let mut results = Vec::new();
+    for (bank, hearing) in test_cells(cfg)? {
+        let started = Instant::now();
+        let data = test_data(cfg, hearing, Some(bank), options.log.as_ref()).map_err(CollectError::within(format!(
+            "{name}: {} bank, {}",
+            bank.name(),
+            hearing.test_dataset()
+        )))?;
+        let indices = first(options.episodes, &data);
+        let report =
+            evaluate(&data, &indices, &eval_options(options.seed, options.parallel, false)).map_err(|reason| {
+                CollectError::Evaluation {
+                    what: format!("{name} on {} ({} bank)", hearing.test_dataset(), bank.name()),
+                    reason,
+                }
+            })?;
+        progress.advance(
+            u64::from(options.episodes),
+            &format!(
+                "{name} {} {} bank: SR {:.3} SPL {:.3} SNA {:.3} ({})",
+                hearing.test_dataset(),
+                bank.name(),
+                report.mean.success,
+                report.mean.spl,
+                report.mean.sna,
+                duration(started.elapsed().as_secs_f64())
+            ),
+        );
+        results.push(SplitResult { bank, hearing, episodes: report.episodes, mean: report.mean });
+    }
+    Ok(results)
+}
+
 /// Evaluates one checkpoint on its test cells (bank × heard / unheard, and the held-out
 /// families when the run has them).
 fn evaluate_cells(
@@ -693,35 +746,9 @@ fn evaluate_cells(
 ) -> Result<Vec<SplitResult>> {
     let cfg = &ckpt.header.config;
     let mut policy = burn_policy(ckpt, file)?;
-    let mut results = Vec::new();
-    for bank in Bank::ALL {
-        for hearing in hearings_of(cfg, bank)? {
-            let started = Instant::now();
-            let data = test_data(cfg, hearing, Some(bank), options.log.as_ref())
-                .map_err(CollectError::within(format!("{name}: {} bank, {}", bank.name(), hearing.test_dataset())))?;
-            let indices = first(options.episodes, &data);
-            let report = policy
-                .evaluate(&data, cfg, &indices, &eval_options(options.seed, options.parallel, false))
-                .map_err(|e| CollectError::Evaluation {
-                    what: format!("{name} on {} ({} bank)", hearing.test_dataset(), bank.name()),
-                    reason: e.to_string(),
-                })?;
-            progress.advance(
-                u64::from(options.episodes),
-                &format!(
-                    "{name} {} {} bank: SR {:.3} SPL {:.3} SNA {:.3} ({})",
-                    hearing.test_dataset(),
-                    bank.name(),
-                    report.mean.success,
-                    report.mean.spl,
-                    report.mean.sna,
-                    duration(started.elapsed().as_secs_f64())
-                ),
-            );
-            results.push(SplitResult { bank, hearing, episodes: report.episodes, mean: report.mean });
-        }
-    }
-    Ok(results)
+    evaluate_test_cells(name, cfg, options, progress, |data, indices, eval| {
+        policy.evaluate(data, cfg, indices, eval).map_err(|e| e.to_string())
+    })
 }
 
 fn evaluations(runs: &[Run], shipped: Vec<ShippedModel>, options: &CollectOptions) -> Result<Evaluations> {
@@ -885,50 +912,13 @@ fn direction_followers(options: &CollectOptions) -> Result<Vec<DirectionFollower
                 r
             }
             None => {
-                let cfg = &model.config;
-                let mut results = Vec::new();
-                let cells: Vec<(Bank, Hearing)> = Bank::ALL
-                    .iter()
-                    .map(|b| hearings_of(cfg, *b).map(|hs| hs.into_iter().map(|h| (*b, h)).collect::<Vec<_>>()))
-                    .collect::<Result<Vec<_>>>()?
-                    .concat();
-                let mut progress = Progress::new(
-                    options.log.clone(),
-                    "direction followers",
-                    cells.len() as u64 * u64::from(options.episodes),
-                );
-                for (bank, hearing) in cells {
-                    let started = Instant::now();
-                    let data = test_data(cfg, hearing, Some(bank), log).map_err(CollectError::within(format!(
-                        "{name}: {} bank, {}",
-                        bank.name(),
-                        hearing.test_dataset()
-                    )))?;
-                    let indices = first(options.episodes, &data);
-                    let report = crate::df::evaluate_model(
-                        &model,
-                        &data,
-                        &indices,
-                        &eval_options(options.seed, options.parallel, false),
-                    )
-                    .map_err(|reason| CollectError::Evaluation {
-                        what: format!("{name} on {} ({} bank)", hearing.test_dataset(), bank.name()),
-                        reason,
+                let cells = test_cells(&model.config)?.len() as u64;
+                let mut progress =
+                    Progress::new(options.log.clone(), "direction followers", cells * u64::from(options.episodes));
+                let results =
+                    evaluate_test_cells(&name, &model.config, options, &mut progress, |data, indices, eval| {
+                        crate::df::evaluate_model(&model, data, indices, eval)
                     })?;
-                    progress.advance(
-                        u64::from(options.episodes),
-                        &format!(
-                            "{name} {} {} bank: SR {:.3} SPL {:.3} SNA {:.3} ({})",
-                            hearing.test_dataset(),
-                            bank.name(),
-                            report.mean.success,
-                            report.mean.spl,
-                            report.mean.sna,
-                            duration(started.elapsed().as_secs_f64())
-                        ),
-                    );
-                    results.push(SplitResult { bank, hearing, episodes: report.episodes, mean: report.mean });
-                }
                 memo.put(key, results.clone())?;
                 results
             }
