@@ -16,6 +16,11 @@ pub struct TrainConfig {
     pub model: ModelConfig,
     pub ppo: PpoConfig,
     pub sa2: Sa2Config,
+    /// A diagnostic, not a method: AV-WaN's actor trained on the Direction Follower oracle's
+    /// waypoints instead of PPO's surrogate (see [`ImitationConfig`]). Absent in every method's
+    /// config.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub imitation: Option<ImitationConfig>,
 }
 
 impl Default for TrainConfig {
@@ -27,7 +32,45 @@ impl Default for TrainConfig {
             model: ModelConfig::paper(),
             ppo: PpoConfig::default(),
             sa2: Sa2Config::default(),
+            imitation: None,
         }
+    }
+}
+
+/// "Is the signal there?" for AV-WaN (issue 21's recipe study): the same network, inputs,
+/// rollouts, optimiser and validation as its PPO run, but the actor's loss is the cross-entropy
+/// of the Direction Follower oracle's waypoint (true direction and distance, K = the family's
+/// intermediate goal, STOP within the success distance; SR 1.000 on validation) at every
+/// decision, and the critic keeps its value loss. The rollouts follow DAgger: each decision is
+/// the oracle's with probability β, else the policy's own sample, with β falling linearly from
+/// 1 to `final_expert_share` over `expert_share_updates` updates, so the policy is trained on the
+/// states it reaches itself. Its validation (greedy, the policy alone) says whether this network
+/// can learn the task from these observations at all: if it can, AV-WaN's failure under PPO is
+/// RL's (exploration, credit over few decisions); if not, the inputs'.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ImitationConfig {
+    /// Updates over which β, the share of decisions the oracle takes, falls from 1.
+    pub expert_share_updates: u64,
+    /// β from then on.
+    pub final_expert_share: f32,
+}
+
+impl Default for ImitationConfig {
+    fn default() -> Self {
+        ImitationConfig { expert_share_updates: 100, final_expert_share: 0.0 }
+    }
+}
+
+impl ImitationConfig {
+    /// β at the 0-based update `update`.
+    pub fn expert_share(&self, update: u64) -> f32 {
+        let end = self.final_expert_share;
+        if self.expert_share_updates == 0 || update >= self.expert_share_updates {
+            return end;
+        }
+        let progress = update as f32 / self.expert_share_updates as f32;
+        1.0 - progress * (1.0 - end)
     }
 }
 
@@ -569,6 +612,17 @@ impl TrainConfig {
                         "{k} pools the {side} × {side} geometric map to {pooled} × {pooled}, too small for its \
                          CNN (k8 s4, k4 s2, k3 s1 needs at least 36 × 36)"
                     ),
+                );
+            }
+        }
+        if let Some(imitation) = &self.imitation {
+            if m.backbone != Backbone::AvWan {
+                return bad("imitation", "the oracle's waypoints exist for model.backbone = \"av_wan\" only".into());
+            }
+            if !(0.0..=1.0).contains(&imitation.final_expert_share) {
+                return bad(
+                    "imitation.final_expert_share",
+                    format!("{} must lie in [0, 1]", imitation.final_expert_share),
                 );
             }
         }

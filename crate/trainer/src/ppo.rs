@@ -419,6 +419,31 @@ fn scalar(t: &Tensor<1>) -> f32 {
 /// are computed. `update` is the 0-based update index (for the schedules). `rng` permutes the
 /// envs into minibatches when there is more than one.
 pub fn ppo_update<M: PpoPolicy>(
+    model: M,
+    adam: &mut Adam,
+    storage: &RolloutStorage,
+    config: &TrainConfig,
+    update: u64,
+    rng: &mut Pcg32,
+    device: &Device,
+) -> (M, UpdateStats, UpdateTimes) {
+    policy_update(model, adam, storage, config, update, rng, device, Objective::Ppo)
+}
+
+/// What an update's actor minimises.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Objective {
+    /// PPO's clipped surrogate minus the entropy bonus, on the sampled actions.
+    Ppo,
+    /// The cross-entropy of the actions in `storage.actions`, an expert's labels rather than
+    /// the actions taken ([`crate::config::ImitationConfig`], a diagnostic). The critic's
+    /// loss and the SA² heads' are PPO's.
+    Imitation,
+}
+
+/// [`ppo_update`]'s loop (epochs, minibatches, shards, Adam) on `objective`'s actor loss.
+#[allow(clippy::too_many_arguments)]
+pub fn policy_update<M: PpoPolicy>(
     mut model: M,
     adam: &mut Adam,
     storage: &RolloutStorage,
@@ -426,6 +451,7 @@ pub fn ppo_update<M: PpoPolicy>(
     update: u64,
     rng: &mut Pcg32,
     device: &Device,
+    objective: Objective,
 ) -> (M, UpdateStats, UpdateTimes) {
     let mut times = UpdateTimes::default();
     let clock = std::time::Instant::now();
@@ -467,6 +493,7 @@ pub fn ppo_update<M: PpoPolicy>(
                 steps: storage.steps,
                 clip,
                 grl,
+                objective,
             };
             let clock = std::time::Instant::now();
             // Each further shard differentiates its own copy of the parameters, so the shards'
@@ -545,6 +572,7 @@ struct Batch {
     steps: usize,
     clip: f32,
     grl: f32,
+    objective: Objective,
 }
 
 /// One shard's gradients and its (weighted) loss values.
@@ -598,10 +626,17 @@ fn shard_losses<M: PpoPolicy>(
     let log_p = log_softmax(fwd.logits, 1);
     let action_log_p = log_p.clone().gather(1, mb.actions.clone());
     let entropy = (log_p.clone().exp() * log_p).sum_dim(1).mean().neg().mul_scalar(share);
-    let ratio = (action_log_p - mb.old_log_probs.clone()).exp();
-    let surr1 = ratio.clone() * mb.advantages.clone();
-    let surr2 = ratio.clamp(1.0 - clip, 1.0 + clip) * mb.advantages.clone();
-    let action_loss = surr1.min_pair(surr2).mean().neg().mul_scalar(share);
+    let action_loss = match batch.objective {
+        Objective::Ppo => {
+            let ratio = (action_log_p - mb.old_log_probs.clone()).exp();
+            let surr1 = ratio.clone() * mb.advantages.clone();
+            let surr2 = ratio.clamp(1.0 - clip, 1.0 + clip) * mb.advantages.clone();
+            surr1.min_pair(surr2).mean().neg().mul_scalar(share)
+        }
+        Objective::Imitation => action_log_p.mean().neg().mul_scalar(share),
+    };
+    // Imitation keeps no entropy bonus: the labels, not exploration, shape the actor.
+    let entropy_coef = if batch.objective == Objective::Ppo { p.entropy_coef } else { 0.0 };
     let value = fwd.value;
     let value_loss = if p.use_clipped_value_loss {
         let clipped = mb.old_values.clone() + (value.clone() - mb.old_values.clone()).clamp(-clip, clip);
@@ -613,7 +648,7 @@ fn shard_losses<M: PpoPolicy>(
     }
     .mul_scalar(share);
     let mut heads = value_loss.clone().mul_scalar(p.value_loss_coef) + action_loss.clone()
-        - entropy.clone().mul_scalar(p.entropy_coef);
+        - entropy.clone().mul_scalar(entropy_coef);
     let (mut classifier_loss, mut location_loss, mut encoder) = (0.0, 0.0, None);
     if let (Some(classifier), true) = (model.classifier(), config.sa2.classifier) {
         if let Some((one_hot, valid)) = &mb.class_one_hot {
@@ -745,6 +780,7 @@ pub(crate) fn whole_rollout_gradients<M: PpoPolicy>(
         steps: storage.steps,
         clip: config.ppo.clip_param,
         grl: 0.5,
+        objective: Objective::Ppo,
     };
     shard_pass(model, &mb, &batch, config, route).gradients
 }

@@ -44,6 +44,28 @@ pub struct RolloutDiagnostics {
     /// record's steps). Left out for AV-Nav, where every step is one primitive step.
     #[serde(skip_serializing_if = "is_zero")]
     pub primitive_steps: u32,
+    /// An imitation run's ([`crate::config::ImitationConfig`]); absent in every PPO run.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub imitation: Option<ImitationDiagnostics>,
+}
+
+/// How close an imitation run's policy is to the oracle it imitates, over a rollout.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct ImitationDiagnostics {
+    /// β: the probability that a decision was the oracle's rather than the policy's sample.
+    pub expert_share: f32,
+    /// Decisions where the policy's most likely waypoint is the oracle's.
+    pub agreement: f32,
+    /// The policy's mean probability of the oracle's waypoint.
+    pub label_prob: f32,
+    /// Decisions where the action map marked the oracle's first choice (its full reach along
+    /// the true direction) an obstacle, so that it fell back to a nearer waypoint on the ray.
+    pub fallbacks: u32,
+    /// Decisions where every waypoint on the ray was masked (the Direction Follower then sends
+    /// the planner to a masked waypoint, which the masked actor cannot pick): the label is the
+    /// free waypoint nearest the oracle's first choice.
+    pub masked_labels: u32,
 }
 
 fn is_zero(v: &u32) -> bool {

@@ -21,13 +21,16 @@ use crate::eval::waypoint::{evaluate_waypoints, BurnWaypointPolicy};
 use crate::eval::EvalReport;
 use crate::layers::{tensor2, tensor4, to_vec};
 use crate::optim::{named_parameters, Adam};
-use crate::ppo::{ppo_update, sample_categorical, RolloutStorage, UpdateStats};
-use crate::runlog::{PhaseTimes, RolloutDiagnostics, StopTally};
+use crate::ppo::{policy_update, sample_categorical, Objective, RolloutStorage, UpdateStats};
+use crate::runlog::{ImitationDiagnostics, PhaseTimes, RolloutDiagnostics, StopTally};
 use burn::module::Module;
 use burn::tensor::{Device, Tensor};
 use sasavan_sim::env::{AudioGoalEnv, EnvConfig, EpisodeOrder};
 use sasavan_sim::metrics::{EpisodeMetrics, MetricsSummary};
 use sasavan_sim::rng::Pcg32;
+use sasavan_sim::waypoint::direction_follower::{
+    DirectionFollower, DirectionFollowerConfig, DirectionPredictor, OraclePredictor,
+};
 use sasavan_sim::waypoint::{Waypoint, WaypointEnv, WaypointInfo, WaypointObservation};
 use sasavan_vec_env::VecEnv;
 use std::collections::VecDeque;
@@ -53,6 +56,8 @@ pub struct WaypointTrainer {
     pub train_data: Dataset,
     pub val_data: Option<Dataset>,
     pub git_commit: Option<String>,
+    /// An imitation run's labels; `None` for PPO.
+    expert: Option<Expert>,
 }
 
 fn waypoint_env(config: &TrainConfig, data: &Dataset, order: EpisodeOrder) -> Result<WaypointEnv, TrainError> {
@@ -92,6 +97,91 @@ fn check_observation(shapes: &WaypointShapes, obs: &WaypointObservation) -> Resu
 /// step ended one: the returned info then starts the next).
 fn primitive_steps_of(info: &WaypointInfo, final_info: Option<&WaypointInfo>) -> u32 {
     final_info.unwrap_or(info).execution.as_ref().map_or(0, |x| x.primitive_actions.len() as u32)
+}
+
+/// The labels of an imitation run ([`crate::config::ImitationConfig`]): the Direction
+/// Follower's decision rule on the oracle's estimate (true direction and geodesic distance,
+/// STOP within the success distance), i.e. the agent whose validation SR is 1.000.
+struct Expert {
+    follower: DirectionFollower,
+    oracle: OraclePredictor,
+}
+
+/// What the expert chose at one decision.
+struct ExpertLabel {
+    waypoint: Waypoint,
+    /// Its first choice (full reach along the true direction) was masked.
+    fell_back: bool,
+    /// The whole ray was masked, so the label is the nearest free waypoint instead.
+    masked: bool,
+}
+
+impl Expert {
+    fn new(config: &TrainConfig) -> Result<Expert, TrainError> {
+        let family = config.data.family.parse::<sasavan_sim::scene_gen::Family>().map_err(|e| {
+            TrainError::Config(crate::config::ConfigError::Invalid {
+                file: "(config)".into(),
+                field: "data.family",
+                reason: e.to_string(),
+            })
+        })?;
+        let follower = DirectionFollower::new(DirectionFollowerConfig::for_family(family));
+        Ok(Expert { follower, oracle: OraclePredictor { success_distance_m: config.env.success_distance_m } })
+    }
+
+    fn label(&mut self, obs: &WaypointObservation, info: &WaypointInfo) -> Result<ExpertLabel, TrainError> {
+        let estimate = self.oracle.predict(&obs.primitive, &info.primitive).map_err(TrainError::Env)?;
+        let map = &obs.action_map.data;
+        let waypoint = self.follower.decide(&estimate, map);
+        let first_choice = self.follower.decide(&estimate, &[]);
+        let free = |w: Waypoint| w.is_stop() || map.get(w.index() as usize).is_none_or(|&v| v > 0.5);
+        if free(waypoint) {
+            return Ok(ExpertLabel { waypoint, fell_back: waypoint != first_choice, masked: false });
+        }
+        // Every waypoint on the ray is masked, so the masked actor cannot pick the oracle's (its
+        // log-probability is the mask's offset): the label is the free waypoint nearest the
+        // oracle's first choice, ties to the lower index.
+        let (f, r) = first_choice.offset();
+        let nearest = (0..NUM_WAYPOINTS as u32)
+            .filter_map(|i| Waypoint::new(i).ok())
+            .filter(|&w| !w.is_stop() && free(w))
+            .min_by_key(|w| {
+                let (wf, wr) = w.offset();
+                (wf - f).pow(2) + (wr - r).pow(2)
+            })
+            .unwrap_or(waypoint);
+        Ok(ExpertLabel { waypoint: nearest, fell_back: true, masked: true })
+    }
+}
+
+/// Sums [`ImitationDiagnostics`] over a rollout's decisions.
+#[derive(Default)]
+struct ImitationTally {
+    agree: u32,
+    label_prob: f64,
+    fallbacks: u32,
+    masked: u32,
+}
+
+impl ImitationTally {
+    fn record(&mut self, logits: &[f32], label: u32, fell_back: bool, masked: bool) {
+        let argmax = logits.iter().enumerate().fold(0, |best, (i, &v)| if v > logits[best] { i } else { best });
+        self.agree += u32::from(argmax == label as usize);
+        self.label_prob += f64::from(crate::ppo::log_softmax_row(logits)[label as usize]).exp();
+        self.fallbacks += u32::from(fell_back);
+        self.masked += u32::from(masked);
+    }
+
+    fn finish(self, expert_share: f32, decisions: usize) -> ImitationDiagnostics {
+        let d = decisions.max(1) as f64;
+        ImitationDiagnostics {
+            expert_share,
+            agreement: (f64::from(self.agree) / d) as f32,
+            label_prob: (self.label_prob / d) as f32,
+            fallbacks: self.fallbacks,
+            masked_labels: self.masked,
+        }
+    }
 }
 
 /// The observations of `obs` as the network's four input tensors (`[N, …]`).
@@ -162,6 +252,7 @@ impl WaypointTrainer {
             train_data,
             val_data,
             git_commit: super::git_commit(),
+            expert: config.imitation.as_ref().map(|_| Expert::new(&config)).transpose()?,
             config,
         })
     }
@@ -200,6 +291,7 @@ impl WaypointTrainer {
             train_data,
             val_data,
             git_commit: super::git_commit(),
+            expert: config.imitation.as_ref().map(|_| Expert::new(&config)).transpose()?,
             config,
         })
     }
@@ -218,6 +310,8 @@ impl WaypointTrainer {
         let success_distance_m = self.config.env.success_distance_m;
         let stop = Waypoint::STOP.index() as usize;
         let mut tally = StopTally::default();
+        let expert_share = self.config.imitation.as_ref().map_or(0.0, |c| c.expert_share(self.progress.updates));
+        let mut imitation = ImitationTally::default();
         let mut primitive_steps = 0u32;
         let Some(maps) = self.storage.maps.as_mut() else {
             return Err(TrainError::Env("the AV-WaN rollout has no map buffers".into()));
@@ -251,14 +345,26 @@ impl WaypointTrainer {
             h = out.features;
             for e in 0..n {
                 let row = &logits[e * NUM_WAYPOINTS..(e + 1) * NUM_WAYPOINTS];
-                let (a, log_p) = sample_categorical(row, &mut self.rng);
-                let on_goal = self.infos[e].primitive.distance_to_goal_m < success_distance_m;
-                tally.record(row, stop, a as usize, on_goal);
+                let (sampled, log_p) = sample_categorical(row, &mut self.rng);
                 let i = base + e;
-                self.storage.actions[i] = a;
+                // PPO learns from the action taken; imitation from the oracle's label, whoever
+                // took the decision (DAgger).
+                let (taken, learned) = match self.expert.as_mut() {
+                    None => (sampled, sampled),
+                    Some(expert) => {
+                        let label = expert.label(&self.observations[e], &self.infos[e])?;
+                        let l = label.waypoint.index();
+                        imitation.record(row, l, label.fell_back, label.masked);
+                        let take_expert = self.rng.next_f32() < expert_share;
+                        (if take_expert { l } else { sampled }, l)
+                    }
+                };
+                let on_goal = self.infos[e].primitive.distance_to_goal_m < success_distance_m;
+                tally.record(row, stop, taken as usize, on_goal);
+                self.storage.actions[i] = learned;
                 self.storage.log_probs[i] = log_p;
                 self.storage.values[i] = values[e];
-                actions[e] = Waypoint::new(a).unwrap_or(Waypoint::STOP);
+                actions[e] = Waypoint::new(taken).unwrap_or(Waypoint::STOP);
             }
             times.act_s += act_start.elapsed().as_secs_f64();
             let env_start = Instant::now();
@@ -286,7 +392,12 @@ impl WaypointTrainer {
         let (spec, gm, am, amap) = batch_tensors(&sh, &self.observations.iter().collect::<Vec<_>>(), &device);
         let out = policy.step(spec, gm, am, amap, h, tensor2(self.masks.clone(), [n, 1], &device));
         let next_value = to_vec(out.value);
-        self.diagnostics = RolloutDiagnostics { primitive_steps, ..tally.finish(self.storage.steps * n) };
+        let decisions = self.storage.steps * n;
+        self.diagnostics = RolloutDiagnostics {
+            primitive_steps,
+            imitation: self.expert.is_some().then(|| imitation.finish(expert_share, decisions)),
+            ..tally.finish(decisions)
+        };
         self.storage.next_masks.copy_from_slice(&self.masks);
         self.storage.compute_returns(&next_value, self.config.ppo.gamma, self.config.ppo.gae_lambda);
         times.act_s += act_start.elapsed().as_secs_f64();
@@ -296,9 +407,10 @@ impl WaypointTrainer {
         Ok(times)
     }
 
-    /// One PPO update on the collected rollout.
+    /// One update on the collected rollout: PPO's, or an imitation run's.
     pub fn update(&mut self) -> (UpdateStats, crate::ppo::UpdateTimes) {
-        let (model, stats, times) = ppo_update(
+        let objective = if self.expert.is_some() { Objective::Imitation } else { Objective::Ppo };
+        let (model, stats, times) = policy_update(
             self.model.clone(),
             &mut self.adam,
             &self.storage,
@@ -306,6 +418,7 @@ impl WaypointTrainer {
             self.progress.updates,
             &mut self.rng,
             &self.device,
+            objective,
         );
         self.model = model;
         self.progress.updates += 1;
@@ -381,6 +494,36 @@ impl Learner for WaypointTrainer {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The imitation diagnostic trains the actor on the oracle's waypoints: on one generated
+    /// apartment the policy's probability of the oracle's waypoint rises well above its starting
+    /// ~1/81 within a few dozen updates, while a PPO run's rollout draws no expert at all.
+    #[test]
+    fn an_imitation_run_raises_the_probability_of_the_oracles_waypoint() {
+        let text = include_str!("../../../../configs/smoke_av_wan.toml");
+        let mut config = TrainConfig::from_toml_str(text, "configs/smoke_av_wan.toml").unwrap();
+        config.run.validation_interval = 0;
+        config.run.num_updates = 1000;
+        config.sa2.classifier = false;
+        config.sa2.location_predictor = false;
+        config.ppo.num_steps = 16;
+        config.ppo.lr = 3e-3;
+        let mut ppo = WaypointTrainer::new(config.clone()).unwrap();
+        ppo.collect_rollout().unwrap();
+        assert_eq!(ppo.diagnostics.imitation, None, "a PPO run has no expert");
+        config.imitation = Some(crate::config::ImitationConfig { expert_share_updates: 20, final_expert_share: 0.0 });
+        let mut trainer = WaypointTrainer::new(config).unwrap();
+        let mut label_prob = Vec::new();
+        for _ in 0..40 {
+            trainer.train_one_update().unwrap();
+            let d = trainer.diagnostics.imitation.expect("an imitation run's diagnostics");
+            label_prob.push(d.label_prob);
+        }
+        let first = label_prob[0];
+        let last = label_prob[label_prob.len() - 5..].iter().sum::<f32>() / 5.0;
+        assert!(first < 0.05, "the untrained policy is near uniform over 81 waypoints, got {first}");
+        assert!(last > 1.6 * first, "p(oracle's waypoint) {first} -> {last}: {label_prob:?}");
+    }
 
     /// AV-WaN's update, like AV-Nav's (`both_gru_backward_routes_give_the_same_gradients` in
     /// `train.rs`): the written-out GRU backward gives autodiff's gradients for every parameter,
