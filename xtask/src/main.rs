@@ -133,7 +133,7 @@ cargo xtask fuzz [--target <NAME>] [--seconds <N> | --execs <N>] [--seed <S>]
     progress line and a table (target, executions, seconds, findings). A panic or an input
     taking over 1 s is a finding, saved in target/fuzz-findings/<target>/ with its message.
 
-cargo xtask bench [--models <INDEX> | --models-dir <DIR>] [--steps <N>]
+cargo xtask bench [--models <INDEX> | --models-dir <DIR>] [--steps <N>] [--no-build]
     Builds the bundle, serves it on a free port and opens it in headless Debian Chromium
     (installed when missing): cold start to first frame and when each of its phases ended
     (script start, wasm instantiated, sound library, pack index, dataset, scene, task sounds),
@@ -143,6 +143,8 @@ cargo xtask bench [--models <INDEX> | --models-dir <DIR>] [--steps <N>]
     spectrogram). Prints the figures, then one JSON line. --models is an index URL path
     (default models/index.json, or the committed test fixtures when that lists no model);
     --models-dir serves a folder with an index.json (e.g. freshly exported policies) instead.
+    --no-build measures the bundle already in web/pkg/ (to compare two builds side by side:
+    swap their web/pkg/ contents between runs).
 ",
         demo = demo_args(&[]).join(" ")
     )
@@ -297,10 +299,12 @@ struct BenchOptions {
     /// A folder with an `index.json` and its policies, served at `/bench-models/`.
     models_dir: Option<PathBuf>,
     steps: u32,
+    /// Measure the bundle in `web/pkg/` as it is (for a side-by-side of two builds).
+    no_build: bool,
 }
 
 fn parse_bench_args(args: &[String]) -> Result<BenchOptions> {
-    let mut o = BenchOptions { models: None, models_dir: None, steps: 200 };
+    let mut o = BenchOptions { models: None, models_dir: None, steps: 200, no_build: false };
     let mut it = args.iter();
     while let Some(arg) = it.next() {
         let (flag, inline) = split_flag(arg);
@@ -308,6 +312,7 @@ fn parse_bench_args(args: &[String]) -> Result<BenchOptions> {
             || inline.clone().or_else(|| it.next().cloned()).ok_or_else(|| anyhow::anyhow!("`{flag}` needs a value"));
         match flag {
             "--models" => o.models = Some(value()?),
+            "--no-build" => o.no_build = true,
             "--models-dir" => o.models_dir = Some(PathBuf::from(value()?)),
             "--steps" => {
                 let v = value()?;
@@ -372,7 +377,11 @@ fn run_bench(o: &BenchOptions) -> Result<()> {
     tools::check_node()?;
     tools::ensure_chromium(&mut ctx)?;
     let e2e = tools::ensure_e2e_packages(&mut ctx)?;
-    web::build_bundle(&mut ctx)?;
+    if !o.no_build {
+        web::build_bundle(&mut ctx)?;
+    } else if !ctx.root.join("web/pkg/sasavan_web_bg.wasm").is_file() {
+        bail!("--no-build: web/pkg/ holds no bundle; run `cargo xtask bench` once without it");
+    }
     let mut mounts = steps::e2e_mounts(&ctx);
     if let Some(dir) = &o.models_dir {
         if !dir.join("index.json").is_file() {

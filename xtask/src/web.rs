@@ -38,6 +38,9 @@ fn models_gzip_dir(ctx: &Ctx) -> PathBuf {
     target_dir(ctx).join("web-gzip/models")
 }
 
+/// The cargo profile of the viewer's modules (`Cargo.toml`, `[profile.web]`).
+const WASM_PROFILE: &str = "web";
+
 /// Installs what is missing (wasm32 target, wasm-bindgen-cli at the locked version), builds the
 /// release wasm modules (the viewer, and the 3D view when [`VIEW3D`]) and writes their JS
 /// bindings and `.wasm` files into `web/pkg/`, each with a gzip sibling.
@@ -56,9 +59,11 @@ pub fn build_bundle(ctx: &mut Ctx) -> Result<PathBuf> {
     for package in packages {
         // One cargo call per module: in one call cargo would unify sasavan-web-3d's features
         // and link its wgpu view into the main module too.
-        ctx.cargo().args(["build", "--release", "-p", package, "--lib", "--target", tools::WASM_TARGET]).run()?;
+        ctx.cargo()
+            .args(["build", "--profile", WASM_PROFILE, "-p", package, "--lib", "--target", tools::WASM_TARGET])
+            .run()?;
         let stem = package.replace('-', "_");
-        let wasm = target_dir(ctx).join(tools::WASM_TARGET).join(format!("release/{stem}.wasm"));
+        let wasm = target_dir(ctx).join(tools::WASM_TARGET).join(WASM_PROFILE).join(format!("{stem}.wasm"));
         crate::sh::Cmd::new(&bindgen)
             .args(["--target", "web", "--no-typescript", "--remove-name-section", "--out-dir"])
             .arg(&out)
