@@ -318,6 +318,10 @@ pub struct ProbeRequest {
 pub fn run(request: &ProbeRequest, log: &dyn Log) -> Result<ProbeReport, TrainError> {
     let mut cfg = TrainConfig::from_file(&request.config)?;
     crate::train::resolve_num_classes(&mut cfg, &request.config.display().to_string())?;
+    // A measured HRTF (`[env.audio.acoustics.hrtf] model = "measured"`) names its data, which
+    // `sasavan sounds fetch` put into the sound cache.
+    sasavan_sound_pack::attach_hrtf(&mut cfg.env.audio.acoustics, &sasavan_sound_pack::cache_dir(None))
+        .map_err(|e| TrainError::Probe(format!("{}: env.audio.acoustics.hrtf: {e}", request.config.display())))?;
     let eval_split = request.eval_split.clone().unwrap_or_else(|| cfg.data.val_split.clone());
     let started = std::time::Instant::now();
     let train = crate::data::load_split(&cfg.data, &cfg.data.train_split, cfg.run.seed)?;
