@@ -54,13 +54,32 @@ impl StudyRun {
 pub fn deviations(c: &TrainConfig) -> String {
     let reference = TrainConfig::default();
     let (p, q) = (&c.ppo, &reference.ppo);
+    // AV-WaN's reference differs from AV-Nav's in its entropy coefficient and reward (spec §4, §5).
+    let av_wan = c.model.backbone == crate::config::Backbone::AvWan;
+    let (reference_entropy, reference_reward) = if av_wan {
+        (0.02, sasavan_sim::env::RewardConfig::AV_WAN)
+    } else {
+        (q.entropy_coef, sasavan_sim::env::RewardConfig::AV_NAV)
+    };
     let mut out = Vec::new();
+    if let Some(imitation) = &c.imitation {
+        out.push(format!(
+            "imitates the oracle DF (cross-entropy; DAgger β 1 → {} over {} updates)",
+            imitation.final_expert_share, imitation.expert_share_updates
+        ));
+    }
     out.push(format!("{} envs × {} steps", c.run.num_envs, p.num_steps));
     if p.num_mini_batch != q.num_mini_batch || p.ppo_epoch != q.ppo_epoch {
         out.push(format!("{} epochs × {} minibatches", p.ppo_epoch, p.num_mini_batch));
     }
-    if p.entropy_coef != q.entropy_coef {
+    if p.entropy_coef != reference_entropy {
         out.push(format!("entropy {}", p.entropy_coef));
+    }
+    if c.env.reward.distance_scale != reference_reward.distance_scale {
+        out.push(format!("reward distance scale {}", c.env.reward.distance_scale));
+    }
+    if p.value_loss_coef != q.value_loss_coef {
+        out.push(format!("value loss coefficient {}", p.value_loss_coef));
     }
     if p.lr != q.lr {
         out.push(format!("lr {:e}", p.lr));
@@ -172,12 +191,22 @@ pub fn figure_png(runs: &[StudyRun]) -> Result<Vec<u8>, String> {
     let stop = |r: &StudyRun| -> Vec<(f64, f64)> {
         r.records.iter().map(|u| (u.env_steps as f64, f64::from(u.diagnostics.stop_prob))).collect()
     };
-    let panels = [
+    let mut panels = vec![
         panel("VALIDATION SPL", runs, max_x, 1.0, val(|v| v.spl), Mark::LineAndDots)?,
         panel("VALIDATION SR", runs, max_x, 1.0, val(|v| v.success), Mark::LineAndDots)?,
         panel("VALIDATION SOFTSPL", runs, max_x, 1.0, val(|v| v.softspl), Mark::LineAndDots)?,
         panel("P(STOP) PER ROLLOUT STEP", runs, max_x, 0.3, stop, Mark::Line)?,
     ];
+    // An imitation run's progress is its probability of the oracle's waypoint.
+    let label_prob = |r: &StudyRun| -> Vec<(f64, f64)> {
+        r.records
+            .iter()
+            .filter_map(|u| u.diagnostics.imitation.map(|i| (u.env_steps as f64, f64::from(i.label_prob))))
+            .collect()
+    };
+    if runs.iter().any(|r| !label_prob(r).is_empty()) {
+        panels.push(panel("IMITATION: P(THE ORACLE WAYPOINT) PER DECISION", runs, max_x, 0.3, label_prob, Mark::Line)?);
+    }
     let height: u32 = panels.iter().map(Pixmap::height).sum();
     let mut stacked = Pixmap::new(900, height).ok_or("cannot allocate the study figure")?;
     stacked.fill(Color::WHITE);
@@ -207,6 +236,24 @@ mod tests {
         c.model.depth_cnn = DepthCnn::Spatial;
         let d = deviations(&c);
         for part in ["4 epochs × 5 minibatches", "entropy 0.05", "value loss unclipped", "spatial depth CNN"] {
+            assert!(d.contains(part), "{d}");
+        }
+    }
+
+    /// AV-WaN is compared with AV-WaN's reference (entropy 0.02, distance scale 0.25), and the
+    /// value coefficient and the imitation diagnostic are named.
+    #[test]
+    fn av_wan_rows_name_their_deviations_from_av_wans_reference() {
+        let mut c = TrainConfig::default();
+        c.model.backbone = crate::config::Backbone::AvWan;
+        c.ppo.entropy_coef = 0.02;
+        c.env.reward = sasavan_sim::env::RewardConfig::AV_WAN;
+        assert_eq!(deviations(&c), "5 envs × 150 steps, schedules over 40000 updates");
+        c.env.reward.distance_scale = 1.0;
+        c.ppo.value_loss_coef = 0.05;
+        c.imitation = Some(crate::config::ImitationConfig::default());
+        let d = deviations(&c);
+        for part in ["reward distance scale 1", "value loss coefficient 0.05", "imitates the oracle DF"] {
             assert!(d.contains(part), "{d}");
         }
     }
