@@ -46,7 +46,8 @@ impl Default for TrainConfig {
 /// 1 to `final_expert_share` over `expert_share_updates` updates, so the policy is trained on the
 /// states it reaches itself. Its validation (greedy, the policy alone) says whether this network
 /// can learn the task from these observations at all: if it can, AV-WaN's failure under PPO is
-/// RL's (exploration, credit over few decisions); if not, the inputs'.
+/// in its training signal; if not, in the inputs. (It can, once `ppo.value_loss_coef` is 0: the
+/// critic's loss crowds the trunk both heads share; `docs/recipe-study/README.md`.)
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ImitationConfig {
