@@ -61,12 +61,18 @@ impl WaypointShapes {
     }
 }
 
+/// A config's `data.family`: AV-WaN's maps, lattice and the Direction Follower's K are per family.
+pub fn family(config: &TrainConfig) -> Result<Family, ConfigError> {
+    config.data.family.parse().map_err(|e: sasavan_sim::scene_gen::ParseNameError| ConfigError::Invalid {
+        file: "(config)".into(),
+        field: "data.family",
+        reason: e.to_string(),
+    })
+}
+
 /// The maps of a config's family (spec §4.2: apartment 200 × 200 gm, house 400 × 400).
 pub fn map_config(config: &TrainConfig) -> Result<MapConfig, ConfigError> {
-    let family: Family = config.data.family.parse().map_err(|e: sasavan_sim::scene_gen::ParseNameError| {
-        ConfigError::Invalid { file: "(config)".into(), field: "data.family", reason: e.to_string() }
-    })?;
-    Ok(MapConfig::for_family(family))
+    Ok(MapConfig::for_family(family(config)?))
 }
 
 /// The network's input sizes for a config: its family's maps and the 16 kHz spectrogram.

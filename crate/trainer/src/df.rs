@@ -183,13 +183,7 @@ pub fn export(path: &Path, out: &Path) -> Result<usize, TrainError> {
 }
 
 fn family_of(config: &TrainConfig) -> Result<Family, TrainError> {
-    config.data.family.parse().map_err(|e: sasavan_sim::scene_gen::ParseNameError| {
-        TrainError::Config(crate::config::ConfigError::Invalid {
-            file: "(config)".into(),
-            field: "data.family",
-            reason: e.to_string(),
-        })
-    })
+    Ok(crate::av_wan::family(config)?)
 }
 
 fn waypoint_env(config: &TrainConfig, data: &Dataset) -> Result<WaypointEnv, String> {

@@ -415,21 +415,6 @@ fn scalar(t: &Tensor<1>) -> f32 {
     t.clone().inner().into_scalar::<f32>()
 }
 
-/// One PPO update (`ppo_epoch` × `num_mini_batch` Adam steps) on a filled rollout whose returns
-/// are computed. `update` is the 0-based update index (for the schedules). `rng` permutes the
-/// envs into minibatches when there is more than one.
-pub fn ppo_update<M: PpoPolicy>(
-    model: M,
-    adam: &mut Adam,
-    storage: &RolloutStorage,
-    config: &TrainConfig,
-    update: u64,
-    rng: &mut Pcg32,
-    device: &Device,
-) -> (M, UpdateStats, UpdateTimes) {
-    policy_update(model, adam, storage, config, update, rng, device, Objective::Ppo)
-}
-
 /// What an update's actor minimises.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Objective {
@@ -441,9 +426,12 @@ pub enum Objective {
     Imitation,
 }
 
-/// [`ppo_update`]'s loop (epochs, minibatches, shards, Adam) on `objective`'s actor loss.
+/// One PPO update (`ppo_epoch` × `num_mini_batch` Adam steps) on a filled rollout whose returns
+/// are computed. `update` is the 0-based update index (for the schedules). `rng` permutes the
+/// envs into minibatches when there is more than one. `objective` picks the actor's loss: PPO's,
+/// or an imitation diagnostic's.
 #[allow(clippy::too_many_arguments)]
-pub fn policy_update<M: PpoPolicy>(
+pub fn ppo_update<M: PpoPolicy>(
     mut model: M,
     adam: &mut Adam,
     storage: &RolloutStorage,

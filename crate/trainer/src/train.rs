@@ -20,7 +20,7 @@ use crate::eval::{self, BurnPolicy, EvalOptions, EvalReport};
 use crate::layers::{tensor2, tensor4, to_vec};
 use crate::model::{build_model, input_shapes, AvNavNet, InputShapes};
 use crate::optim::{named_parameters, Adam};
-use crate::ppo::{ppo_update, sample_categorical, RolloutStorage, UpdateStats, UpdateTimes};
+use crate::ppo::{ppo_update, sample_categorical, Objective, RolloutStorage, UpdateStats, UpdateTimes};
 use crate::runlog::{
     append_record, read_metrics, truncate_metrics, PhaseTimes, RolloutDiagnostics, StopTally, UpdateRecord,
     METRICS_FILE,
@@ -459,6 +459,7 @@ impl Trainer {
             self.progress.updates,
             &mut self.rng,
             &self.device,
+            Objective::Ppo,
         );
         self.model = model;
         self.progress.updates += 1;

@@ -21,7 +21,7 @@ use crate::eval::waypoint::{evaluate_waypoints, BurnWaypointPolicy};
 use crate::eval::EvalReport;
 use crate::layers::{tensor2, tensor4, to_vec};
 use crate::optim::{named_parameters, Adam};
-use crate::ppo::{policy_update, sample_categorical, Objective, RolloutStorage, UpdateStats};
+use crate::ppo::{ppo_update, sample_categorical, Objective, RolloutStorage, UpdateStats};
 use crate::runlog::{ImitationDiagnostics, PhaseTimes, RolloutDiagnostics, StopTally};
 use burn::module::Module;
 use burn::tensor::{Device, Tensor};
@@ -118,13 +118,7 @@ struct ExpertLabel {
 
 impl Expert {
     fn new(config: &TrainConfig) -> Result<Expert, TrainError> {
-        let family = config.data.family.parse::<sasavan_sim::scene_gen::Family>().map_err(|e| {
-            TrainError::Config(crate::config::ConfigError::Invalid {
-                file: "(config)".into(),
-                field: "data.family",
-                reason: e.to_string(),
-            })
-        })?;
+        let family = crate::av_wan::family(config)?;
         let follower = DirectionFollower::new(DirectionFollowerConfig::for_family(family));
         Ok(Expert { follower, oracle: OraclePredictor { success_distance_m: config.env.success_distance_m } })
     }
@@ -410,7 +404,7 @@ impl WaypointTrainer {
     /// One update on the collected rollout: PPO's, or an imitation run's.
     pub fn update(&mut self) -> (UpdateStats, crate::ppo::UpdateTimes) {
         let objective = if self.expert.is_some() { Objective::Imitation } else { Objective::Ppo };
-        let (model, stats, times) = policy_update(
+        let (model, stats, times) = ppo_update(
             self.model.clone(),
             &mut self.adam,
             &self.storage,
