@@ -511,9 +511,13 @@ fn runs_table(out: &mut String, e: &Evaluations) {
     let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|");
     for r in &e.runs {
         let commit = r.git_commit.as_deref().map_or("—".to_string(), |c| format!("`{}`", &c[..c.len().min(10)]));
+        let name = match &r.model_card {
+            Some(file) => format!("`{}` (model card of `{file}`) †", r.run),
+            None => format!("`{}`", r.run),
+        };
         row(
             out,
-            &format!("`{}`", r.run),
+            &name,
             &[
                 r.family.to_string(),
                 r.method.label().to_string(),
@@ -560,6 +564,15 @@ fn runs_table(out: &mut String, e: &Evaluations) {
          matmul (the same sums in another order, about 1.8× faster).*\n",
         if e.settings.to_convergence { "up to where it ended" } else { "up to the budget" }
     );
+    if e.runs.iter().any(|r| r.model_card.is_some()) {
+        let _ = writeln!(
+            out,
+            "*† Its run folder is gone: the row is the exported policy, run by tract as the viewer runs it (the \
+             trainer's parity test holds it within 1e-4 of the burn network), with what its model card records: \
+             config, seed, the selected update and the validation that selected it. Its cost columns are the \
+             selected checkpoint's, not where the run ended, and it has no learning curve.*\n"
+        );
+    }
     if !e.shipped.is_empty() {
         let _ = writeln!(
             out,
@@ -1697,6 +1710,7 @@ mod tests {
                 episodes: 1000,
                 mean: EpisodeMetrics { success: sr, spl: sr / 2.0, ..EpisodeMetrics::default() },
             }],
+            model_card: None,
         }
     }
 
@@ -1789,6 +1803,22 @@ mod tests {
         let mut out = String::new();
         runs_table(&mut out, &e);
         assert!(out.contains("Env steps at the budget") && out.contains("time up to the budget"), "{out}");
+    }
+
+    /// A row read from a shipped model's card (its run folder gone) is marked, and the note says
+    /// that its cost is the selected checkpoint's and that it has no learning curve.
+    #[test]
+    fn a_row_from_a_model_card_is_marked_and_explained() {
+        let mut runs = group(Method::AvNav, &[0.4, 0.5]);
+        runs[0].model_card = Some("models/apartment/av_nav.onnx".into());
+        let mut out = String::new();
+        runs_table(&mut out, &evaluations(runs.clone()));
+        assert!(out.contains("(model card of `models/apartment/av_nav.onnx`) †"), "{out}");
+        assert!(out.contains("† Its run folder is gone") && out.contains("no learning curve"), "{out}");
+        runs[0].model_card = None;
+        let mut out = String::new();
+        runs_table(&mut out, &evaluations(runs));
+        assert!(!out.contains('†'), "{out}");
     }
 
     /// A method with several seeds gets an interval estimate: the mean over banks with a 95 %

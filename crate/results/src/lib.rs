@@ -303,8 +303,14 @@ pub struct RunResults {
     pub selected_val: EpisodeMetrics,
     pub validation_episodes: u32,
     /// The run at the budget (or at its last update when no budget was set): its training cost.
+    /// For a row read from a model card ([`RunResults::model_card`]) the selected checkpoint's.
     pub at_budget: TrainingPoint,
     pub results: Vec<SplitResult>,
+    /// The exported ONNX file this row was evaluated from, when its run folder is gone and the
+    /// model card inside it says what trained it (`collect --model-run`). Such a row has no
+    /// learning curve, and its cost is the selected checkpoint's, not where the run ended.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model_card: Option<String>,
 }
 
 /// A run that was given to `collect` but has not reached the budget yet: not evaluated, so
@@ -730,6 +736,7 @@ mod tests {
                     episodes: 10,
                     mean: EpisodeMetrics::default(),
                 }],
+                model_card: None,
             }],
             pending: Vec::new(),
             shipped: Vec::new(),

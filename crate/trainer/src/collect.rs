@@ -44,6 +44,7 @@ use sasavan_sim::digest::Fnv1a;
 use sasavan_sim::env::{AudioGoalEnv, EnvConfig, EnvError};
 use sasavan_sim::episode::Episode;
 use sasavan_sim::report::EvalReport;
+use sasavan_sim::metrics::EpisodeMetrics;
 use sasavan_sim::scene_gen::Family;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
@@ -156,6 +157,9 @@ pub struct CollectOptions {
     pub runs: Vec<PathBuf>,
     /// Direction Follower folders (`sasavan-train df train --out`): Table I's DF rows.
     pub df_runs: Vec<PathBuf>,
+    /// Exported ONNX policies whose run folders are gone: rows read from the model card each
+    /// carries ([`load_model_run`]), evaluated by tract on the same test cells as the runs.
+    pub model_runs: Vec<PathBuf>,
     /// Checkpoints are selected among updates ≤ this; runs short of it are pending.
     pub budget_updates: Option<u64>,
     /// Compare the runs trained to convergence instead of at one budget: a run counts once it
@@ -498,6 +502,151 @@ struct RunKey {
     resound_seed: u64,
 }
 
+/// What determines a model-card row's test results: the ONNX file's digest, episodes and seeds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct ModelRunKey {
+    onnx_fnv1a: String,
+    episodes: u32,
+    seed: u64,
+    resound_seed: u64,
+}
+
+/// An exported policy whose run folder is gone, read: the model card inside it says which
+/// config, seed and update trained it and what validation selected it.
+struct ModelRun {
+    file: PathBuf,
+    card: ModelCard,
+    config: TrainConfig,
+    method: Method,
+    family: Family,
+    digest: String,
+}
+
+/// A model card's metric group `group` (e.g. `val_unheard`) as episode metrics; a missing one is
+/// an error naming the card's field.
+fn card_metrics(card: &ModelCard, group: &str, file: &str) -> Result<EpisodeMetrics> {
+    let Some(m) = card.metrics.get(group) else {
+        return Err(CollectError::Io {
+            file: file.to_string(),
+            reason: format!("model card: metrics.{group}: missing (the validation that selected the model)"),
+        });
+    };
+    let get = |name: &str| -> Result<f32> {
+        m.get(name).map(|v| *v as f32).ok_or_else(|| CollectError::Io {
+            file: file.to_string(),
+            reason: format!("model card: metrics.{group}.{name}: missing"),
+        })
+    };
+    Ok(EpisodeMetrics {
+        success: get("success")?,
+        spl: get("spl")?,
+        softspl: get("softspl")?,
+        sna: get("sna")?,
+        distance_to_goal: get("distance_to_goal")?,
+        normalized_distance_to_goal: get("normalized_distance_to_goal")?,
+        na: get("na")?,
+    })
+}
+
+/// Reads `--model-run FILE.onnx`: the card in its metadata (an error naming the file when it has
+/// none, or one that is not a training config).
+fn load_model_run(path: &Path) -> Result<ModelRun> {
+    let (bytes, digest) = file_digest(path)?;
+    let file = path.display().to_string();
+    let proto = sasavan_policy::decode_model(&bytes, &file)?;
+    let card = eval::card_in(&proto, &file).ok_or_else(|| {
+        CollectError::io(
+            path,
+            "no model card in its metadata (sasavan.model_card): a --model-run row needs the card to say what \
+             trained it",
+        )
+    })??;
+    let config: TrainConfig = serde_json::from_value(card.config.clone())
+        .map_err(|e| CollectError::CardConfig { card: file.clone(), reason: e.to_string() })?;
+    let family = config.data.family.parse().map_err(|e: sasavan_sim::scene_gen::ParseNameError| {
+        CollectError::Name { what: format!("{file}: model card: config.data.family"), reason: e.to_string() }
+    })?;
+    Ok(ModelRun { file: path.to_path_buf(), method: publish::method_of(&config), family, config, card, digest })
+}
+
+/// The Table I / II rows of the `--model-run` files, evaluated by tract on their test cells
+/// (cached like the runs'). With a budget, a model past it is an error: its row would mix budgets.
+fn model_run_rows(models: &[ModelRun], options: &CollectOptions) -> Result<Vec<RunResults>> {
+    let log = options.log.as_ref();
+    let mut plan = Vec::new();
+    let mut cell_count = 0;
+    for m in models {
+        let file = m.file.display().to_string();
+        if let Some(budget) = options.budget_updates {
+            if m.card.updates > budget {
+                return Err(CollectError::Io {
+                    file,
+                    reason: format!(
+                        "model card: updates {} is past --budget-updates {budget}: not comparable at that budget",
+                        m.card.updates
+                    ),
+                });
+            }
+        }
+        let key = ModelRunKey {
+            onnx_fnv1a: m.digest.clone(),
+            episodes: options.episodes,
+            seed: options.seed,
+            resound_seed: RESOUND_SEED,
+        };
+        let name = m.config.run.name.clone();
+        let mut memo: Memo<ModelRunKey, RunResults> =
+            Memo::open(&options.out_dir, &format!("model-run-{name}-seed{}.json", m.card.seed), log);
+        let cached = memo.get(&key);
+        if cached.is_none() {
+            cell_count += test_cells(&m.config)?.len();
+        }
+        plan.push((m, file, name, key, memo, cached));
+    }
+    let mut progress =
+        Progress::new(options.log.clone(), "model-card rows", cell_count as u64 * u64::from(options.episodes));
+    let mut out = Vec::new();
+    for (m, file, name, key, mut memo, cached) in plan {
+        if let Some(r) = cached {
+            log.line(&format!("{name} (model card of {file}): from the cache"));
+            memo.save()?;
+            out.push(r);
+            continue;
+        }
+        let selected_val = card_metrics(&m.card, &m.config.data.val_split, &file)?;
+        log.line(&format!(
+            "{name}: its run folder is gone; evaluating {file} (update {}, validation SPL {:.3}) from its model card",
+            m.card.updates, selected_val.spl
+        ));
+        let (mut policy, _) = eval::load_policy(&m.file)?;
+        let cfg = &m.config;
+        let results = evaluate_test_cells(&name, cfg, options, &mut progress, |data, indices, eval| {
+            policy.evaluate(data, cfg, indices, eval).map_err(|e| e.to_string())
+        })?;
+        let point =
+            TrainingPoint { update: m.card.updates, env_steps: m.card.env_steps, wall_clock_s: m.card.wall_clock_s };
+        let r = RunResults {
+            run: name,
+            family: m.family,
+            method: m.method,
+            seed: m.card.seed,
+            trained_sounds: format!("{:?}", cfg.data.sounds).to_lowercase(),
+            held_out_families: cfg.data.held_out_families.clone(),
+            git_commit: m.card.git_commit.clone(),
+            checkpoint: file.replace('\\', "/"),
+            selected: point,
+            selected_val,
+            validation_episodes: cfg.run.validation_episodes,
+            at_budget: point,
+            results,
+            model_card: Some(file.replace('\\', "/")),
+        };
+        memo.put(key, r.clone())?;
+        out.push(r);
+    }
+    Ok(out)
+}
+
 /// What determines a family's built-in agent results.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 struct BaselineKey {
@@ -796,6 +945,7 @@ fn evaluations(runs: &[Run], shipped: Vec<ShippedModel>, options: &CollectOption
         let cached = memo.get(&key);
         plan.push((run, at_budget, chosen, key, memo, cached));
     }
+    let model_runs: Vec<ModelRun> = options.model_runs.iter().map(|p| load_model_run(p)).collect::<Result<_>>()?;
     let cells = Bank::ALL.len() * Hearing::ALL.len();
     let to_do = plan.iter().filter(|p| p.5.is_none()).count();
     // Runs that hold families out have one more cell per bank that holds some of them.
@@ -805,6 +955,7 @@ fn evaluations(runs: &[Run], shipped: Vec<ShippedModel>, options: &CollectOption
             cell_count += hearings_of(&p.0.config, bank)?.len();
         }
     }
+
     log.line(&format!(
         "evaluations: {} runs ({} cached, {to_do} to evaluate: {} cells × {} episodes each), {} pending",
         plan.len(),
@@ -849,6 +1000,7 @@ fn evaluations(runs: &[Run], shipped: Vec<ShippedModel>, options: &CollectOption
                     validation_episodes: ckpt.header.config.run.validation_episodes,
                     at_budget,
                     results,
+                    model_card: None,
                 };
                 memo.put(key, r.clone())?;
                 r
@@ -856,6 +1008,7 @@ fn evaluations(runs: &[Run], shipped: Vec<ShippedModel>, options: &CollectOption
         };
         out.push(result);
     }
+    out.extend(model_run_rows(&model_runs, options)?);
     let baselines = baselines(runs, options)?;
     Ok(Evaluations {
         format: FORMAT,
@@ -1416,6 +1569,50 @@ mod tests {
             val: None,
             diagnostics: Default::default(),
         }
+    }
+
+    /// A `--model-run` row reads what trained it from the card inside the ONNX file; a file
+    /// without a card, or a card without the validation that selected it, is an error naming the
+    /// file and the field.
+    #[test]
+    fn a_model_run_row_comes_from_the_card_in_its_onnx_and_a_missing_card_or_field_is_named() {
+        let dir = temp_dir("model-run");
+        let mut config = TrainConfig::default();
+        config.run.seed = 3;
+        config.data.family = "house".into();
+        let net = build_model(&config, &Device::flex()).unwrap();
+        let mut card = ModelCard {
+            model: "av_nav".into(),
+            config: serde_json::to_value(&config).unwrap(),
+            seed: 3,
+            updates: 1_500,
+            env_steps: 1_800_000,
+            ..Default::default()
+        };
+        let val = card.metrics.entry(config.data.val_split.clone()).or_default();
+        for (name, v) in [("success", 0.5), ("spl", 0.4), ("softspl", 0.45), ("sna", 0.2)] {
+            val.insert(name.into(), v);
+        }
+        let with_card = dir.join("policy.onnx");
+        let write = |path: &Path, card: Option<&ModelCard>| {
+            std::fs::write(path, crate::onnx_export::export_policy_bytes(&net, config.model.num_classes, card)).unwrap()
+        };
+        write(&with_card, Some(&card));
+        let m = load_model_run(&with_card).unwrap();
+        assert_eq!((m.method, m.family, m.card.seed, m.card.updates), (AV_NAV, Family::House, 3, 1_500));
+        // The card above lacks distance_to_goal: named with its group.
+        let err = card_metrics(&m.card, &m.config.data.val_split, "policy.onnx").unwrap_err().to_string();
+        assert!(err.contains("policy.onnx") && err.contains("metrics.val_unheard.distance_to_goal"), "{err}");
+        for (name, v) in [("distance_to_goal", 0.3), ("normalized_distance_to_goal", 0.1), ("na", 40.0)] {
+            card.metrics.get_mut(&config.data.val_split).unwrap().insert(name.into(), v);
+        }
+        let val = card_metrics(&card, &config.data.val_split, "policy.onnx").unwrap();
+        assert_eq!((val.success, val.spl, val.na), (0.5, 0.4, 40.0));
+
+        let without = dir.join("no_card.onnx");
+        write(&without, None);
+        let err = load_model_run(&without).err().expect("no card").to_string();
+        assert!(err.contains("no_card.onnx") && err.contains("no model card"), "{err}");
     }
 
     #[test]

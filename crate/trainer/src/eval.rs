@@ -389,6 +389,12 @@ fn onnx_is_waypoint_policy(proto: &pb::ModelProto, card_config: Option<&TrainCon
     }
 }
 
+/// The model card an exported ONNX file carries in its metadata (`None` when it has none; an
+/// error naming `file` when it has one that does not parse).
+pub fn card_in(proto: &pb::ModelProto, file: &str) -> Option<Result<ModelCard, sasavan_policy::ModelCardError>> {
+    proto.metadata_props.iter().find(|p| p.key == MODEL_CARD_METADATA_KEY).map(|p| ModelCard::from_json(&p.value, file))
+}
+
 /// A policy file to evaluate: an exported `.onnx` (run by tract, as the viewer runs it) or a
 /// training checkpoint (run by burn), with the training config it carries: the checkpoint's, or
 /// the ONNX model card's when it has one that parses. AV-WaN files (a checkpoint whose config has
@@ -399,11 +405,8 @@ pub fn load_policy(path: &Path) -> Result<(LoadedPolicy, Option<TrainConfig>), T
     if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("onnx")) {
         let bytes = std::fs::read(path).map_err(|e| io_err(path, e))?;
         let proto = sasavan_policy::decode_model(&bytes, &file)?;
-        let config = proto
-            .metadata_props
-            .iter()
-            .find(|p| p.key == MODEL_CARD_METADATA_KEY)
-            .and_then(|p| ModelCard::from_json(&p.value, &file).ok())
+        let config = card_in(&proto, &file)
+            .and_then(|card| card.ok())
             .and_then(|card| serde_json::from_value::<TrainConfig>(card.config).ok());
         let policy = if onnx_is_waypoint_policy(&proto, config.as_ref()) {
             let runner = WaypointPolicyRunner::from_proto(&proto, &file)?;

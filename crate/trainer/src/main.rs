@@ -339,6 +339,14 @@ enum ResultsCommand {
         /// row of their family, on the same test cells as the runs.
         #[arg(long = "df")]
         df_runs: Vec<PathBuf>,
+        /// An exported policy whose run folder is gone (repeatable), e.g.
+        /// models/apartment/av_nav.onnx: a Table I / II row read from the model card inside it
+        /// (config, seed, selected update, wall-clock, the validation that selected it), evaluated
+        /// by tract on the same test cells as the runs. It has no learning curve, and its cost is
+        /// the selected checkpoint's, not where the run ended. Counts as ended with
+        /// --to-convergence; with --budget-updates its card's update must not be past the budget.
+        #[arg(long = "model-run")]
+        model_runs: Vec<PathBuf>,
         /// Select each run's checkpoint among updates ≤ N, and evaluate only runs that reached N
         /// (so every row has the same training budget). With --run, this or --to-convergence.
         #[arg(long, conflicts_with = "to_convergence")]
@@ -518,6 +526,7 @@ fn main() -> Result<()> {
                     episodes,
                     runs,
                     df_runs,
+                    model_runs,
                     budget_updates,
                     to_convergence,
                     curve_episodes,
@@ -551,6 +560,7 @@ fn main() -> Result<()> {
                 episodes,
                 runs,
                 df_runs,
+                model_runs,
                 budget_updates,
                 to_convergence,
                 curve_episodes,
