@@ -946,7 +946,6 @@ fn evaluations(runs: &[Run], shipped: Vec<ShippedModel>, options: &CollectOption
         plan.push((run, at_budget, chosen, key, memo, cached));
     }
     let model_runs: Vec<ModelRun> = options.model_runs.iter().map(|p| load_model_run(p)).collect::<Result<_>>()?;
-    let cells = Bank::ALL.len() * Hearing::ALL.len();
     let to_do = plan.iter().filter(|p| p.5.is_none()).count();
     // Runs that hold families out have one more cell per bank that holds some of them.
     let mut cell_count = 0usize;
@@ -957,12 +956,13 @@ fn evaluations(runs: &[Run], shipped: Vec<ShippedModel>, options: &CollectOption
     }
 
     log.line(&format!(
-        "evaluations: {} runs ({} cached, {to_do} to evaluate: {} cells × {} episodes each), {} pending",
+        "evaluations: {} runs ({} cached, {to_do} to evaluate: {cell_count} cells × {} episodes), {} pending, {} \
+         from model cards",
         plan.len(),
         plan.len() - to_do,
-        cells,
         options.episodes,
-        pending.len()
+        pending.len(),
+        model_runs.len()
     ));
     let mut progress =
         Progress::new(options.log.clone(), "evaluations", cell_count as u64 * u64::from(options.episodes));
