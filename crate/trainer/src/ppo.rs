@@ -206,6 +206,14 @@ pub struct UpdateStats {
     pub lr: f64,
     pub clip_param: f32,
     pub grl_lambda: f32,
+    /// The share of samples whose probability ratio left [1 − clip, 1 + clip] (PPO only): how
+    /// hard the clip binds. Absent (0) in metrics written before it was logged.
+    #[serde(default)]
+    pub clip_fraction: f32,
+    /// The approximate KL divergence of the updated policy from the rollout's,
+    /// mean((r − 1) − ln r) over the sampled actions (PPO only): how far an update moves it.
+    #[serde(default)]
+    pub approx_kl: f32,
 }
 
 /// Where an update's time went (seconds).
@@ -512,6 +520,8 @@ pub fn ppo_update<M: PpoPolicy>(
                 stats.entropy += pass.entropy;
                 stats.classifier_loss += pass.classifier_loss;
                 stats.location_loss += pass.location_loss;
+                stats.clip_fraction += pass.clip_fraction;
+                stats.approx_kl += pass.approx_kl;
                 gradients = Some(match gradients {
                     None => pass.gradients,
                     Some(sum) => crate::optim::add_gradients(sum, pass.gradients),
@@ -532,6 +542,8 @@ pub fn ppo_update<M: PpoPolicy>(
         &mut stats.classifier_loss,
         &mut stats.location_loss,
         &mut stats.grad_norm,
+        &mut stats.clip_fraction,
+        &mut stats.approx_kl,
     ] {
         *v /= count;
     }
@@ -571,6 +583,8 @@ struct ShardPass {
     entropy: f32,
     classifier_loss: f32,
     location_loss: f32,
+    clip_fraction: f32,
+    approx_kl: f32,
     forward_s: f64,
 }
 
@@ -597,6 +611,9 @@ struct ShardLosses {
     entropy: f32,
     classifier_loss: f32,
     location_loss: f32,
+    /// PPO's ratio diagnostics, weighted by the shard's share like the losses (0 for imitation).
+    clip_fraction: f32,
+    approx_kl: f32,
 }
 
 fn shard_losses<M: PpoPolicy>(
@@ -614,9 +631,16 @@ fn shard_losses<M: PpoPolicy>(
     let log_p = log_softmax(fwd.logits, 1);
     let action_log_p = log_p.clone().gather(1, mb.actions.clone());
     let entropy = (log_p.clone().exp() * log_p).sum_dim(1).mean().neg().mul_scalar(share);
+    let (mut clip_fraction, mut approx_kl) = (0.0, 0.0);
     let action_loss = match batch.objective {
         Objective::Ppo => {
-            let ratio = (action_log_p - mb.old_log_probs.clone()).exp();
+            let log_ratio = action_log_p - mb.old_log_probs.clone();
+            let ratio = log_ratio.clone().exp();
+            // Diagnostics only (no gradient): computed on plain values.
+            let (r, lr) = (to_vec(ratio.clone()), to_vec(log_ratio));
+            let n = r.len().max(1) as f32;
+            clip_fraction = share * r.iter().filter(|&&x| (x - 1.0).abs() > clip).count() as f32 / n;
+            approx_kl = share * r.iter().zip(&lr).map(|(&x, &l)| (x - 1.0) - l).sum::<f32>() / n;
             let surr1 = ratio.clone() * mb.advantages.clone();
             let surr2 = ratio.clamp(1.0 - clip, 1.0 + clip) * mb.advantages.clone();
             surr1.min_pair(surr2).mean().neg().mul_scalar(share)
@@ -661,6 +685,8 @@ fn shard_losses<M: PpoPolicy>(
         entropy: scalar(&entropy),
         classifier_loss,
         location_loss,
+        clip_fraction,
+        approx_kl,
     }
 }
 
@@ -744,6 +770,8 @@ impl ShardPass {
             entropy: l.entropy,
             classifier_loss: l.classifier_loss,
             location_loss: l.location_loss,
+            clip_fraction: l.clip_fraction,
+            approx_kl: l.approx_kl,
             forward_s,
         }
     }

@@ -787,6 +787,28 @@ mod tests {
         assert!(moved * 2 > before.len(), "only {moved} of {} audio conv weights moved", before.len());
     }
 
+    /// The update reports how far it moved the policy: with a vanishing lr the ratio stays 1
+    /// (KL ≈ 0, nothing clipped); a large lr moves it past a tight clip on some samples (KL > 0).
+    #[test]
+    fn an_update_reports_its_clip_fraction_and_approximate_kl() {
+        let update = |lr: f64, clip: f32| {
+            let mut config = small_config();
+            config.ppo.lr = lr;
+            config.ppo.use_linear_lr_decay = false;
+            config.ppo.clip_param = clip;
+            let mut trainer = Trainer::new(config).unwrap();
+            trainer.train_one_update().unwrap().0
+        };
+        let still = update(1e-12, 0.1);
+        assert!(still.approx_kl.abs() < 1e-5 && still.clip_fraction == 0.0, "lr 1e-12 moved the policy: {still:?}");
+        let moved = update(1e-2, 0.002);
+        assert!(
+            moved.approx_kl > 20.0 * still.approx_kl.abs().max(1e-7) && moved.approx_kl.is_finite(),
+            "{still:?} {moved:?}"
+        );
+        assert!(moved.clip_fraction > 0.0 && moved.clip_fraction <= 1.0, "{moved:?}");
+    }
+
     #[test]
     fn sharded_updates_add_up_to_the_whole_minibatch() {
         // Three envs in two shards (two envs and one): the weights are unequal.
