@@ -1658,8 +1658,21 @@ pub fn markdown(data: &ResultsData, figures: &[String]) -> String {
     if e.settings.to_convergence {
         collect.push_str(" --to-convergence");
     }
-    for r in e.runs.iter().map(|r| &r.run).chain(e.pending.iter().map(|p| &p.run)) {
-        let _ = write!(collect, " --run runs/{r}");
+    for r in &e.runs {
+        match &r.model_card {
+            Some(file) => {
+                let _ = write!(collect, " --model-run {file}");
+            }
+            None => {
+                let _ = write!(collect, " --run runs/{}", r.run);
+            }
+        }
+    }
+    for p in &e.pending {
+        let _ = write!(collect, " --run runs/{}", p.run);
+    }
+    for df in &e.direction_followers {
+        let _ = write!(collect, " --df runs/{}", df.run);
     }
     if let Some(c) = &data.curves {
         let _ = write!(collect, " --curve-episodes {}", c.episodes_per_checkpoint);
