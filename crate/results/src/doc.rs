@@ -688,7 +688,11 @@ fn curves_section(out: &mut String, data: &ResultsData, figures: &[String]) {
                 caption,
                 " Vertical lines: where each method first reaches it — AV-Nav at {} steps, SA²+AV-Nav {}.",
                 thousands(at),
-                sa2_reach.map_or("never within the checkpoints".to_string(), |s| format!("at {} steps", thousands(s)))
+                match (sa2, sa2_reach) {
+                    (None, _) => "has no curve in this set".to_string(),
+                    (Some(_), None) => "never within the checkpoints".to_string(),
+                    (Some(_), Some(s)) => format!("at {} steps", thousands(s)),
+                }
             );
         }
         if let Some(b) = [av, sa2].iter().flatten().find_map(|r| r.budget) {

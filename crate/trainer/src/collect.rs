@@ -762,6 +762,7 @@ pub fn collect(options: &CollectOptions) -> Result<Vec<PathBuf>> {
         .iter()
         .map(|d| load_run(d, options.budget_updates, options.to_convergence))
         .collect::<Result<_>>()?;
+    let model_runs = || -> Result<Vec<ModelRun>> { options.model_runs.iter().map(|p| load_model_run(p)).collect() };
     let mut written = Vec::new();
     for part in &options.parts {
         let started = Instant::now();
@@ -783,7 +784,7 @@ pub fn collect(options: &CollectOptions) -> Result<Vec<PathBuf>> {
                 sasavan_results::write(&options.out_dir, LEARNING_CURVES_FILE, &c, Layout::Pretty)?
             }
             Part::Trajectories => {
-                let Some(agents) = figure_agents(&runs, &models, options.budget_updates)? else {
+                let Some(agents) = figure_agents(&runs, &model_runs()?, &models, options.budget_updates)? else {
                     log.line(&format!("trajectories: {NO_FIGURE_PAIR}; {TRAJECTORIES_FILE} left as it is"));
                     continue;
                 };
@@ -791,7 +792,7 @@ pub fn collect(options: &CollectOptions) -> Result<Vec<PathBuf>> {
                 sasavan_results::write(&options.out_dir, TRAJECTORIES_FILE, &t, Layout::Compact)?
             }
             Part::Consistency => {
-                let Some(agents) = figure_agents(&runs, &models, options.budget_updates)? else {
+                let Some(agents) = figure_agents(&runs, &model_runs()?, &models, options.budget_updates)? else {
                     log.line(&format!("consistency: {NO_FIGURE_PAIR}; {CONSISTENCY_FILE} left as it is"));
                     continue;
                 };
@@ -1162,11 +1163,6 @@ fn seeds_of(runs: &[Run], family: Family, method: Method) -> Vec<&Run> {
     seeds
 }
 
-/// The lowest-seed run of `method` in `family` among the runs that reached the budget.
-fn lowest_seed(runs: &[Run], family: Family, method: Method) -> Option<&Run> {
-    seeds_of(runs, family, method).first().copied()
-}
-
 /// Curves of every seed of the two main methods (lowest seed first), so the figure can show
 /// their mean and each seed; the ablations have none (Fig. 3 compares the main two).
 fn learning_curves(runs: &[Run], options: &CollectOptions) -> Result<LearningCurves> {
@@ -1285,30 +1281,64 @@ fn evenly_spaced<T: Clone>(items: Vec<T>, count: usize) -> Vec<T> {
 }
 
 /// Why the figures were not drawn.
-const NO_FIGURE_PAIR: &str = "no AV-Nav and SA²+AV-Nav pair of one family (a run that reached the budget, or a \
-model in --models when no --run is given)";
+const NO_FIGURE_PAIR: &str = "no AV-Nav and SA²+AV-Nav pair of one family (a run that reached the budget or ended, \
+a --model-run file, or a model in --models when neither is given)";
 
-/// The figures' two policies: with runs, the lowest-seed AV-Nav and SA²+AV-Nav runs (their
-/// selected checkpoints, as in Table I) of the first family that has both; without runs, the
-/// first AV-Nav and SA²+AV-Nav models of one family in `models/index.json`. `None`: no pair.
-fn figure_agents(runs: &[Run], models: &[(Agent, ShippedModel)], budget: Option<u64>) -> Result<Option<Vec<Agent>>> {
-    if !runs.is_empty() {
-        let pair = runs.iter().map(|r| r.family).find_map(|f| {
-            Some((f, [(AV_NAV, lowest_seed(runs, f, AV_NAV)?), (SA2_AV_NAV, lowest_seed(runs, f, SA2_AV_NAV)?)]))
-        });
-        let Some((family, pair)) = pair else { return Ok(None) };
-        let mut agents = Vec::new();
-        for (method, run) in pair {
-            let selection = publish::select_checkpoint(&run.dir, &run.records, budget)?;
-            agents.push(Agent {
-                id: run.name.clone(),
-                method,
-                family,
-                config: run.config.clone(),
-                source: Source::Checkpoint(selection.file),
-            });
-        }
-        return Ok(Some(agents));
+/// The figures' two policies: with runs (ended ones, and the `--model-run` files, which count as
+/// runs of their card's seed), the lowest-seed AV-Nav and SA²+AV-Nav of the first family that has
+/// both (a run's selected checkpoint, as in Table I); with neither given, the first AV-Nav and
+/// SA²+AV-Nav models of one family in `models/index.json`. `None`: no pair.
+fn figure_agents(
+    runs: &[Run],
+    model_runs: &[ModelRun],
+    models: &[(Agent, ShippedModel)],
+    budget: Option<u64>,
+) -> Result<Option<Vec<Agent>>> {
+    // (family, method, seed, the agent when chosen)
+    let mut candidates: Vec<(Family, Method, u64, Box<dyn Fn() -> Result<Agent> + '_>)> = Vec::new();
+    for run in runs.iter().filter(|r| r.at_budget.is_some()) {
+        candidates.push((
+            run.family,
+            run.method,
+            run.config.run.seed,
+            Box::new(move || {
+                let selection = publish::select_checkpoint(&run.dir, &run.records, budget)?;
+                Ok(Agent {
+                    id: run.name.clone(),
+                    method: run.method,
+                    family: run.family,
+                    config: run.config.clone(),
+                    source: Source::Checkpoint(selection.file),
+                })
+            }),
+        ));
+    }
+    for m in model_runs {
+        candidates.push((
+            m.family,
+            m.method,
+            m.card.seed,
+            Box::new(move || {
+                Ok(Agent {
+                    id: m.config.run.name.clone(),
+                    method: m.method,
+                    family: m.family,
+                    config: m.config.clone(),
+                    source: Source::Onnx(m.file.clone()),
+                })
+            }),
+        ));
+    }
+    let lowest = |family: Family, method: Method| {
+        candidates.iter().filter(|c| c.0 == family && c.1 == method).min_by_key(|c| c.2)
+    };
+    // Runs given but none ended yet: no figures (not the shipped models in their place).
+    if !runs.is_empty() || !model_runs.is_empty() {
+        let pair = candidates.iter().find_map(|c| Some([lowest(c.0, AV_NAV)?, lowest(c.0, SA2_AV_NAV)?]));
+        return match pair {
+            Some(pair) => Ok(Some(pair.iter().map(|c| (c.3)()).collect::<Result<_>>()?)),
+            None => Ok(None),
+        };
     }
     let agents: Vec<&Agent> = models.iter().map(|(a, _)| a).collect();
     let Some(av) = agents.iter().find(|m| m.method == AV_NAV) else { return Ok(None) };
