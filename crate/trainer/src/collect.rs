@@ -1294,41 +1294,35 @@ fn figure_agents(
     models: &[(Agent, ShippedModel)],
     budget: Option<u64>,
 ) -> Result<Option<Vec<Agent>>> {
-    // (family, method, seed, the agent when chosen)
-    let mut candidates: Vec<(Family, Method, u64, Box<dyn Fn() -> Result<Agent> + '_>)> = Vec::new();
-    for run in runs.iter().filter(|r| r.at_budget.is_some()) {
-        candidates.push((
-            run.family,
-            run.method,
-            run.config.run.seed,
-            Box::new(move || {
-                let selection = publish::select_checkpoint(&run.dir, &run.records, budget)?;
-                Ok(Agent {
-                    id: run.name.clone(),
-                    method: run.method,
-                    family: run.family,
-                    config: run.config.clone(),
-                    source: Source::Checkpoint(selection.file),
-                })
-            }),
-        ));
+    /// A policy the figures may draw: an ended run or a `--model-run` file.
+    enum Pick<'a> {
+        Run(&'a Run),
+        Model(&'a ModelRun),
     }
-    for m in model_runs {
-        candidates.push((
-            m.family,
-            m.method,
-            m.card.seed,
-            Box::new(move || {
-                Ok(Agent {
-                    id: m.config.run.name.clone(),
-                    method: m.method,
-                    family: m.family,
-                    config: m.config.clone(),
-                    source: Source::Onnx(m.file.clone()),
-                })
-            }),
-        ));
-    }
+    let candidates: Vec<(Family, Method, u64, Pick)> = runs
+        .iter()
+        .filter(|r| r.at_budget.is_some())
+        .map(|r| (r.family, r.method, r.config.run.seed, Pick::Run(r)))
+        .chain(model_runs.iter().map(|m| (m.family, m.method, m.card.seed, Pick::Model(m))))
+        .collect();
+    let agent = |pick: &Pick| -> Result<Agent> {
+        Ok(match pick {
+            Pick::Run(run) => Agent {
+                id: run.name.clone(),
+                method: run.method,
+                family: run.family,
+                config: run.config.clone(),
+                source: Source::Checkpoint(publish::select_checkpoint(&run.dir, &run.records, budget)?.file),
+            },
+            Pick::Model(m) => Agent {
+                id: m.config.run.name.clone(),
+                method: m.method,
+                family: m.family,
+                config: m.config.clone(),
+                source: Source::Onnx(m.file.clone()),
+            },
+        })
+    };
     let lowest = |family: Family, method: Method| {
         candidates.iter().filter(|c| c.0 == family && c.1 == method).min_by_key(|c| c.2)
     };
@@ -1336,7 +1330,7 @@ fn figure_agents(
     if !runs.is_empty() || !model_runs.is_empty() {
         let pair = candidates.iter().find_map(|c| Some([lowest(c.0, AV_NAV)?, lowest(c.0, SA2_AV_NAV)?]));
         return match pair {
-            Some(pair) => Ok(Some(pair.iter().map(|c| (c.3)()).collect::<Result<_>>()?)),
+            Some(pair) => Ok(Some(pair.iter().map(|c| agent(&c.3)).collect::<Result<_>>()?)),
             None => Ok(None),
         };
     }
