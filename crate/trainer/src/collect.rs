@@ -1671,6 +1671,74 @@ mod tests {
         assert_eq!((end.update, end.env_steps), (400, 480_000), "the cost is the whole run's");
     }
 
+    /// The figures draw the lowest-seed pair, a `--model-run` file counting as a run of its card's
+    /// seed; runs given but none ended draw nothing rather than the shipped models.
+    #[test]
+    fn the_figures_pair_is_the_lowest_seed_and_model_runs_count_as_runs() {
+        let config = |seed: u64, method: Method| {
+            let mut c = TrainConfig::default();
+            c.run.seed = seed;
+            c.run.name = format!("{method}_seed{seed}");
+            c.sa2.classifier = method == SA2_AV_NAV;
+            c.sa2.location_predictor = method == SA2_AV_NAV;
+            c
+        };
+        let model_run = |seed: u64, method: Method| ModelRun {
+            file: PathBuf::from(format!("models/{method}.onnx")),
+            card: ModelCard { seed, ..Default::default() },
+            config: config(seed, method),
+            method,
+            family: Family::Apartment,
+            digest: String::new(),
+        };
+        let run = |seed: u64, method: Method, ended: bool| Run {
+            dir: PathBuf::from(format!("runs/{method}_seed{seed}")),
+            name: format!("{method}_seed{seed}"),
+            config: config(seed, method),
+            method,
+            family: Family::Apartment,
+            records: Vec::new(),
+            at_budget: ended.then(|| training_point(&record(100))),
+        };
+        let shipped = Agent {
+            id: "apartment/av_nav".into(),
+            method: AV_NAV,
+            family: Family::Apartment,
+            config: config(0, AV_NAV),
+            source: Source::Onnx("models/index-listed.onnx".into()),
+        };
+        let shipped_sa2 = Agent { method: SA2_AV_NAV, id: "apartment/sa2_av_nav".into(), ..shipped.clone() };
+        let listing = |a: &Agent| ShippedModel {
+            id: a.id.clone(),
+            family: a.family,
+            method: a.method,
+            seed: 0,
+            updates: 0,
+            env_steps: 0,
+        };
+        let models = vec![(shipped.clone(), listing(&shipped)), (shipped_sa2.clone(), listing(&shipped_sa2))];
+        let ids = |agents: Option<Vec<Agent>>| agents.map(|a| a.into_iter().map(|a| a.id).collect::<Vec<_>>());
+
+        // Seed-0 model files beat seed-1 runs; each method's own lowest seed.
+        let runs = vec![run(1, AV_NAV, true), run(1, SA2_AV_NAV, true)];
+        let files = vec![model_run(0, AV_NAV), model_run(0, SA2_AV_NAV)];
+        let pair = figure_agents(&runs, &files, &models, None).unwrap().unwrap();
+        assert_eq!(
+            pair.iter().map(|a| (a.id.as_str(), matches!(a.source, Source::Onnx(_)))).collect::<Vec<_>>(),
+            [("av_nav_seed0", true), ("sa2_av_nav_seed0", true)]
+        );
+        // Runs given, none ended, no model files: no pair, not the shipped models.
+        let training = vec![run(1, AV_NAV, false), run(1, SA2_AV_NAV, false)];
+        assert_eq!(ids(figure_agents(&training, &[], &models, None).unwrap()), None);
+        // Only one method has an ended candidate: no pair.
+        assert_eq!(ids(figure_agents(&training, &files[..1], &models, None).unwrap()), None);
+        // Neither runs nor model files: the shipped models.
+        assert_eq!(
+            ids(figure_agents(&[], &[], &models, None).unwrap()),
+            Some(vec!["apartment/av_nav".to_string(), "apartment/sa2_av_nav".to_string()])
+        );
+    }
+
     #[test]
     fn a_run_folder_without_its_files_is_an_error_naming_them() {
         let dir = temp_dir("run");
