@@ -563,9 +563,9 @@ fn load_model_run(path: &Path) -> Result<ModelRun> {
     })??;
     let config: TrainConfig = serde_json::from_value(card.config.clone())
         .map_err(|e| CollectError::CardConfig { card: file.clone(), reason: e.to_string() })?;
-    let family = config.data.family.parse().map_err(|e: sasavan_sim::scene_gen::ParseNameError| {
-        CollectError::Name { what: format!("{file}: model card: config.data.family"), reason: e.to_string() }
-    })?;
+    let family = crate::av_wan::family(&config)
+        .map_err(CollectError::from)
+        .map_err(CollectError::within(format!("{file}: model card: config")))?;
     Ok(ModelRun { file: path.to_path_buf(), method: publish::method_of(&config), family, config, card, digest })
 }
 
@@ -762,14 +762,14 @@ pub fn collect(options: &CollectOptions) -> Result<Vec<PathBuf>> {
         .iter()
         .map(|d| load_run(d, options.budget_updates, options.to_convergence))
         .collect::<Result<_>>()?;
-    let model_runs = || -> Result<Vec<ModelRun>> { options.model_runs.iter().map(|p| load_model_run(p)).collect() };
+    let model_runs: Vec<ModelRun> = options.model_runs.iter().map(|p| load_model_run(p)).collect::<Result<_>>()?;
     let mut written = Vec::new();
     for part in &options.parts {
         let started = Instant::now();
         let path = match part {
             Part::Evaluations => {
                 let shipped = models.iter().map(|(_, s)| s.clone()).collect();
-                let e = evaluations(&runs, shipped, options)?;
+                let e = evaluations(&runs, &model_runs, shipped, options)?;
                 sasavan_results::write(&options.out_dir, EVALUATIONS_FILE, &e, Layout::Pretty)?
             }
             Part::Curves => {
@@ -784,7 +784,7 @@ pub fn collect(options: &CollectOptions) -> Result<Vec<PathBuf>> {
                 sasavan_results::write(&options.out_dir, LEARNING_CURVES_FILE, &c, Layout::Pretty)?
             }
             Part::Trajectories => {
-                let Some(agents) = figure_agents(&runs, &model_runs()?, &models, options.budget_updates)? else {
+                let Some(agents) = figure_agents(&runs, &model_runs, &models, options.budget_updates)? else {
                     log.line(&format!("trajectories: {NO_FIGURE_PAIR}; {TRAJECTORIES_FILE} left as it is"));
                     continue;
                 };
@@ -792,7 +792,7 @@ pub fn collect(options: &CollectOptions) -> Result<Vec<PathBuf>> {
                 sasavan_results::write(&options.out_dir, TRAJECTORIES_FILE, &t, Layout::Compact)?
             }
             Part::Consistency => {
-                let Some(agents) = figure_agents(&runs, &model_runs()?, &models, options.budget_updates)? else {
+                let Some(agents) = figure_agents(&runs, &model_runs, &models, options.budget_updates)? else {
                     log.line(&format!("consistency: {NO_FIGURE_PAIR}; {CONSISTENCY_FILE} left as it is"));
                     continue;
                 };
@@ -901,7 +901,12 @@ fn evaluate_cells(
     })
 }
 
-fn evaluations(runs: &[Run], shipped: Vec<ShippedModel>, options: &CollectOptions) -> Result<Evaluations> {
+fn evaluations(
+    runs: &[Run],
+    model_runs: &[ModelRun],
+    shipped: Vec<ShippedModel>,
+    options: &CollectOptions,
+) -> Result<Evaluations> {
     let log = options.log.as_ref();
     let budget = options.budget_updates;
     let mut pending = Vec::new();
@@ -946,7 +951,6 @@ fn evaluations(runs: &[Run], shipped: Vec<ShippedModel>, options: &CollectOption
         let cached = memo.get(&key);
         plan.push((run, at_budget, chosen, key, memo, cached));
     }
-    let model_runs: Vec<ModelRun> = options.model_runs.iter().map(|p| load_model_run(p)).collect::<Result<_>>()?;
     let to_do = plan.iter().filter(|p| p.5.is_none()).count();
     // Runs that hold families out have one more cell per bank that holds some of them.
     let mut cell_count = 0usize;
@@ -1009,7 +1013,7 @@ fn evaluations(runs: &[Run], shipped: Vec<ShippedModel>, options: &CollectOption
         };
         out.push(result);
     }
-    out.extend(model_run_rows(&model_runs, options)?);
+    out.extend(model_run_rows(model_runs, options)?);
     let baselines = baselines(runs, options)?;
     Ok(Evaluations {
         format: FORMAT,
